@@ -5,3 +5,9 @@ foreach(b bench_tick tick_count bench_sim)
   target_include_directories(${b} PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)
   target_compile_options(${b} PRIVATE ${CLUTCHCTL_WARNINGS})
 endforeach()
+
+# The controller node with and without SecOC (CMAC-AES-128 from libcrypto).
+add_executable(bench_secoc bench_secoc.cpp)
+target_link_libraries(bench_secoc PRIVATE clutchctl_nodes clutchctl_secoc)
+target_include_directories(bench_secoc PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)
+target_compile_options(bench_secoc PRIVATE ${CLUTCHCTL_WARNINGS})

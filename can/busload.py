@@ -2,7 +2,8 @@
 """Bus load and worst-case response times of the clutchctl frames, from the DBC.
 
 Reproduces the numbers in docs/CAN.md. Cycle times come from the GenMsgCycleTime attributes.
-Usage: python can/busload.py [path/to/clutchctl.dbc]   (needs cantools: the `can` extra)
+Usage: python can/busload.py [--secoc] [path/to/clutchctl.dbc]   (needs cantools: the `can` extra)
+  --secoc  with the SecOC authentication frames (sent only when clutchd has a key)
 
 Frame length of a classic CAN data frame with n data bytes, in bits:
   standard (11-bit ID): 47 + 8n without stuff bits; the 34 + 8n bits from SOF to the end of
@@ -41,9 +42,17 @@ def frame_bits(n_bytes: int, extended: bool) -> tuple[int, int]:
     return nominal, nominal + (stuffed + 8 * n_bytes - 1) // 4
 
 
-def frame_rows(db) -> list[Row]:
+def is_secoc_auth(m) -> bool:
+    """A SecOC authentication frame (DBC attribute SecOCAuthenticates, the ID it authenticates)."""
+    a = m.dbc.attributes.get("SecOCAuthenticates") if m.dbc is not None else None
+    return a is not None and a.value != 0
+
+
+def frame_rows(db, secoc: bool = False) -> list[Row]:
     rows = []
     for m in sorted(db.messages, key=lambda m: m.frame_id):  # lower ID = higher priority
+        if is_secoc_auth(m) and not secoc:
+            continue
         if not m.cycle_time:
             raise ValueError(f"{m.name} has no GenMsgCycleTime")
         nominal, worst = frame_bits(m.length, m.is_extended_frame)
@@ -72,14 +81,15 @@ def response_times(rows: list[Row], bitrate: float) -> list[float]:
     return out
 
 
-def main(path: str) -> None:
+def main(path: str, secoc: bool = False) -> None:
     try:
         import cantools
     except ModuleNotFoundError:
         print("can/busload.py: error: cantools is not installed: pip install 'clutchctl[can]'", file=sys.stderr)
         raise SystemExit(2) from None
     db = cantools.database.load_file(path)
-    rows = frame_rows(db)
+    rows = frame_rows(db, secoc)
+    print("with the SecOC authentication frames" if secoc else "without SecOC (no key configured)")
     n = max([len(r.name) for r in rows] + [len("frame")])
     print(f"{'frame':<{n}} {'ID':>6} {'period':>8} {'frames/s':>9} {'bits':>5} {'bits*':>5} "
           f"{'bit/s':>8} {'bit/s*':>8}")
@@ -103,4 +113,7 @@ def main(path: str) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else str(Path(__file__).with_name("clutchctl.dbc")))
+    args = sys.argv[1:]
+    with_secoc = "--secoc" in args
+    args = [a for a in args if a != "--secoc"]
+    main(args[0] if args else str(Path(__file__).with_name("clutchctl.dbc")), with_secoc)

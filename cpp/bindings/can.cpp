@@ -12,6 +12,7 @@
 
 #include "bindings/fields.hpp"
 #include "can/frames.hpp"
+#include "can/secoc.hpp"
 
 namespace py = pybind11;
 using namespace clutchctl::can;
@@ -204,7 +205,7 @@ void register_can(py::module_& m) {
 
   c.def("layout", [] {
     py::list out;
-    for (const SignalLayout& s : kSignals) {
+    auto add = [&out](const SignalLayout& s) {
       py::dict d;
       d["frame_id"] = s.frame_id;
       d["name"] = s.name;
@@ -222,12 +223,14 @@ void register_can(py::module_& m) {
       d["unit"] = s.unit;
       d["unit_si"] = s.unit_si;
       out.append(d);
-    }
+    };
+    for (const SignalLayout& s : kSignals) add(s);
+    for (const SignalLayout& s : secoc::kAuthSignals) add(s);
     return out;
-  }, "the codec's signal constants, one dict per signal (DBC units)");
+  }, "the codec's signal constants, one dict per signal (DBC units), the SecOC authentication frames' last");
   c.def("frames", [] {
     py::list out;
-    for (const FrameLayout& f : kFrames) {
+    auto add = [&out](const FrameLayout& f, bool auth) {
       py::dict d;
       d["id"] = f.id;
       d["name"] = f.name;
@@ -235,10 +238,13 @@ void register_can(py::module_& m) {
       d["dlc"] = f.dlc;
       d["cycle_s"] = f.cycle_s;
       d["sender"] = f.sender;
+      d["secoc_auth"] = auth;
       out.append(d);
-    }
+    };
+    for (const FrameLayout& f : kFrames) add(f, false);
+    for (const FrameLayout& f : secoc::kAuthFrames) add(f, true);
     return out;
-  }, "the codec's frame constants");
+  }, "the codec's frame constants; secoc_auth: a SecOC authentication frame (sent only with a key)");
   c.def("fault_bits", [] {
     py::dict d;
     for (const fault::Bit& b : fault::kBits) d[b.name] = b.bit;

@@ -58,7 +58,9 @@ void register_nodes(py::module_& m) {
       .value("BAD_DLC", RxResult::BadDlc)
       .value("BAD_CRC", RxResult::BadCrc)
       .value("BAD_COUNTER", RxResult::BadCounter)
-      .value("OUT_OF_RANGE", RxResult::OutOfRange);
+      .value("OUT_OF_RANGE", RxResult::OutOfRange)
+      .value("AUTH_PENDING", RxResult::AuthPending)
+      .value("UNAUTHENTICATED", RxResult::Unauthenticated);
   py::enum_<BusEvent>(n, "BusEvent")
       .value("ERROR_PASSIVE", BusEvent::ErrorPassive)
       .value("BUS_OFF", BusEvent::BusOff)

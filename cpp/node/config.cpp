@@ -127,6 +127,9 @@ std::vector<Key> make_keys() {
       {"can.reference_id", can_id(&CanIds::reference)},
       {"can.status_id", can_id(&CanIds::status)},
       {"can.load_estimate_id", can_id(&CanIds::load_estimate)},
+      {"can.sensor_auth_id", can_id(&CanIds::sensor_auth)},
+      {"can.valve_cmd_auth_id", can_id(&CanIds::valve_cmd_auth)},
+      {"can.reference_auth_id", can_id(&CanIds::reference_auth)},
       {"can.error_frames", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
          c.error_frames = x.boolean(n, v);
        }},
@@ -178,6 +181,9 @@ std::vector<Key> make_keys() {
       {"robust.state_file", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
          c.robust_state_file = x.string(n, v);
        }},
+      {"secoc.key_file", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
+         c.secoc_key_file = x.string(n, v);
+       }},
   };
   k.insert(k.end(), rest.begin(), rest.end());
   return k;
@@ -221,7 +227,7 @@ DaemonConfig parse_config(const std::string& text, const std::string& filename) 
     x.fail(key, v, hint.empty() ? "unknown key (tables: [controller], [controller.model], [controller.gains], "
                                   "[controller.timing], [controller.robust], [controller.robust.valves], "
                                   "[controller.pid], [controller.smc], [can], [safety], [status], [rt], "
-                                  "[robust])"
+                                  "[robust], [secoc])"
                                 : "unknown key; [" + table + "] knows " + hint);
   }
 

@@ -19,6 +19,8 @@ struct DaemonConfig {
   int valveset = 1;
   // Controller IV's load estimate, saved at shutdown and restored at start ("" = neither).
   std::string robust_state_file = "/var/lib/clutchd/robust_state.toml";
+  // SecOC's key (docs/SAFETY.md "SecOC"): "" = frames are not authenticated. Read at start-up.
+  std::string secoc_key_file;
 };
 
 // "<file>:<line>: <key>: <what>" (or "<file>: <what>" for a problem of no single line).

@@ -72,6 +72,8 @@ const char* to_string(RxResult r) noexcept {
     case RxResult::BadCrc: return "bad_crc";
     case RxResult::BadCounter: return "bad_counter";
     case RxResult::OutOfRange: return "out_of_range";
+    case RxResult::AuthPending: return "auth_pending";
+    case RxResult::Unauthenticated: return "unauthenticated";
   }
   return "?";
 }
@@ -128,11 +130,12 @@ std::string ControllerNodeConfig::validate() const {
            std::to_string(stale_hold_ticks);
   e = rationality.validate();
   if (!e.empty()) return "rationality." + e;
-  const std::uint32_t id[] = {ids.sensor, ids.valve_cmd, ids.reference, ids.status, ids.load_estimate};
-  for (int i = 0; i < 5; ++i) {
+  const std::uint32_t id[] = {ids.sensor,      ids.valve_cmd,      ids.reference,     ids.status,
+                              ids.load_estimate, ids.sensor_auth, ids.valve_cmd_auth, ids.reference_auth};
+  for (int i = 0; i < 8; ++i) {
     if (bad_id(id[i])) return "CAN IDs must be standard 11-bit identifiers (0..0x7FF)";
     for (int j = 0; j < i; ++j)
-      if (id[i] == id[j]) return "the five CAN IDs must differ";
+      if (id[i] == id[j]) return "the eight CAN IDs (five frames, three SecOC authentication frames) must differ";
   }
   return {};
 }
@@ -152,6 +155,15 @@ ControllerNode::ControllerNode(const ControllerNodeConfig& cfg)
   guard_.reset();
   sample_ = can::SensorFrame{kNaN, kNaN, can::kCounterInvalid};
   ref_ = can::ReferenceFrame{kNaN, false, can::TypeCode::Unspecified, can::kCounterInvalid};
+}
+
+ControllerNode::ControllerNode(const ControllerNodeConfig& cfg, can::secoc::Mac& mac,
+                               std::uint64_t freshness_start, std::uint64_t reference)
+    : ControllerNode(cfg) {
+  mac_ = &mac;
+  secoc_rx_[static_cast<int>(Input::Sensor)] = can::secoc::Receiver(can::kSensorDataId, reference);
+  secoc_rx_[static_cast<int>(Input::Reference)] = can::secoc::Receiver(can::kReferenceDataId, reference);
+  secoc_tx_ = can::secoc::Sender(freshness_start);
 }
 
 can::TypeCode ControllerNode::to_code(ControllerType t) noexcept {
@@ -195,6 +207,12 @@ RxResult ControllerNode::on_frame(std::uint32_t can_id, const std::uint8_t* data
                                   std::int64_t now_ns) noexcept {
   std::uint8_t d[8];
   copy_payload(data, dlc, d);
+  if (mac_ != nullptr) return authenticated(can_id, d, dlc, now_ns);
+  return dispatch(can_id, d, dlc, now_ns);
+}
+
+RxResult ControllerNode::dispatch(std::uint32_t can_id, const std::uint8_t d[8], std::uint8_t dlc,
+                                  std::int64_t now_ns) noexcept {
   if (can_id == cfg_.ids.sensor) {
     const RxResult r = receive(Input::Sensor, d, dlc, now_ns, sample_);
     if (r == RxResult::Accepted) fresh_sample_ = true;
@@ -202,6 +220,44 @@ RxResult ControllerNode::on_frame(std::uint32_t can_id, const std::uint8_t* data
   }
   if (can_id == cfg_.ids.reference) return receive(Input::Reference, d, dlc, now_ns, ref_);
   return RxResult::Ignored;
+}
+
+// A data frame waits; its authentication frame releases it to the E2E path or refuses it. So a
+// forger without the key never reaches the counter state or the sample, and every frame it
+// sends counts as a rejected frame of that input (the E2E error limit applies to them).
+RxResult ControllerNode::authenticated(std::uint32_t can_id, const std::uint8_t d[8], std::uint8_t dlc,
+                                       std::int64_t now_ns) noexcept {
+  const bool sensor = can_id == cfg_.ids.sensor || can_id == cfg_.ids.sensor_auth;
+  if (!sensor && can_id != cfg_.ids.reference && can_id != cfg_.ids.reference_auth) return RxResult::Ignored;
+  const Input in = sensor ? Input::Sensor : Input::Reference;
+  can::secoc::Receiver& rx = secoc_rx_[static_cast<int>(in)];
+  if (can_id == cfg_.ids.sensor || can_id == cfg_.ids.reference) {
+    if (rx.hold(d, dlc)) refused(in, can::secoc::Verdict::Unpaired);
+    return RxResult::AuthPending;
+  }
+  std::uint8_t m[8];
+  std::uint8_t mdlc = 0;
+  const can::secoc::Verdict v = rx.verify(*mac_, d, dlc, m, mdlc);
+  if (v != can::secoc::Verdict::Ok) {
+    refused(in, v);
+    return RxResult::Unauthenticated;
+  }
+  ++stats_.secoc_authenticated;
+  return dispatch(sensor ? cfg_.ids.sensor : cfg_.ids.reference, m, mdlc, now_ns);
+}
+
+void ControllerNode::refused(Input in, can::secoc::Verdict v) noexcept {
+  if (v == can::secoc::Verdict::Replayed) ++stats_.secoc_replayed;
+  else if (v == can::secoc::Verdict::Unpaired) ++stats_.secoc_unpaired;
+  else ++stats_.secoc_bad_mac;
+  supervisor_.rejected(in, stats_);
+}
+
+bool ControllerNode::authenticate(const TxFrame& f, TxFrame& auth) noexcept {
+  if (mac_ == nullptr) return false;
+  auth.id = cfg_.ids.valve_cmd_auth;
+  auth.dlc = can::secoc::kAuthDlc;
+  return secoc_tx_.sign(*mac_, can::kValveCmdDataId, f.data, auth.data);
 }
 
 void ControllerNode::on_bus_event(BusEvent e) noexcept { supervisor_.on_bus_event(e, stats_); }
@@ -351,6 +407,7 @@ ControllerTick ControllerNode::command_step(const Verdict& v) noexcept {
 
 void ControllerNode::frame_step(ControllerTick& t) noexcept {
   t.valve = valve_frame(t.cmd);
+  t.has_valve_auth = authenticate(t.valve, t.valve_auth);
   if (++status_phase_ >= cfg_.status_every) {
     status_phase_ = 0;
     t.has_status = true;

@@ -68,6 +68,8 @@ struct ControllerTick {
   bool has_status = false;
   TxFrame load;                   // send when has_load: with the status, while IV is active
   bool has_load = false;
+  TxFrame valve_auth;             // SecOC: send right after `valve` when has_valve_auth
+  bool has_valve_auth = false;
   ValveCommand cmd;               // what `valve` says
   ControllerOutput ctrl;          // the controller's own output of this tick (a held tick:
                                   // the previous one; a gap tick: law Off, diagnostics NaN)
@@ -96,6 +98,10 @@ struct ControllerNodeStats {
   // Largest age of the latest accepted sensor sample at a tick [ns, node time]: how close the
   // stream came to sensor_timeout (bus silence, kernel delivery and this loop's lateness).
   std::int64_t max_sensor_age_ns = 0;
+  // SecOC (with a key only): frames released to the E2E checks, and the ones refused, by reason
+  // (each refusal also counts as a rejected frame of its input).
+  std::uint64_t secoc_authenticated = 0;
+  std::uint64_t secoc_bad_mac = 0, secoc_replayed = 0, secoc_unpaired = 0;
 };
 
 class ControllerNode {
@@ -103,6 +109,13 @@ class ControllerNode {
   // Throws std::invalid_argument with validate()'s message (configure time), before any
   // member is built from the configuration.
   explicit ControllerNode(const ControllerNodeConfig& cfg);
+  // With SecOC (docs/SAFETY.md): sensor and reference frames count only with a valid
+  // authentication frame, and every valve command gets one (ControllerTick::valve_auth). `mac`
+  // (keyed, outliving the node) is used on the 1 ms path; `freshness_start` is the first
+  // freshness value of the valve commands, `reference` where the receivers' reconstruction
+  // starts (secoc::Receiver).
+  ControllerNode(const ControllerNodeConfig& cfg, can::secoc::Mac& mac, std::uint64_t freshness_start,
+                 std::uint64_t reference);
 
   RxResult on_frame(std::uint32_t can_id, const std::uint8_t* data, std::uint8_t dlc,
                     std::int64_t now_ns) noexcept;
@@ -120,6 +133,10 @@ class ControllerNode {
   // whatever safe_state says, because that is also what the valve driver does when our frames
   // stop; sending it first means the valves see one transition, not two. Advances the counter.
   TxFrame shutdown_frame() noexcept;
+  // With SecOC: the authentication frame of `f` (a valve command just made) into `auth`;
+  // false without SecOC or if the MAC failed (then the driver drops the command: valves close).
+  bool authenticate(const TxFrame& f, TxFrame& auth) noexcept;
+  bool secured() const noexcept { return mac_ != nullptr; }
 
   const ControllerNodeConfig& config() const noexcept { return cfg_; }
   const ControllerNodeStats& stats() const noexcept { return stats_; }
@@ -136,6 +153,12 @@ class ControllerNode {
  private:
   // The frame step of one input: decode, the E2E check (CRC, counter), the supervisor told of
   // the outcome; an accepted frame replaces `latest`.
+  // The E2E receive path of a data frame (SecOC: once it is authenticated).
+  RxResult dispatch(std::uint32_t can_id, const std::uint8_t d[8], std::uint8_t dlc, std::int64_t now_ns) noexcept;
+  // SecOC in front of dispatch: holds data frames, verifies authentication frames.
+  RxResult authenticated(std::uint32_t can_id, const std::uint8_t d[8], std::uint8_t dlc,
+                         std::int64_t now_ns) noexcept;
+  void refused(Input in, can::secoc::Verdict v) noexcept;
   template <class Frame>
   RxResult receive(Input in, const std::uint8_t d[8], std::uint8_t dlc, std::int64_t now_ns,
                    Frame& latest) noexcept;
@@ -175,6 +198,9 @@ class ControllerNode {
   std::uint8_t valve_counter_ = 0, status_counter_ = 0, load_counter_ = 0;
   ControllerTick last_{};
   ControllerNodeStats stats_;
+  can::secoc::Mac* mac_ = nullptr;     // SecOC's key (null: frames are not authenticated)
+  can::secoc::Receiver secoc_rx_[2];   // per Input
+  can::secoc::Sender secoc_tx_;        // the valve commands
 };
 
 }  // namespace clutchctl::runtime

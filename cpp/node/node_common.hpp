@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "can/frames.hpp"
+#include "can/secoc.hpp"
 
 namespace clutchctl::runtime {
 
@@ -23,6 +24,10 @@ struct CanIds {
   std::uint32_t reference = can::kReferenceId;
   std::uint32_t status = can::kStatusId;
   std::uint32_t load_estimate = can::kLoadEstimateId;  // sent while controller IV is active
+  // SecOC authentication frames (used only with a key, docs/SAFETY.md "SecOC").
+  std::uint32_t sensor_auth = can::secoc::kSensorAuthId;
+  std::uint32_t valve_cmd_auth = can::secoc::kValveCmdAuthId;
+  std::uint32_t reference_auth = can::secoc::kReferenceAuthId;
 };
 
 // Bus problems the port reports (from SocketCAN error frames or a failed write).
@@ -42,6 +47,10 @@ enum class RxResult : std::uint8_t {
   BadCrc = 3,
   BadCounter = 4,    // counter 15, repeated, or out of sequence
   OutOfRange = 5,    // CRC fine but an undefined code
+  // SecOC only: a data frame held until its authentication frame arrives (not yet judged)
+  AuthPending = 6,
+  // SecOC only: not authenticated (MAC wrong, freshness replayed, no or a second data frame)
+  Unauthenticated = 7,
 };
 const char* to_string(RxResult r) noexcept;
 

@@ -11,8 +11,12 @@ std::string PlantNodeConfig::validate() const {
   if (!(std::isfinite(valve_timeout) && valve_timeout >= plant.period && valve_timeout <= 10.0))
     return "valve_timeout must be between one period and 10 s";
   if (valve_max_delta < 1 || valve_max_delta > can::kCounterMax) return "valve_max_delta must be in 1..14";
-  if (ids.sensor > 0x7FFu || ids.valve_cmd > 0x7FFu || ids.sensor == ids.valve_cmd)
-    return "sensor and valve command IDs must be distinct standard 11-bit identifiers";
+  const std::uint32_t id[] = {ids.sensor, ids.valve_cmd, ids.sensor_auth, ids.valve_cmd_auth};
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < i; ++j)
+      if (id[i] > 0x7FFu || id[i] == id[j])
+        return "sensor and valve command IDs (and their SecOC authentication IDs) must be distinct standard "
+               "11-bit identifiers";
   return {};
 }
 
@@ -30,11 +34,40 @@ PlantNode::PlantNode(const PlantNodeConfig& cfg)
       counter_(static_cast<std::uint8_t>(cfg.valve_max_delta)),
       timeout_ns_(seconds_to_ns(cfg.valve_timeout)) {}
 
+PlantNode::PlantNode(const PlantNodeConfig& cfg, can::secoc::Mac& mac, std::uint64_t freshness_start,
+                     std::uint64_t reference)
+    : PlantNode(cfg) {
+  mac_ = &mac;
+  secoc_rx_ = can::secoc::Receiver(can::kValveCmdDataId, reference);
+  secoc_tx_ = can::secoc::Sender(freshness_start);
+}
+
 RxResult PlantNode::on_frame(std::uint32_t can_id, const std::uint8_t* data, std::uint8_t dlc,
                              std::int64_t now_ns) noexcept {
-  if (can_id != cfg_.ids.valve_cmd) return RxResult::Ignored;
   std::uint8_t d[8];
   copy_payload(data, dlc, d);
+  if (mac_ == nullptr) return can_id == cfg_.ids.valve_cmd ? take_command(d, dlc, now_ns) : RxResult::Ignored;
+  // SecOC: the command waits for its authentication frame (as in ControllerNode).
+  if (can_id == cfg_.ids.valve_cmd) {
+    if (secoc_rx_.hold(d, dlc)) {
+      ++stats_.secoc_refused;
+      ++stats_.cmd_rejected;
+    }
+    return RxResult::AuthPending;
+  }
+  if (can_id != cfg_.ids.valve_cmd_auth) return RxResult::Ignored;
+  std::uint8_t m[8];
+  std::uint8_t mdlc = 0;
+  if (secoc_rx_.verify(*mac_, d, dlc, m, mdlc) != can::secoc::Verdict::Ok) {
+    ++stats_.secoc_refused;
+    ++stats_.cmd_rejected;
+    return RxResult::Unauthenticated;
+  }
+  ++stats_.secoc_authenticated;
+  return take_command(m, mdlc, now_ns);
+}
+
+RxResult PlantNode::take_command(const std::uint8_t d[8], std::uint8_t dlc, std::int64_t now_ns) noexcept {
   can::ValveCmdFrame f;
   RxResult r = rx_result(can::decode(d, dlc, f));
   if (r == RxResult::Accepted && !can::counter_accepted(counter_.update(f.counter)))
@@ -69,7 +102,19 @@ TxFrame PlantNode::tick(std::int64_t now_ns, int periods) noexcept {
   f.id = cfg_.ids.sensor;
   can::encode(can::SensorFrame{y.x1, y.p, counter_out_}, f.data);
   counter_out_ = can::next_counter(counter_out_);
+  if (mac_ != nullptr) {
+    auth_.id = cfg_.ids.sensor_auth;
+    auth_.dlc = can::secoc::kAuthDlc;
+    has_auth_ = secoc_tx_.sign(*mac_, can::kSensorDataId, f.data, auth_.data);
+  }
   return f;
+}
+
+bool PlantNode::take_auth(TxFrame& out) noexcept {
+  if (!has_auth_) return false;
+  has_auth_ = false;
+  out = auth_;
+  return true;
 }
 
 }  // namespace clutchctl::runtime

@@ -34,11 +34,17 @@ struct PlantNodeStats {
   std::uint64_t cmd_accepted = 0, cmd_rejected = 0;
   std::uint64_t stale_periods = 0;  // periods simulated with the valves dropped (no fresh command)
   std::uint64_t skipped_periods = 0;  // periods asked for beyond kMaxCatchUpPeriods per tick
+  // SecOC (with a key only): commands authenticated, and the ones refused (also in cmd_rejected).
+  std::uint64_t secoc_authenticated = 0, secoc_refused = 0;
 };
 
 class PlantNode {
  public:
   explicit PlantNode(const PlantNodeConfig& cfg);  // throws std::invalid_argument
+  // With SecOC (docs/SAFETY.md): valve commands count only with a valid authentication frame,
+  // and every sensor frame gets one (take_auth). As ControllerNode's SecOC constructor.
+  PlantNode(const PlantNodeConfig& cfg, can::secoc::Mac& mac, std::uint64_t freshness_start,
+            std::uint64_t reference);
 
   RxResult on_frame(std::uint32_t can_id, const std::uint8_t* data, std::uint8_t dlc,
                     std::int64_t now_ns) noexcept;
@@ -47,6 +53,9 @@ class PlantNode {
   // at most kMaxCatchUpPeriods, the rest counted in skipped_periods) with the valve command
   // in force, then samples the sensors into a frame.
   TxFrame tick(std::int64_t now_ns, int periods = 1) noexcept;
+  // With SecOC: the authentication frame of the latest tick's sensor frame, once (send it
+  // right after that frame); false without SecOC, or if the MAC failed.
+  bool take_auth(TxFrame& out) noexcept;
 
   const Plant& plant() const noexcept { return plant_; }
   ValveCommand command() const noexcept { return cmd_; }     // latest accepted command
@@ -63,6 +72,13 @@ class PlantNode {
   std::int64_t timeout_ns_;
   std::uint8_t counter_out_ = 0;
   PlantNodeStats stats_;
+  can::secoc::Mac* mac_ = nullptr;
+  can::secoc::Receiver secoc_rx_;
+  can::secoc::Sender secoc_tx_;
+  TxFrame auth_{};
+  bool has_auth_ = false;
+
+  RxResult take_command(const std::uint8_t d[8], std::uint8_t dlc, std::int64_t now_ns) noexcept;
 };
 
 }  // namespace clutchctl::runtime

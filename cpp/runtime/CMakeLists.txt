@@ -3,7 +3,7 @@
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_library(clutchctl_runtime STATIC rt.cpp summary.cpp robust_state.cpp)
   target_include_directories(clutchctl_runtime PUBLIC ${PROJECT_SOURCE_DIR}/cpp)
-  target_link_libraries(clutchctl_runtime PUBLIC clutchctl_nodes clutchctl_socketcan)
+  target_link_libraries(clutchctl_runtime PUBLIC clutchctl_nodes clutchctl_socketcan clutchctl_secoc)
   target_compile_options(clutchctl_runtime PRIVATE ${CLUTCHCTL_WARNINGS})
 
   add_executable(clutchd clutchd.cpp)

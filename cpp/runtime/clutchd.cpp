@@ -19,6 +19,7 @@
 #include "runtime/cli.hpp"
 #include "runtime/loop.hpp"
 #include "runtime/rt.hpp"
+#include "runtime/secoc_setup.hpp"
 #include "runtime/sim_port.hpp"
 #include "runtime/summary.hpp"
 
@@ -39,6 +40,8 @@ const char* kUsage =
     "  --stats-json FILE  write the run summary (lateness percentiles, frames, faults) as JSON\n"
     "  --stats-histogram  add the lateness histogram (1 us bins) to --stats-json\n"
     "  --check-config     parse the configuration, print the effective settings, exit\n"
+    "  --secoc-key FILE   authenticate frames (SecOC, CMAC-AES-128; overrides secoc.key_file):\n"
+    "                     FILE holds 32 hex digits, owned by root, mode 0600 or 0400\n"
     "  --time-scale N     tests in slow emulators only: N ms of wall clock per 1 ms period\n"
     "  --quiet            no summary on stdout\n"
     "exit status: 0 done (the final both-closed frame queued, the summary written); 1 runtime\n"
@@ -53,6 +56,7 @@ int run_daemon(ControllerNode& node, Port& port, const DaemonConfig& cfg, const 
   SummaryExtra extra;
   extra.interface = iface;
   extra.controller = &node.stats();
+  extra.secured = node.secured();
   const std::unique_ptr<LoopStats> st = kCli.run(cfg.rt, extra, [&](LoopStats& s) {
     run_controller(node, port, s, &g_stop, o.duration_ns(), o.time_scale);
   });
@@ -104,12 +108,13 @@ void save_load(const ControllerNode& node, const DaemonConfig& cfg) {
 
 int main(int argc, char** argv) {
   CommonOptions o;
-  std::string config_path;
+  std::string config_path, secoc_key;
   bool check_only = false, histogram = false;
   kCli.parse(argc, argv, kUsage, o, [&](const std::string& a, auto&& value) {
     if (a == "--config") config_path = value();
     else if (a == "--stats-histogram") histogram = true;
     else if (a == "--check-config") check_only = true;
+    else if (a == "--secoc-key") secoc_key = value();
     else return false;
     return true;
   });
@@ -124,6 +129,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "clutchd: config error: %s\n", e.what());
     return 2;
   }
+  if (!secoc_key.empty()) cfg.secoc_key_file = secoc_key;
   if (check_only) {
     const ControllerNodeConfig& n = cfg.node;
     std::printf("valveset %d, controller type %d, safe_state %s, recovery %s\n", cfg.valveset,
@@ -137,13 +143,26 @@ int main(int argc, char** argv) {
                 n.controller.timing.min_off, n.controller.timing.changeover);
     std::printf("controller IV state file: %s\n",
                 cfg.robust_state_file.empty() ? "(none)" : cfg.robust_state_file.c_str());
+    std::printf("SecOC: %s\n", cfg.secoc_key_file.empty() ? "off" : ("key " + cfg.secoc_key_file).c_str());
     return 0;
+  }
+  if (!cfg.secoc_key_file.empty() && o.iface == "sim") {
+    std::fprintf(stderr, "clutchd: error: --can sim has no SecOC: its simulated sensor does not sign\n");
+    return 2;
+  }
+  // The key before anything else: a key file anyone may read refuses the start.
+  SecocSetup secoc;
+  const std::string key_error = setup_secoc(cfg.secoc_key_file, secoc);
+  if (!key_error.empty()) {
+    std::fprintf(stderr, "clutchd: error: %s\n", key_error.c_str());
+    return 2;
   }
 
   // Configure time: everything that allocates happens here.
   ControllerNode* node = nullptr;
   try {
-    node = new ControllerNode(cfg.node);
+    node = secoc.mac ? new ControllerNode(cfg.node, *secoc.mac, secoc.freshness_start, secoc.reference)
+                     : new ControllerNode(cfg.node);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "clutchd: config error: %s\n", e.what());
     return 2;
@@ -172,8 +191,9 @@ int main(int argc, char** argv) {
     return rc;
   }
   can::SocketCanPort port;
-  const std::uint32_t rx_ids[] = {cfg.node.ids.sensor, cfg.node.ids.reference};
-  const std::string err = port.open(o.iface, rx_ids, 2, cfg.error_frames);
+  const std::uint32_t rx_ids[] = {cfg.node.ids.sensor, cfg.node.ids.reference, cfg.node.ids.sensor_auth,
+                                  cfg.node.ids.reference_auth};
+  const std::string err = port.open(o.iface, rx_ids, node->secured() ? 4 : 2, cfg.error_frames);
   if (!err.empty()) {
     std::fprintf(stderr, "clutchd: error: %s\n", err.c_str());
     delete node;

@@ -86,7 +86,7 @@ bool drain(Node& node, Port& port, LoopStats& st, std::int64_t now, const NodeCl
     }
     const RxResult res = node.on_frame(f.id, f.data, f.dlc, at);
     if (res == RxResult::Ignored) ++st.rx_ignored;
-    else if (res != RxResult::Accepted) ++st.rx_rejected;
+    else if (res != RxResult::Accepted && res != RxResult::AuthPending) ++st.rx_rejected;
   }
   return true;
 }
@@ -113,6 +113,7 @@ ControllerTick controller_period(ControllerNode& node, Port& port, LoopStats& st
   }
   const ControllerTick t = node.tick(now);
   node.on_bus_event(send(port, t.valve, st) == can::TxStatus::Ok ? BusEvent::TxOk : BusEvent::TxFailed);
+  if (t.has_valve_auth) send(port, t.valve_auth, st);  // SecOC: right behind its command
   if (t.has_status) send(port, t.status, st);
   if (t.has_load) send(port, t.load, st);
   ++st.ticks;
@@ -124,8 +125,18 @@ ControllerTick controller_period(ControllerNode& node, Port& port, LoopStats& st
 template <class Port>
 bool send_shutdown(ControllerNode& node, Port& port, LoopStats& st, int attempts = 10) noexcept {
   const TxFrame f = node.shutdown_frame();
+  TxFrame auth;
+  const bool secured = node.authenticate(f, auth);
   for (int i = 0; i < attempts; ++i) {
-    if (send(port, f, st) == can::TxStatus::Ok) return st.shutdown_sent = true;
+    if (send(port, f, st) == can::TxStatus::Ok) {
+      // With SecOC the driver takes the command only with its authentication frame (without
+      // it the driver's command timeout closes the valves all the same).
+      for (int k = 0; secured && k < attempts && send(port, auth, st) != can::TxStatus::Ok; ++k) {
+        timespec ts{0, 1000000};
+        nanosleep(&ts, nullptr);
+      }
+      return st.shutdown_sent = true;
+    }
     timespec ts{0, 1000000};
     nanosleep(&ts, nullptr);
   }
@@ -139,6 +150,8 @@ void plant_period(PlantNode& node, Port& port, LoopStats& st, std::int64_t now, 
                   const NodeClock& clock = NodeClock{}) noexcept {
   if (drain(node, port, st, now, clock)) ++st.rx_backlog;
   send(port, node.tick(now, periods), st);
+  TxFrame auth;
+  if (node.take_auth(auth)) send(port, auth, st);  // SecOC: right behind its sensor frame
   ++st.ticks;
 }
 

@@ -77,6 +77,11 @@ std::string summary_json(const LoopStats& st, const SummaryExtra& x) {
     kv("trips", std::to_string(c.trips));
     kv("recoveries", std::to_string(c.recoveries));
     kv("faults_ever", list(fault_names(c.faults_ever)));
+    kv("secoc", x.secured ? "true" : "false");
+    kv("secoc_authenticated", std::to_string(c.secoc_authenticated));
+    kv("secoc_bad_mac", std::to_string(c.secoc_bad_mac));
+    kv("secoc_replayed", std::to_string(c.secoc_replayed));
+    kv("secoc_unpaired", std::to_string(c.secoc_unpaired));
   }
   if (x.plant) {
     kv("plant_periods", std::to_string(x.plant->periods));
@@ -84,6 +89,9 @@ std::string summary_json(const LoopStats& st, const SummaryExtra& x) {
     kv("cmd_rejected", std::to_string(x.plant->cmd_rejected));
     kv("stale_periods", std::to_string(x.plant->stale_periods));
     kv("skipped_periods", std::to_string(x.plant->skipped_periods));
+    kv("secoc", x.secured ? "true" : "false");
+    kv("secoc_authenticated", std::to_string(x.plant->secoc_authenticated));
+    kv("secoc_refused", std::to_string(x.plant->secoc_refused));
   }
   kv("rt_warnings", list(x.rt_warnings), true);
   return o + "}\n";
@@ -120,6 +128,13 @@ std::string summary_text(const LoopStats& st, const SummaryExtra& x) {
                   (unsigned long long)c.gap_ticks,
                   f.empty() ? "none" : f.c_str(), st.shutdown_sent ? "sent" : "NOT sent");
     o += b;
+    if (x.secured) {
+      std::snprintf(b, sizeof b,
+                    "  SecOC: %llu frames authenticated; refused %llu bad MAC, %llu replayed, %llu unpaired\n",
+                    (unsigned long long)c.secoc_authenticated, (unsigned long long)c.secoc_bad_mac,
+                    (unsigned long long)c.secoc_replayed, (unsigned long long)c.secoc_unpaired);
+      o += b;
+    }
   }
   if (x.plant) {
     std::snprintf(b, sizeof b,
@@ -128,6 +143,11 @@ std::string summary_text(const LoopStats& st, const SummaryExtra& x) {
                   (unsigned long long)x.plant->periods, (unsigned long long)x.plant->stale_periods,
                   (unsigned long long)x.plant->skipped_periods, kMaxCatchUpPeriods);
     o += b;
+    if (x.secured) {
+      std::snprintf(b, sizeof b, "  SecOC: %llu commands authenticated, %llu refused\n",
+                    (unsigned long long)x.plant->secoc_authenticated, (unsigned long long)x.plant->secoc_refused);
+      o += b;
+    }
   }
   return o;
 }

@@ -19,6 +19,7 @@ struct SummaryExtra {
   std::vector<std::string> rt_warnings;
   const ControllerNodeStats* controller = nullptr;
   const PlantNodeStats* plant = nullptr;
+  bool secured = false;  // SecOC on (a key was given)
 };
 std::string summary_text(const LoopStats& st, const SummaryExtra& x);
 std::string summary_json(const LoopStats& st, const SummaryExtra& x);

@@ -104,3 +104,53 @@ def test_the_exit_codes_are_in_every_help_and_in_the_deploy_docs(capsys):
     section = doc[doc.index("### Exit codes"):]
     for code in ("| 0 | done as asked", "| 1 | runtime failure", "| 2 | usage or configuration error"):
         assert code in section, code
+
+
+def _key_file(tmp_path, mode, text="2b7e151628aed2a6abf7158809cf4f3c\n"):
+    p = tmp_path / "secoc.key"
+    p.write_text(text, encoding="utf-8")
+    p.chmod(mode)
+    return p
+
+
+@pytest.mark.parametrize("prog, extra", [("clutchd", ["--can", "null", "--duration", "0.05"]),
+                                         ("clutch-plant", ["--can", "vcan-none", "--duration", "0.05"])])
+@pytest.mark.parametrize("mode", [0o644, 0o640, 0o604, 0o660])
+def test_a_secoc_key_file_others_may_read_refuses_the_start(tmp_path, prog, extra, mode):
+    key = _key_file(tmp_path, mode)
+    r = run(prog, *extra, "--secoc-key", key)
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert lines[0] == (f"{prog}: error: SecOC key file {key}: must be owned by root with mode 0600 or 0400 "
+                        f"(owner uid {os.geteuid()}, mode {mode:04o})"), r.stderr
+
+
+def test_secoc_key_file_errors_name_the_file(tmp_path):
+    for key, what in ((_key_file(tmp_path, 0o600, "not a key\n"), "expected 32 hex digits"),
+                      (tmp_path / "missing.key", "No such file or directory")):
+        r = run("clutchd", "--can", "null", "--duration", "0.05", "--secoc-key", key)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+        assert r.stderr.startswith(f"clutchd: error: SecOC key file {key}: ") and what in r.stderr, r.stderr
+    cfg = tmp_path / "clutch.toml"
+    cfg.write_text(f'[secoc]\nkey_file = "{tmp_path / "missing.key"}"\n', encoding="utf-8")
+    r = run("clutchd", "--can", "null", "--duration", "0.05", "--config", cfg)
+    assert r.returncode == 2 and f"SecOC key file {tmp_path / 'missing.key'}: " in r.stderr, r.stderr
+    r = run("clutchd", "--can", "sim", "--duration", "0.05", "--secoc-key", _key_file(tmp_path, 0o600))
+    assert r.returncode == 2 and "--can sim has no SecOC" in r.stderr, r.stderr
+
+
+def test_clutchd_with_a_root_only_key_runs_and_reports_secoc(tmp_path):
+    out = tmp_path / "s.json"
+    for mode in (0o600, 0o400):
+        key = _key_file(tmp_path, mode)
+        r = run("clutchd", "--can", "null", "--duration", "0.2", "--secoc-key", key, "--stats-json", out, "--quiet")
+        if os.geteuid() != 0:  # the file is ours, not root's: refused (CI and the VM run as root)
+            assert r.returncode == 2 and "must be owned by root" in r.stderr, r.stderr
+            return
+        assert r.returncode == 0, r.stderr
+        s = json.loads(out.read_text(encoding="utf-8"))
+        assert s["secoc"] is True and s["secoc_authenticated"] == 0 and s["ticks"] > 0
+        key.unlink()
+    r = run("clutchd", "--check-config", "--config", ROOT / "deploy" / "clutch.toml", "--secoc-key", "/k")
+    assert "SecOC: key /k" in r.stdout

@@ -323,3 +323,60 @@ def test_controller_iv_over_vcan_with_its_saved_load_estimate(artifacts):
           f"estimate Kl {loads[-1].Kl_n:g} N, {loads[-1].updates} rest points")
     assert abs(f.x1_m - 5e-3) < 0.4e-3
     _assert_trips_explained(msgs, t0, 2.6, js["clutchd"])
+
+
+def test_secoc_closed_loop_and_a_forged_sender_over_vcan(artifacts):
+    """SecOC (docs/SAFETY.md): clutchd and clutch-plant with one key, a signing TCU, and from
+    0.4 to 1.0 s a forger without the key on the sensor ID (made-up MACs, and genuine pairs
+    replayed 100 ms late). Every frame the two nodes sent verifies with an independent CMAC
+    (Python's `cryptography`); every forged or replayed frame is refused and counted; the forged
+    0 mm never drives the piston (it would have opened the supply to the end stop); after the
+    forger stops the loop is on target."""
+    sys.path.insert(0, str(ROOT / "tests" / "vm"))
+    import secoc_frames as sf
+    msgs, t0, js = _load(artifacts, "secoc")
+    key = bytes.fromhex((artifacts["dir"] / "secoc-key.hex").read_text().strip())
+    tcu, ctl, plant = js["tcu"], js["clutchd"], js["plant"]
+    assert tcu["clutchd_rc"] == 0 and tcu["plant_rc"] == 0, (tcu["clutchd_stderr"], tcu["plant_stderr"])
+    assert ctl["secoc"] is True and plant["secoc"] is True
+    forged, replayed = tcu["forger"]["forged"], tcu["forger"]["replayed"]
+    assert forged >= 20 and replayed >= 20, tcu["forger"]
+    # The genuine streams verify frame by frame in Python; the forger's pairs on 0x100 fail.
+    v_ok, v_bad = sf.verify_log(key, msgs, sf.VALVE_CMD_ID)
+    r_ok, r_bad = sf.verify_log(key, msgs, sf.REFERENCE_ID)
+    s_ok, s_bad = sf.verify_log(key, msgs, sf.SENSOR_ID)
+    n_valve = sum(1 for m in msgs if m.arbitration_id == sf.VALVE_CMD_ID)
+    print(f"\nSecOC over vcan: valve {v_ok}/{n_valve} verified, reference {r_ok} (+{r_bad} failed), sensor {s_ok} "
+          f"(+{s_bad} failed; forger sent {forged} forged and {replayed} replayed pairs); clutchd authenticated "
+          f"{ctl['secoc_authenticated']}, refused {ctl['secoc_bad_mac']} bad MAC, {ctl['secoc_replayed']} replayed, "
+          f"{ctl['secoc_unpaired']} unpaired; {ctl['trips']} trips; plant authenticated "
+          f"{plant['secoc_authenticated']}, refused {plant['secoc_refused']}")
+    assert v_bad == 0 and v_ok == n_valve and v_ok > 1000
+    assert r_bad == 0 and r_ok >= 150
+    assert s_ok > 1000 and s_bad >= forged + replayed - 5  # the log's pairing of interleaved frames
+    # clutchd: every forged and replayed pair refused (each refuses its own authentication frame
+    # or, interleaved with a genuine pair, the data frame it displaced: at least one per pair).
+    refused = ctl["secoc_bad_mac"] + ctl["secoc_replayed"] + ctl["secoc_unpaired"]
+    assert refused >= forged + replayed, ctl
+    assert ctl["secoc_replayed"] >= 1 and ctl["secoc_bad_mac"] >= forged // 2, ctl
+    assert plant["secoc_refused"] == 0 and plant["secoc_authenticated"] >= v_ok - 2, plant
+    # The genuine position (frames whose authentication verifies) never ran off towards the end
+    # stop while the forger claimed 0 mm, and the 5 mm step after it was reached.
+    genuine = []
+    held = None
+    last = 0
+    for m in msgs:
+        if m.arbitration_id == sf.SENSOR_ID:
+            held = (m.timestamp, bytes(m.data))
+        elif m.arbitration_id == sf.AUTH_ID[sf.SENSOR_ID] and held is not None:
+            a = bytes(m.data)
+            fv = sf.reconstruct(last, int.from_bytes(a[:4], "little"))
+            if sf.tag(key, sf.DATA_ID[sf.SENSOR_ID], held[1], fv)[:4] == a[4:]:
+                last = fv
+                st, f = _core.can.decode_sensor(held[1])
+                assert st == _core.can.DecodeStatus.OK
+                genuine.append((held[0] - t0, f.x1_m))
+            held = None
+    assert max(x for _, x in genuine) < 11e-3, max(x for _, x in genuine)
+    assert abs(genuine[-1][1] - 5e-3) < 0.4e-3, genuine[-1]
+    assert set(ctl["faults_ever"]) <= {"SensorE2E", "SensorTimeout", "ReferenceTimeout", "Overrun"}, ctl

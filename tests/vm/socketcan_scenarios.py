@@ -14,6 +14,11 @@ Scenarios (each writes DIR/<name>.log (candump -L), <name>-clutchd.json, <name>-
   iv        controller IV (the same configuration with type = "IV"), started from a saved load
             estimate (DIR/iv-state.toml, written here first): 0, 10 mm at 0.2 s, 5 mm at 1.4 s,
             to 2.6 s, then SIGTERM (clutchd saves the estimate again); DIR/iv.toml is its config
+  secoc     SecOC: clutchd and clutch-plant with one key (a root-only file), the TCU signing its
+            references (tests/vm/secoc_frames.py); 0, 10 mm at 0.2 s, 5 mm at 1.2 s, to 2 s;
+            from 0.4 to 1.0 s a forger without the key sends, every 3 ms, either a sensor frame
+            (correct CRC, counter = genuine + 1, 0 mm) with a made-up MAC or a genuine sensor
+            pair recorded 100 ms before (a replay); DIR/secoc-key.hex is the (test) key
 Timing: in the TCG guest CPU-bound code runs ~20x slower on one emulated CPU; --time-scale N
 stretches every node's period to N ms of wall clock (the node logic sees 1 ms periods), so the
 loop keeps up there. The log's timestamps are wall clock. No real-time latency is asserted from
@@ -52,13 +57,26 @@ def stop(p, sig=signal.SIGTERM, timeout=10.0):
     return p.returncode, err
 
 
-def tcu(iface, reference, period_s=0.01):
-    """Sends reference (positions [m] at period_s) as reference frames, reads the status."""
+def tcu(iface, reference, period_s=0.01, key=None):
+    """Sends reference (positions [m] at period_s) as reference frames, reads the status; with
+    a SecOC key each frame is followed by its authentication frame."""
     import can
     from clutchctl import canbridge as cb
     bus = can.Bus(interface="socketcan", channel=iface,
                   can_filters=[{"can_id": 0x180, "can_mask": 0x7FF, "extended": False}])
     sender = cb.ReferenceSender(reference, every=1)
+    if key is not None:
+        import secoc_frames as sf
+        plain_tick = sender.tick
+        fv = [int(time.time() * 1000)]  # the wall clock in ms, as clutchd and clutch-plant
+
+        def signed_tick(now_ns, periods=1):
+            out = []
+            for can_id, data in plain_tick(now_ns, periods):
+                out += [(can_id, data), (sf.AUTH_ID[can_id], sf.auth_frame(key, can_id, data, fv[0]))]
+                fv[0] += 1
+            return out
+        sender.tick = signed_tick
     try:
         # Bounded: a TCU starved of CPU must not hang the test (it then fails on the data).
         stats = cb.run([cb.Endpoint(sender, bus)], 3.0 * len(reference) * period_s + 5.0,
@@ -68,7 +86,51 @@ def tcu(iface, reference, period_s=0.01):
     return sender, stats
 
 
-def scenario(name, args, reference, kill_plant_after_s=None, config=None):
+def forger(iface, scale, t_from, t_to, done, counts):
+    """A node without the key on the sensor ID (see the docstring's secoc scenario)."""
+    import can
+    import secoc_frames as sf
+    from clutchctl import _core
+    canc = _core.can
+    bus = can.Bus(interface="socketcan", channel=iface,
+                  can_filters=[{"can_id": sf.SENSOR_ID, "can_mask": 0x7FF, "extended": False},
+                               {"can_id": sf.AUTH_ID[sf.SENSOR_ID], "can_mask": 0x7FF, "extended": False}])
+    seen = []  # (wall time, sensor data, auth data) of genuine pairs
+    held = None
+    t0 = time.time()
+    nxt = t0 + t_from * scale
+    k = 0
+    try:
+        while not done.is_set():
+            m = bus.recv(timeout=0.001 * scale)
+            now = time.time()
+            if m is not None:
+                if m.arbitration_id == sf.SENSOR_ID:
+                    held = bytes(m.data)
+                elif held is not None:
+                    seen.append((now, held, bytes(m.data)))
+                    held = None
+                    del seen[:-400]
+            if now < nxt or now > t0 + t_to * scale or not seen:
+                continue
+            nxt += 0.003 * scale
+            k += 1
+            old = [p for p in seen if p[0] <= now - 0.1 * scale]
+            if k % 2 == 0 and old:
+                _, data, auth = old[-1]
+                counts["replayed"] += 1
+            else:
+                st, last = canc.decode_sensor(seen[-1][1])
+                data = canc.encode(canc.SensorFrame(0.0, 1.2e5, canc.next_counter(last.counter)))
+                auth = os.urandom(8)
+                counts["forged"] += 1
+            bus.send(can.Message(arbitration_id=sf.SENSOR_ID, data=data, is_extended_id=False))
+            bus.send(can.Message(arbitration_id=sf.AUTH_ID[sf.SENSOR_ID], data=auth, is_extended_id=False))
+    finally:
+        bus.shutdown()
+
+
+def scenario(name, args, reference, kill_plant_after_s=None, config=None, secoc_key=None, forge=None):
     out = args.out
     log = os.path.join(out, f"{name}.log")
     # With --plant-priority > 0 the daemons run SCHED_FIFO; candump must then not be starved by
@@ -76,17 +138,27 @@ def scenario(name, args, reference, kill_plant_after_s=None, config=None):
     rt = ["chrt", "-f", "30"] if args.plant_priority > 0 and os.geteuid() == 0 and shutil.which("chrt") else []
     dump = start(rt + ["candump", "-L", args.iface], log)
     time.sleep(0.3)  # candump is listening before anything is sent
+    key_args = []
+    if secoc_key is not None:
+        import secoc_frames as sf
+        key_args = ["--secoc-key", sf.write_key(secoc_key)]
     plant = start([os.path.join(args.bin_dir, "clutch-plant"), "--can", args.iface, "--quiet",
                    "--priority", str(args.plant_priority), "--time-scale", str(args.time_scale),
-                   "--stats-json", os.path.join(out, f"{name}-plant.json")])
+                   "--stats-json", os.path.join(out, f"{name}-plant.json")] + key_args)
     ctrl = start([os.path.join(args.bin_dir, "clutchd"), "--can", args.iface, "--config", config or args.config,
                   "--quiet", "--time-scale", str(args.time_scale),
-                  "--stats-json", os.path.join(out, f"{name}-clutchd.json")])
+                  "--stats-json", os.path.join(out, f"{name}-clutchd.json")] + key_args)
     time.sleep(0.3)
     t0 = time.time()
     killed_at = None
+    forged = {"forged": 0, "replayed": 0}
+    if forge is not None:
+        import threading
+        done = threading.Event()
+        fth = threading.Thread(target=forger, args=(args.iface, args.time_scale, forge[0], forge[1], done, forged))
+        fth.start()
     if kill_plant_after_s is None:
-        sender, stats = tcu(args.iface, reference, 0.01 * args.time_scale)
+        sender, stats = tcu(args.iface, reference, 0.01 * args.time_scale, key=secoc_key)
     else:
         import threading
         res = {}
@@ -97,6 +169,9 @@ def scenario(name, args, reference, kill_plant_after_s=None, config=None):
         plant.kill()
         th.join()
         sender, stats = res["sender"], res["stats"]
+    if forge is not None:
+        done.set()
+        fth.join()
     ctrl_rc, ctrl_err = stop(ctrl)       # SIGTERM: the daemon sends both-closed and exits
     plant_rc, plant_err = stop(plant)
     time.sleep(0.2)
@@ -107,7 +182,7 @@ def scenario(name, args, reference, kill_plant_after_s=None, config=None):
     info = {"name": name, "wall_start": t0, "time_scale": args.time_scale, "plant_killed_wall": killed_at, "tcu_periods": stats.periods,
             "tcu_overruns": stats.overruns, "tcu_lateness_us": stats.lateness_us(), "status": statuses,
             "bad_status": sender.bad_status, "clutchd_rc": ctrl_rc, "clutchd_stderr": ctrl_err,
-            "plant_rc": plant_rc, "plant_stderr": plant_err}
+            "plant_rc": plant_rc, "plant_stderr": plant_err, "forger": forged}
     with open(os.path.join(out, f"{name}-tcu.json"), "w") as f:
         json.dump(info, f, indent=1)
     print(f"{name}: tcu {stats.periods} periods ({stats.overruns} missed), {len(statuses)} status frames, "
@@ -120,7 +195,7 @@ def main():
     ap.add_argument("--out", required=True)
     ap.add_argument("--iface", default="vcan0")
     ap.add_argument("--config", default=CONFIG)
-    ap.add_argument("--only", choices=("loop", "failsafe", "iv"))
+    ap.add_argument("--only", choices=("loop", "failsafe", "iv", "secoc"))
     ap.add_argument("--time-scale", type=int, default=1,
                     help="N ms of wall clock per 1 ms period for every node (slow emulators)")
     ap.add_argument("--plant-priority", type=int, default=0,
@@ -152,6 +227,14 @@ def main():
             f.write("format = 1\nKl = 4200\nMl = 20000\nLl = 500\nFc = 10\nupdates = 5\n")
         ref = np.concatenate([np.zeros(20), np.full(120, 10e-3), np.full(120, 5e-3)])  # 2.6 s
         scenario("iv", args, ref, config=os.path.join(args.out, "iv.toml"))
+    if args.only in (None, "secoc"):
+        sys.path.insert(0, HERE)
+        import secoc_frames  # noqa: F401 (before the daemons start, as above)
+        key = bytes(range(0x40, 0x50))  # a test key; the checks read it from DIR/secoc-key.hex
+        with open(os.path.join(args.out, "secoc-key.hex"), "w") as f:
+            f.write(key.hex() + "\n")
+        ref = np.concatenate([np.zeros(20), np.full(100, 10e-3), np.full(80, 5e-3)])  # 2 s
+        scenario("secoc", args, ref, secoc_key=key, forge=(0.4, 1.0))
     print(f"scenarios done in {time.time() - t:.1f} s", flush=True)
 
 
