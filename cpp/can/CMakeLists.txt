@@ -5,7 +5,7 @@ target_include_directories(clutchctl_can PUBLIC ${PROJECT_SOURCE_DIR}/cpp)
 target_compile_options(clutchctl_can PRIVATE ${CLUTCHCTL_WARNINGS})
 
 # clutchctl_secoc: CMAC-AES-128 from OpenSSL's libcrypto (Debian libssl-dev; `make cpp` installs
-# it when missing, tools/ensure_openssl.sh) and the key file, for clutchd, clutch-plant and the
+# it when missing, tools/ensure_openssl.sh), for clutchd, clutch-plant, the benchmarks and the
 # tests. Never in the wheel: the extension does not need libcrypto (docs/SAFETY.md, "SecOC").
 if(NOT SKBUILD)
   find_package(OpenSSL 3.0 REQUIRED COMPONENTS Crypto)

@@ -1,11 +1,10 @@
 // CMAC-AES-128 (RFC 4493, the AUTOSAR SecOC default) from OpenSSL's libcrypto behind the pure
-// secoc::Mac interface, and the key file. Not part of the wheel's extension: only clutchd,
-// clutch-plant and the C++ tests link libcrypto (docs/SAFETY.md, "SecOC").
+// secoc::Mac interface. Not part of the wheel's extension: only clutchd, clutch-plant and the
+// C++ tests link libcrypto (docs/SAFETY.md, "SecOC"). The key file: runtime/secoc_setup.hpp.
 #pragma once
 
 #include <array>
 #include <cstdint>
-#include <string>
 
 #include "can/secoc.hpp"
 
@@ -29,11 +28,5 @@ class CmacAes128 final : public Mac {
  private:
   evp_mac_ctx_st* ctx_ = nullptr;
 };
-
-// Reads a key file: 32 hex digits (16 bytes; `openssl rand -hex 16`), one optional newline.
-// The file must be a regular file owned by root with no group or other permission (0600 or
-// 0400): a key anyone can read authenticates anyone. "" on success, else what is wrong (one
-// line naming the file).
-std::string read_key_file(const std::string& path, Key& key);
 
 }  // namespace clutchctl::can::secoc

@@ -130,12 +130,14 @@ std::string ControllerNodeConfig::validate() const {
            std::to_string(stale_hold_ticks);
   e = rationality.validate();
   if (!e.empty()) return "rationality." + e;
-  const std::uint32_t id[] = {ids.sensor,      ids.valve_cmd,      ids.reference,     ids.status,
+  const std::uint32_t id[] = {ids.sensor,      ids.valve_cmd,   ids.reference,      ids.status,
                               ids.load_estimate, ids.sensor_auth, ids.valve_cmd_auth, ids.reference_auth};
   for (int i = 0; i < 8; ++i) {
     if (bad_id(id[i])) return "CAN IDs must be standard 11-bit identifiers (0..0x7FF)";
     for (int j = 0; j < i; ++j)
-      if (id[i] == id[j]) return "the eight CAN IDs (five frames, three SecOC authentication frames) must differ";
+      if (id[i] == id[j])
+        return i < 5 ? "the five CAN IDs must differ"
+                     : "the three SecOC authentication IDs must differ from each other and from the five CAN IDs";
   }
   return {};
 }

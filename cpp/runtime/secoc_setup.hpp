@@ -4,15 +4,18 @@
 #pragma once
 
 #include <cstdint>
-#include <cstdio>
-#include <exception>
 #include <memory>
 #include <string>
 
 #include "can/secoc_openssl.hpp"
-#include "runtime/rt.hpp"
 
 namespace clutchctl::runtime {
+
+// Reads a key file: 32 hex digits (16 bytes; `openssl rand -hex 16`), one optional newline.
+// The file must be a regular file owned by root with no group or other permission (0600 or
+// 0400): a key anyone can read authenticates anyone. "" on success, else what is wrong (one
+// line naming the file).
+std::string read_key_file(const std::string& path, can::secoc::Key& key);
 
 struct SecocSetup {
   std::unique_ptr<can::secoc::CmacAes128> mac;  // null: SecOC off
@@ -24,25 +27,8 @@ struct SecocSetup {
   std::uint64_t reference = 0;
 };
 
-// "" (or the key file's problem, one line naming the file) and the setup.
-inline std::string setup_secoc(const std::string& key_file, SecocSetup& out) {
-  if (key_file.empty()) return {};
-  can::secoc::Key key{};
-  std::string e = can::secoc::read_key_file(key_file, key);
-  if (!e.empty()) return e;
-  try {
-    out.mac = std::make_unique<can::secoc::CmacAes128>(key);
-  } catch (const std::exception& ex) {
-    e = ex.what();
-  }
-  key.fill(0);
-  if (!e.empty()) return e;
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  const std::uint64_t ms = std::uint64_t(ts.tv_sec) * 1000u + std::uint64_t(ts.tv_nsec) / 1000000u;
-  out.freshness_start = ms > 0 ? ms : 1;
-  out.reference = ms > (std::uint64_t{1} << 31) ? ms - (std::uint64_t{1} << 31) : 0;
-  return {};
-}
+// "" (SecOC off for an empty key_file, or set up), else the key file's problem, one line
+// naming the file.
+std::string setup_secoc(const std::string& key_file, SecocSetup& out);
 
 }  // namespace clutchctl::runtime

@@ -407,6 +407,28 @@ def load_busload():
     return mod
 
 
+def test_busload_with_secoc_matches_the_docs():
+    """The SecOC authentication frames (only with a key) double the 1 ms traffic: 1 Mbit/s only."""
+    bl = load_busload()
+    rows = bl.frame_rows(DB, secoc=True)
+    auth = [r for r in rows if r.name.endswith("Auth")]
+    assert [r.frame_id for r in auth] == [0x102, 0x103, 0x111]
+    for m in (DB.get_message_by_frame_id(r.frame_id) for r in auth):
+        assert m.dbc.attributes["SecOCAuthenticates"].value == {0x102: 0x100, 0x103: 0x101, 0x111: 0x110}[m.frame_id]
+        assert m.cycle_time == DB.get_message_by_frame_id(m.dbc.attributes["SecOCAuthenticates"].value).cycle_time
+    assert sum(r.rate_hz for r in rows) == 4400
+    assert sum(r.rate_hz * r.bits_nominal for r in rows) == 488_400
+    assert sum(r.rate_hz * r.bits_worst for r in rows) == 594_000
+    rt = dict(zip((r.name for r in rows), bl.response_times(rows, 1_000_000)))
+    assert round(rt["ClutchValveCmdAuth"] * 1e6) == 675 and all(
+        t <= r.cycle_s for t, r in zip(rt.values(), rows))
+    assert math.isinf(max(bl.response_times(rows, 500_000)))
+    for doc in ("CAN.md", "SAFETY.md"):
+        text = (ROOT / "docs" / doc).read_text()
+        for number in ("488 400", "594 000", "59.4 %", "118.8 %", "675 µs"):
+            assert number in text, (doc, number)
+
+
 def test_busload_numbers_match_the_doc():
     bl = load_busload()
     rows = bl.frame_rows(DB)

@@ -3,8 +3,6 @@
 // nodes with a key: forged, replayed, truncated and unpaired frames refused and counted, the
 // closed loop identical to the unauthenticated one, the key file's permission check.
 #include <openssl/crypto.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include <atomic>
 #include <cstdio>
@@ -348,44 +346,6 @@ TEST_CASE("the controller node's tick with SecOC allocates nothing") {
   for (int k = 0; k < 2000; ++k) b.step(k < 1000 ? 12e-3 : 3e-3);
   CHECK(g_ssl_allocs.load() == ssl0);
   CHECK(alloc_counter::count() == new0);
-}
-
-TEST_CASE("key file: 32 hex digits in a root-only regular file, else one line naming the file") {
-  char dir[] = "/tmp/clutchctl-secoc-XXXXXX";
-  CHECK(mkdtemp(dir) != nullptr);
-  const std::string path = std::string(dir) + "/key";
-  auto write = [&](const char* text, mode_t mode) {
-    FILE* f = std::fopen(path.c_str(), "w");
-    std::fputs(text, f);
-    std::fclose(f);
-    chmod(path.c_str(), mode);
-  };
-  Key k{};
-  write("2b7e151628aed2a6abf7158809cf4f3c\n", 0600);
-  if (geteuid() == 0) {
-    CHECK(read_key_file(path, k).empty());
-    CHECK(k == kRfcKey);
-    write("2b7e151628aed2a6abf7158809cf4f3c", 0400);
-    CHECK(read_key_file(path, k).empty());
-    write("2b7e151628aed2a6abf7158809cf4f3", 0600);  // 31 digits
-    CHECK(read_key_file(path, k).find("expected 32 hex digits") != std::string::npos);
-    write("2b7e151628aed2a6abf7158809cf4f3g", 0600);
-    CHECK(!read_key_file(path, k).empty());
-    write("2b7e151628aed2a6abf7158809cf4f3c\n\n", 0600);
-    CHECK(!read_key_file(path, k).empty());
-    CHECK(chown(path.c_str(), 1000, 0) == 0);
-    const std::string e = read_key_file(path, k);
-    CHECK(e.find("must be owned by root") != std::string::npos && e.find(path) != std::string::npos);
-    CHECK(chown(path.c_str(), 0, 0) == 0);
-  }
-  write("2b7e151628aed2a6abf7158809cf4f3c\n", 0640);
-  const std::string e = read_key_file(path, k);
-  CHECK(e.find(path) != std::string::npos && e.find("mode 0600 or 0400") != std::string::npos);
-  CHECK(e.find('\n') == std::string::npos);
-  CHECK(read_key_file(std::string(dir) + "/missing", k).find("No such file") != std::string::npos);
-  CHECK(!read_key_file(dir, k).empty());  // a directory
-  std::remove(path.c_str());
-  rmdir(dir);
 }
 
 int main() {

@@ -583,11 +583,11 @@ def fault_bits() -> dict:
     """
 def frames() -> list:
     """
-    the codec's frame constants
+    the codec's frame constants; secoc_auth: a SecOC authentication frame (sent only with a key)
     """
 def layout() -> list:
     """
-    the codec's signal constants, one dict per signal (DBC units)
+    the codec's signal constants, one dict per signal (DBC units), the SecOC authentication frames' last
     """
 def next_counter(counter: typing.SupportsInt | typing.SupportsIndex) -> int:
     ...

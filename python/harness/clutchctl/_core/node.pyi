@@ -111,13 +111,19 @@ class RxResult:
       BAD_COUNTER
     
       OUT_OF_RANGE
+    
+      AUTH_PENDING
+    
+      UNAUTHENTICATED
     """
     ACCEPTED: typing.ClassVar[RxResult]
+    AUTH_PENDING: typing.ClassVar[RxResult]
     BAD_COUNTER: typing.ClassVar[RxResult]
     BAD_CRC: typing.ClassVar[RxResult]
     BAD_DLC: typing.ClassVar[RxResult]
     IGNORED: typing.ClassVar[RxResult]
     OUT_OF_RANGE: typing.ClassVar[RxResult]
+    UNAUTHENTICATED: typing.ClassVar[RxResult]
     __members__: typing.ClassVar[dict[str, RxResult]]
     @typing.overload
     def __eq__(self, other: RxResult) -> bool:

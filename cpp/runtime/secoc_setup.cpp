@@ -1,0 +1,84 @@
+#include "runtime/secoc_setup.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <exception>
+
+namespace clutchctl::runtime {
+
+namespace {
+int hex_digit(char c) noexcept {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+constexpr std::size_t kKeyBytes = can::secoc::kKeyBytes;
+}  // namespace
+
+std::string read_key_file(const std::string& path, can::secoc::Key& key) {
+  const std::string head = "SecOC key file " + path + ": ";
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) return head + std::strerror(errno);
+  struct stat st;
+  std::string e;
+  char text[80];
+  ssize_t n = -1;
+  if (::fstat(fd, &st) != 0) {
+    e = head + std::strerror(errno);
+  } else if (!S_ISREG(st.st_mode)) {
+    e = head + "not a regular file";
+  } else if (st.st_uid != 0 || (st.st_mode & 077) != 0) {
+    char b[128];
+    std::snprintf(b, sizeof b, "must be owned by root with mode 0600 or 0400 (owner uid %u, mode %04o)",
+                  unsigned(st.st_uid), unsigned(st.st_mode & 07777));
+    e = head + b;
+  } else {
+    n = ::read(fd, text, sizeof text);
+    if (n < 0) e = head + std::strerror(errno);
+  }
+  ::close(fd);
+  if (!e.empty()) return e;
+  std::size_t len = static_cast<std::size_t>(n);
+  if (len > 0 && text[len - 1] == '\n') --len;
+  bool ok = len == 2 * kKeyBytes;
+  for (std::size_t i = 0; ok && i < kKeyBytes; ++i) {
+    const int hi = hex_digit(text[2 * i]), lo = hex_digit(text[2 * i + 1]);
+    ok = hi >= 0 && lo >= 0;
+    if (ok) key[i] = static_cast<std::uint8_t>(hi << 4 | lo);
+  }
+  std::memset(text, 0, sizeof text);
+  if (!ok) {
+    key.fill(0);
+    return head + "expected 32 hex digits (a 128-bit key, `openssl rand -hex 16`) and at most a newline";
+  }
+  return {};
+}
+
+std::string setup_secoc(const std::string& key_file, SecocSetup& out) {
+  if (key_file.empty()) return {};
+  can::secoc::Key key{};
+  std::string e = read_key_file(key_file, key);
+  if (!e.empty()) return e;
+  try {
+    out.mac = std::make_unique<can::secoc::CmacAes128>(key);
+  } catch (const std::exception& ex) {
+    e = ex.what();
+  }
+  key.fill(0);
+  if (!e.empty()) return e;
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  const std::uint64_t ms = std::uint64_t(ts.tv_sec) * 1000u + std::uint64_t(ts.tv_nsec) / 1000000u;
+  out.freshness_start = ms > 0 ? ms : 1;
+  out.reference = ms > (std::uint64_t{1} << 31) ? ms - (std::uint64_t{1} << 31) : 0;
+  return {};
+}
+
+}  // namespace clutchctl::runtime
