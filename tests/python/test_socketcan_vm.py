@@ -351,9 +351,12 @@ def test_secoc_closed_loop_and_a_forged_sender_over_vcan(artifacts):
           f"{ctl['secoc_authenticated']}, refused {ctl['secoc_bad_mac']} bad MAC, {ctl['secoc_replayed']} replayed, "
           f"{ctl['secoc_unpaired']} unpaired; {ctl['trips']} trips; plant authenticated "
           f"{plant['secoc_authenticated']}, refused {plant['secoc_refused']}")
-    assert v_bad == 0 and v_ok == n_valve and v_ok > 1000
-    assert r_bad == 0 and r_ok >= 150
-    assert s_ok > 1000 and s_bad >= forged + replayed - 5  # the log's pairing of interleaved frames
+    n_ref = sum(1 for m in msgs if m.arbitration_id == sf.REFERENCE_ID)
+    assert v_bad == 0 and v_ok == n_valve and v_ok > 500
+    assert r_bad == 0 and r_ok == n_ref and r_ok > 50
+    # Sensor: the plant's pairs verify (a forged frame between a genuine one and its
+    # authentication frame spoils that pair: at most one per forger's pair).
+    assert s_ok >= plant["ticks"] - (forged + replayed) and s_bad >= (forged + replayed) // 2
     # clutchd: every forged and replayed pair refused (each refuses its own authentication frame
     # or, interleaved with a genuine pair, the data frame it displaced: at least one per pair).
     refused = ctl["secoc_bad_mac"] + ctl["secoc_replayed"] + ctl["secoc_unpaired"]

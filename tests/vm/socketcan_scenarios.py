@@ -86,50 +86,6 @@ def tcu(iface, reference, period_s=0.01, key=None):
     return sender, stats
 
 
-def forger(iface, scale, t_from, t_to, done, counts):
-    """A node without the key on the sensor ID (see the docstring's secoc scenario)."""
-    import can
-    import secoc_frames as sf
-    from clutchctl import _core
-    canc = _core.can
-    bus = can.Bus(interface="socketcan", channel=iface,
-                  can_filters=[{"can_id": sf.SENSOR_ID, "can_mask": 0x7FF, "extended": False},
-                               {"can_id": sf.AUTH_ID[sf.SENSOR_ID], "can_mask": 0x7FF, "extended": False}])
-    seen = []  # (wall time, sensor data, auth data) of genuine pairs
-    held = None
-    t0 = time.time()
-    nxt = t0 + t_from * scale
-    k = 0
-    try:
-        while not done.is_set():
-            m = bus.recv(timeout=0.001 * scale)
-            now = time.time()
-            if m is not None:
-                if m.arbitration_id == sf.SENSOR_ID:
-                    held = bytes(m.data)
-                elif held is not None:
-                    seen.append((now, held, bytes(m.data)))
-                    held = None
-                    del seen[:-400]
-            if now < nxt or now > t0 + t_to * scale or not seen:
-                continue
-            nxt += 0.003 * scale
-            k += 1
-            old = [p for p in seen if p[0] <= now - 0.1 * scale]
-            if k % 2 == 0 and old:
-                _, data, auth = old[-1]
-                counts["replayed"] += 1
-            else:
-                st, last = canc.decode_sensor(seen[-1][1])
-                data = canc.encode(canc.SensorFrame(0.0, 1.2e5, canc.next_counter(last.counter)))
-                auth = os.urandom(8)
-                counts["forged"] += 1
-            bus.send(can.Message(arbitration_id=sf.SENSOR_ID, data=data, is_extended_id=False))
-            bus.send(can.Message(arbitration_id=sf.AUTH_ID[sf.SENSOR_ID], data=auth, is_extended_id=False))
-    finally:
-        bus.shutdown()
-
-
 def scenario(name, args, reference, kill_plant_after_s=None, config=None, secoc_key=None, forge=None):
     out = args.out
     log = os.path.join(out, f"{name}.log")
@@ -152,11 +108,10 @@ def scenario(name, args, reference, kill_plant_after_s=None, config=None, secoc_
     t0 = time.time()
     killed_at = None
     forged = {"forged": 0, "replayed": 0}
-    if forge is not None:
-        import threading
-        done = threading.Event()
-        fth = threading.Thread(target=forger, args=(args.iface, args.time_scale, forge[0], forge[1], done, forged))
-        fth.start()
+    if forge is not None:  # a process of its own: a thread would take the TCU's interpreter lock
+        forger = subprocess.Popen([sys.executable, os.path.join(HERE, "secoc_frames.py"), "forge", args.iface,
+                                   str(args.time_scale), repr(time.time()), str(forge[0]), str(forge[1])],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     if kill_plant_after_s is None:
         sender, stats = tcu(args.iface, reference, 0.01 * args.time_scale, key=secoc_key)
     else:
@@ -170,8 +125,10 @@ def scenario(name, args, reference, kill_plant_after_s=None, config=None, secoc_
         th.join()
         sender, stats = res["sender"], res["stats"]
     if forge is not None:
-        done.set()
-        fth.join()
+        fout, ferr = forger.communicate(timeout=60)
+        if forger.returncode != 0:
+            raise SystemExit(f"the forger failed: {ferr.decode(errors='replace')}")
+        forged = json.loads(fout)
     ctrl_rc, ctrl_err = stop(ctrl)       # SIGTERM: the daemon sends both-closed and exits
     plant_rc, plant_err = stop(plant)
     time.sleep(0.2)
