@@ -11,3 +11,10 @@ add_executable(bench_secoc bench_secoc.cpp)
 target_link_libraries(bench_secoc PRIVATE clutchctl_nodes clutchctl_secoc)
 target_include_directories(bench_secoc PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)
 target_compile_options(bench_secoc PRIVATE ${CLUTCHCTL_WARNINGS})
+
+# The cold tick after a 1 ms sleep, with and without the loop's warm-up (Linux runtime only).
+if(TARGET clutchctl_runtime)
+  add_executable(cold_tick cold_tick.cpp)
+  target_link_libraries(cold_tick PRIVATE clutchctl_runtime)
+  target_compile_options(cold_tick PRIVATE ${CLUTCHCTL_WARNINGS})
+endif()
