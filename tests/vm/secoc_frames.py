@@ -45,9 +45,11 @@ def write_key(key: bytes) -> str:
 
 def verify_log(key: bytes, msgs, can_id: int, reference: int = 0):
     """Pairs every data frame of can_id in a recorded bus with the authentication frame that
-    follows it, as the receiver does: (verified, failed) counts, freshness strictly increasing.
-    Frames of another sender on the ID (a forger's) fail, so the caller compares counts."""
-    ok = bad = 0
+    follows it, as the receiver does: (verified, failed, unsure). A failed pair has the next
+    freshness value (nothing of the stream is missing in between) and the wrong MAC; an unsure
+    one fails with a gap in the freshness, where the log itself may have lost the matching half
+    (candump drops frames in a loaded guest). A forger's frames fail or are unsure."""
+    ok = bad = unsure = 0
     last = reference
     held = None
     for m in msgs:
@@ -59,10 +61,12 @@ def verify_log(key: bytes, msgs, can_id: int, reference: int = 0):
             if len(a) == 8 and tag(key, DATA_ID[can_id], held, fv)[:4] == a[4:]:
                 ok += 1
                 last = fv
-            else:
+            elif fv == last + 1 and last != reference:
                 bad += 1
+            else:
+                unsure += 1
             held = None
-    return ok, bad
+    return ok, bad, unsure
 
 
 def e2e_crc(data_id: int, data: bytes) -> int:
@@ -140,5 +144,9 @@ def forge(iface: str, scale: float, base: float, t_from: float, t_to: float) -> 
     return counts
 
 
-if __name__ == "__main__" and len(sys.argv) == 7 and sys.argv[1] == "forge":
-    print(json.dumps(forge(sys.argv[2], *map(float, sys.argv[3:]))))
+if __name__ == "__main__" and len(sys.argv) == 5 and sys.argv[1] == "forge":
+    # Started before the daemons (the guest's interpreter takes seconds to start): says
+    # "ready", then reads the scenario's start time (wall clock) from stdin.
+    print("ready", flush=True)
+    base = float(sys.stdin.readline())
+    print(json.dumps(forge(sys.argv[2], float(sys.argv[3]), base, *map(float, sys.argv[4].split(",")))))

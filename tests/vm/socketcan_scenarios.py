@@ -94,6 +94,12 @@ def scenario(name, args, reference, kill_plant_after_s=None, config=None, secoc_
     rt = ["chrt", "-f", "30"] if args.plant_priority > 0 and os.geteuid() == 0 and shutil.which("chrt") else []
     dump = start(rt + ["candump", "-L", args.iface], log)
     time.sleep(0.3)  # candump is listening before anything is sent
+    if forge is not None:  # a process of its own (a thread would take the TCU's interpreter lock)
+        forger = subprocess.Popen([sys.executable, os.path.join(HERE, "secoc_frames.py"), "forge", args.iface,
+                                   str(args.time_scale), f"{forge[0]},{forge[1]}"],
+                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        if forger.stdout.readline().strip() != b"ready":
+            raise SystemExit(f"the forger did not start: {forger.stderr.read().decode(errors='replace')}")
     key_args = []
     if secoc_key is not None:
         import secoc_frames as sf
@@ -108,10 +114,9 @@ def scenario(name, args, reference, kill_plant_after_s=None, config=None, secoc_
     t0 = time.time()
     killed_at = None
     forged = {"forged": 0, "replayed": 0}
-    if forge is not None:  # a process of its own: a thread would take the TCU's interpreter lock
-        forger = subprocess.Popen([sys.executable, os.path.join(HERE, "secoc_frames.py"), "forge", args.iface,
-                                   str(args.time_scale), repr(time.time()), str(forge[0]), str(forge[1])],
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    if forge is not None:
+        forger.stdin.write(f"{time.time()!r}\n".encode())
+        forger.stdin.flush()
     if kill_plant_after_s is None:
         sender, stats = tcu(args.iface, reference, 0.01 * args.time_scale, key=secoc_key)
     else:
@@ -125,7 +130,7 @@ def scenario(name, args, reference, kill_plant_after_s=None, config=None, secoc_
         th.join()
         sender, stats = res["sender"], res["stats"]
     if forge is not None:
-        fout, ferr = forger.communicate(timeout=60)
+        fout, ferr = forger.communicate(timeout=120)
         if forger.returncode != 0:
             raise SystemExit(f"the forger failed: {ferr.decode(errors='replace')}")
         forged = json.loads(fout)
