@@ -21,6 +21,9 @@ if(Python_EXECUTABLE)
 endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
+# toml++, CLI11, nlohmann-json (found, or toml++ from third_party/).
+include(cmake/ThirdParty.cmake)
+
 # Strict warnings on our own code.
 set(CLUTCHCTL_WARNINGS -Wall -Wextra -Wconversion -Wshadow -Wno-sign-conversion)
 
@@ -65,6 +68,11 @@ if(SKBUILD)
   install(TARGETS _core DESTINATION clutchctl)
   # The DBC ships in the package from its one source (clutchctl.dbc_path() finds it).
   install(FILES can/clutchctl.dbc DESTINATION clutchctl)
+
+  # The FMU library (`clutchctl fmu export`, docs/FMU.md), installed beside the extension so
+  # that exporting an FMU needs no compiler.
+  add_subdirectory(cpp/fmu)
+  install(TARGETS clutchctl_fmu LIBRARY DESTINATION clutchctl)
 else()
   # Install rules without a component of their own (the daemons) belong to the runtime.
   set(CMAKE_INSTALL_DEFAULT_COMPONENT_NAME runtime)
@@ -83,6 +91,12 @@ else()
   # (clutchctl::core, clutchctl::capi; `make consumer-check` builds a project against it).
   add_subdirectory(cpp/capi)
   include(cmake/ClutchctlInstall.cmake)
+  # The FMU library in the plain tree too (build/cpp/cpp/fmu/clutchctl_fmu.so) with its C test;
+  # the fuzz tree leaves it out.
+  option(CLUTCHCTL_FMU "Build the FMI 2.0 library of cpp/fmu" ON)
+  if(CLUTCHCTL_FMU AND NOT CLUTCHCTL_FUZZ)
+    add_subdirectory(cpp/fmu)
+  endif()
   # libFuzzer targets (clang; `make fuzz`, `make fuzz-smoke` set it in build/fuzz).
   option(CLUTCHCTL_FUZZ "Build the libFuzzer targets of fuzz/" OFF)
   if(CLUTCHCTL_FUZZ)

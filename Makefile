@@ -24,10 +24,10 @@ install: $(VENV)/.installed
 demo: install
 	$(VENV)/bin/clutchctl simulate --valveset 1 --controller III --plot benchmark.png
 
-# The C++ tree (core library, ctest suite, deploy binaries) against the venv's Eigen wheel.
-# SecOC needs OpenSSL's libcrypto headers (tools/ensure_openssl.sh installs libssl-dev once).
+# The C++ tree (core library, ctest suite, deploy binaries) against the venv's Eigen wheel and
+# Debian's toml++, CLI11 and nlohmann-json (tools/ensure_libs.sh installs them when missing).
 cpp: install
-	tools/ensure_openssl.sh
+	tools/ensure_libs.sh
 	cmake -S . -B $(BUILD) -DPython_EXECUTABLE=$(abspath $(PY)) -DCMAKE_BUILD_TYPE=Release >/dev/null
 	cmake --build $(BUILD) -j 2
 
@@ -49,11 +49,13 @@ test: cpp-test py-test
 # The wheel as a user gets it: built from scratch in pip's isolated environment (so the build
 # requirements are checked too), installed with its dependencies only (no extras) into a fresh
 # venv, then `clutchctl --version` and the README's "Python in three lines" run against it.
+# toml++ from third_party/, as on a user's machine without Debian's headers.
 WHEEL_DIR := build/wheel-check
 wheel-check: $(VENV)/.created
 	rm -rf $(WHEEL_DIR)
 	CMAKE_BUILD_PARALLEL_LEVEL=2 $(PY) -m pip wheel -q --no-deps -w $(WHEEL_DIR) \
-	    --config-settings=build-dir=$(WHEEL_DIR)/build .
+	    --config-settings=build-dir=$(WHEEL_DIR)/build \
+	    --config-settings=cmake.define.CLUTCHCTL_BUNDLED_TOMLPP=ON .
 	$(PYTHON) -m venv $(WHEEL_DIR)/venv
 	$(WHEEL_DIR)/venv/bin/python -m pip install -q $(WHEEL_DIR)/clutchctl-*.whl
 	awk '/^## Python in three lines/ {s = 1} s && b && /^```$$/ {exit} b {print} s && /^```python/ {b = 1}' \
@@ -63,6 +65,14 @@ wheel-check: $(VENV)/.created
 	cd $(WHEEL_DIR) && venv/bin/python -c "import sys, clutchctl as cc; \
 	    assert cc.__file__.startswith(sys.prefix), cc.__file__; print('dbc:', cc.dbc_path())"
 	cd $(WHEEL_DIR) && venv/bin/python readme_example.py
+	# The FMU library is in the wheel, and the installed package exports both FMUs (docs/FMU.md).
+	$(PY) -c "import glob, zipfile; n = zipfile.ZipFile(glob.glob('$(WHEEL_DIR)/clutchctl-*.whl')[0]).namelist(); \
+	    assert 'clutchctl/clutchctl_fmu.so' in n, 'no FMU library in the wheel'"
+	cd $(WHEEL_DIR) && venv/bin/clutchctl fmu export ctl.fmu && venv/bin/clutchctl fmu export plant.fmu --plant
+	# With the extras a user adds: to_pandas, MDF4 and PDF output, the FMUs under FMPy.
+	$(WHEEL_DIR)/venv/bin/python -m pip install -q "$$(ls $(WHEEL_DIR)/clutchctl-*.whl)[parquet,mdf,fmu]"
+	cd $(WHEEL_DIR) && venv/bin/clutchctl simulate --valveset 1 --controller III --mdf run.mf4 --plot run.pdf >/dev/null
+	cd $(WHEEL_DIR) && venv/bin/python $(abspath tools/wheel_extras_check.py)
 
 # The installed C++ core as another project sees it: `cmake --install` of build/cpp into a fresh
 # prefix, then tests/consumer configured against that prefix and the venv's Eigen only (no path
@@ -89,6 +99,7 @@ ECU_TARBALL := $(ECU_BUILD)/clutchctl-aarch64-linux-gnu.tar.gz
 QEMU_ARM64 := qemu-aarch64 -L /usr/aarch64-linux-gnu
 ecu: install
 	cmake/toolchains/ensure_aarch64.sh >/dev/null
+	tools/ensure_libs.sh
 	cmake -S . -B $(ECU_BUILD) -DCMAKE_TOOLCHAIN_FILE=$(abspath cmake/toolchains/aarch64-linux-gnu.cmake) \
 	    -DPython_EXECUTABLE=$(abspath $(PY)) -DCMAKE_BUILD_TYPE=Release >/dev/null
 	cmake --build $(ECU_BUILD) -j 2
@@ -137,7 +148,7 @@ SAN_BUILD := build/asan
 SAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g -O1
 sanitize: install
 	fuzz/ensure_clang.sh
-	tools/ensure_openssl.sh
+	tools/ensure_libs.sh
 	cmake -S . -B $(SAN_BUILD) -DPython_EXECUTABLE=$(abspath $(PY)) -DCMAKE_CXX_COMPILER=clang++ \
 	    -DCMAKE_BUILD_TYPE=Sanitize "-DCMAKE_CXX_FLAGS=$(SAN_FLAGS)" >/dev/null
 	cmake --build $(SAN_BUILD) -j 2
@@ -153,11 +164,11 @@ sanitize: install
 # `make fuzz` runs each target FUZZ_SECONDS; `make fuzz-smoke` (CI) 8 s each.
 FUZZ_BUILD := build/fuzz
 FUZZ_SECONDS ?= 600
-FUZZ_TARGETS := fuzz_sensor fuzz_valve_cmd fuzz_reference fuzz_status fuzz_load_estimate \
+FUZZ_TARGETS := fuzz_sensor fuzz_valve_cmd fuzz_reference fuzz_status fuzz_load_estimate fuzz_supervisor \
                 fuzz_config fuzz_controller_node
 fuzz-build: install
 	fuzz/ensure_clang.sh
-	tools/ensure_openssl.sh
+	tools/ensure_libs.sh
 	cmake -S . -B $(FUZZ_BUILD) -DPython_EXECUTABLE=$(abspath $(PY)) -DCMAKE_CXX_COMPILER=clang++ \
 	    -DCMAKE_BUILD_TYPE=Fuzz -DBUILD_TESTING=OFF -DCLUTCHCTL_FUZZ=ON \
 	    "-DCMAKE_CXX_FLAGS=-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -g -O1" >/dev/null

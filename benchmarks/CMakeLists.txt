@@ -7,10 +7,12 @@ foreach(b bench_tick tick_count bench_sim)
 endforeach()
 
 # The controller node with and without SecOC (CMAC-AES-128 from libcrypto).
-add_executable(bench_secoc bench_secoc.cpp)
-target_link_libraries(bench_secoc PRIVATE clutchctl_nodes clutchctl_secoc)
-target_include_directories(bench_secoc PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)
-target_compile_options(bench_secoc PRIVATE ${CLUTCHCTL_WARNINGS})
+if(CLUTCHCTL_HAVE_SECOC)
+  add_executable(bench_secoc bench_secoc.cpp)
+  target_link_libraries(bench_secoc PRIVATE clutchctl_nodes clutchctl_secoc)
+  target_include_directories(bench_secoc PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)
+  target_compile_options(bench_secoc PRIVATE ${CLUTCHCTL_WARNINGS})
+endif()
 
 # The cold tick after a 1 ms sleep, with and without the loop's warm-up (Linux runtime only).
 if(TARGET clutchctl_runtime)

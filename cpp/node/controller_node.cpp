@@ -48,12 +48,12 @@ std::string outside_coded(const char* key, const char* rel, double limit, const 
 
 // Numbers the frame with `counter` (then advanced) and encodes it under `id`.
 template <class Frame>
-TxFrame numbered(std::uint32_t id, Frame f, std::uint8_t& counter) noexcept {
+TxFrame numbered(std::uint32_t id, Frame f, std::uint8_t& counter, can::E2EProfile profile) noexcept {
   f.counter = counter;
   counter = can::next_counter(counter);
   TxFrame out;
   out.id = id;
-  can::encode(f, out.data);
+  can::encode(f, out.data, profile);
   return out;
 }
 
@@ -130,14 +130,19 @@ std::string ControllerNodeConfig::validate() const {
            std::to_string(stale_hold_ticks);
   e = rationality.validate();
   if (!e.empty()) return "rationality." + e;
-  const std::uint32_t id[] = {ids.sensor,      ids.valve_cmd,   ids.reference,      ids.status,
-                              ids.load_estimate, ids.sensor_auth, ids.valve_cmd_auth, ids.reference_auth};
-  for (int i = 0; i < 8; ++i) {
+  e = this->e2e.validate();
+  if (!e.empty()) return "e2e." + e;
+  e = escalation.validate();
+  if (!e.empty()) return "escalation." + e;
+  const std::uint32_t id[] = {ids.sensor,      ids.valve_cmd,  ids.reference,      ids.status,
+                              ids.load_estimate, ids.supervisor, ids.sensor_auth, ids.valve_cmd_auth,
+                              ids.reference_auth};
+  for (int i = 0; i < 9; ++i) {
     if (bad_id(id[i])) return "CAN IDs must be standard 11-bit identifiers (0..0x7FF)";
     for (int j = 0; j < i; ++j)
       if (id[i] == id[j])
-        return i < 5 ? "the five CAN IDs must differ"
-                     : "the three SecOC authentication IDs must differ from each other and from the five CAN IDs";
+        return i < 6 ? "the six CAN IDs must differ"
+                     : "the three SecOC authentication IDs must differ from each other and from the six CAN IDs";
   }
   return {};
 }
@@ -192,10 +197,12 @@ template <class Frame>
 RxResult ControllerNode::receive(Input in, const std::uint8_t d[8], std::uint8_t dlc, std::int64_t now_ns,
                                  Frame& latest) noexcept {
   Frame f;
-  RxResult r = rx_result(can::decode(d, dlc, f));
-  if (r == RxResult::Accepted &&
-      !can::counter_accepted(counter_[static_cast<std::uint8_t>(in)].update(f.counter)))
-    r = RxResult::BadCounter;
+  RxResult r = rx_result(can::decode(d, dlc, f, cfg_.e2e.profile));
+  const bool intact = r == RxResult::Accepted;
+  const can::CounterStatus cs =
+      intact ? counter_[static_cast<std::uint8_t>(in)].update(f.counter) : can::CounterStatus::Invalid;
+  if (intact && !can::counter_accepted(cs)) r = RxResult::BadCounter;
+  supervisor_.e2e_checked(in, intact, cs, d);  // the windows over the stream (node/e2e.hpp)
   if (r != RxResult::Accepted) {
     supervisor_.rejected(in, stats_);
     return r;
@@ -225,8 +232,9 @@ RxResult ControllerNode::dispatch(std::uint32_t can_id, const std::uint8_t d[8],
 }
 
 // A data frame waits; its authentication frame releases it to the E2E path or refuses it. So a
-// forger without the key never reaches the counter state or the sample, and every frame it
-// sends counts as a rejected frame of that input (the E2E error limit applies to them).
+// forger without the key never reaches the counter state, the two-sender and loss monitors or
+// the sample; every refusal counts as a rejected frame of that input, and a failed
+// authentication frame as an erroneous frame in its E2E window (docs/SAFETY.md, "SecOC and E2E").
 RxResult ControllerNode::authenticated(std::uint32_t can_id, const std::uint8_t d[8], std::uint8_t dlc,
                                        std::int64_t now_ns) noexcept {
   const bool sensor = can_id == cfg_.ids.sensor || can_id == cfg_.ids.sensor_auth;
@@ -234,24 +242,29 @@ RxResult ControllerNode::authenticated(std::uint32_t can_id, const std::uint8_t 
   const Input in = sensor ? Input::Sensor : Input::Reference;
   can::secoc::Receiver& rx = secoc_rx_[static_cast<int>(in)];
   if (can_id == cfg_.ids.sensor || can_id == cfg_.ids.reference) {
-    if (rx.hold(d, dlc)) refused(in, can::secoc::Verdict::Unpaired);
+    if (rx.hold(d, dlc)) refused(in, can::secoc::Verdict::Unpaired, d);
     return RxResult::AuthPending;
   }
   std::uint8_t m[8];
   std::uint8_t mdlc = 0;
   const can::secoc::Verdict v = rx.verify(*mac_, d, dlc, m, mdlc);
   if (v != can::secoc::Verdict::Ok) {
-    refused(in, v);
+    refused(in, v, d);
     return RxResult::Unauthenticated;
   }
   ++stats_.secoc_authenticated;
   return dispatch(sensor ? cfg_.ids.sensor : cfg_.ids.reference, m, mdlc, now_ns);
 }
 
-void ControllerNode::refused(Input in, can::secoc::Verdict v) noexcept {
+void ControllerNode::refused(Input in, can::secoc::Verdict v, const std::uint8_t d[8]) noexcept {
   if (v == can::secoc::Verdict::Replayed) ++stats_.secoc_replayed;
   else if (v == can::secoc::Verdict::Unpaired) ++stats_.secoc_unpaired;
   else ++stats_.secoc_bad_mac;
+  // An authentication frame that arrived and failed is not intact, like a frame with a bad CRC:
+  // an Error in the E2E window (no loss, no two-sender evidence). A data frame that never got
+  // its authentication frame is no frame to E2E: if it was genuine, the next authenticated
+  // frame's counter gap counts it as lost (the loss monitor), as if the bus had dropped it.
+  if (v != can::secoc::Verdict::Unpaired) supervisor_.e2e_checked(in, false, can::CounterStatus::Invalid, d);
   supervisor_.rejected(in, stats_);
 }
 
@@ -268,12 +281,17 @@ void ControllerNode::on_timing(std::int64_t lateness_ns, std::uint64_t overruns_
   if (lateness_ns > max_late_ns_) max_late_ns_ = lateness_ns;
   if (overruns_total > overruns_) {
     supervisor_.note(fault::kOverrun);
+    supervisor_.on_overrun();
     overruns_ = overruns_total;
     gap_pending_ = true;
+    supervisor_.on_gap();
   }
 }
 
-void ControllerNode::on_rx_backlog() noexcept { gap_pending_ = true; }
+void ControllerNode::on_rx_backlog() noexcept {
+  gap_pending_ = true;
+  supervisor_.on_gap();
+}
 
 ValveCommand ControllerNode::safe_command() noexcept {
   if (cfg_.safe_state == SafeState::Hold) return guard_.force_closed();
@@ -284,7 +302,7 @@ ValveCommand ControllerNode::safe_command() noexcept {
 }
 
 TxFrame ControllerNode::valve_frame(ValveCommand c) noexcept {
-  return numbered(cfg_.ids.valve_cmd, can::ValveCmdFrame{c.supply, c.exhaust, 0}, valve_counter_);
+  return numbered(cfg_.ids.valve_cmd, can::ValveCmdFrame{c.supply, c.exhaust, 0}, valve_counter_, cfg_.e2e.profile);
 }
 
 TxFrame ControllerNode::status_frame(const ControllerTick& t) noexcept {
@@ -301,7 +319,7 @@ TxFrame ControllerNode::status_frame(const ControllerTick& t) noexcept {
   s.sensor_rx_errors = report.sensor_rx_errors;
   s.reference_rx_errors = report.reference_rx_errors;
   max_late_ns_ = 0;
-  return numbered(cfg_.ids.status, s, status_counter_);
+  return numbered(cfg_.ids.status, s, status_counter_, cfg_.e2e.profile);
 }
 
 TxFrame ControllerNode::load_frame(const ControllerTick& t) noexcept {
@@ -314,7 +332,11 @@ TxFrame ControllerNode::load_frame(const ControllerTick& t) noexcept {
   e.Ll_per_m = L.Ll;
   e.Fc_n = L.Fc;
   e.p_eq_std_pa = L.p_std;
-  return numbered(cfg_.ids.load_estimate, e, load_counter_);
+  return numbered(cfg_.ids.load_estimate, e, load_counter_, cfg_.e2e.profile);
+}
+
+TxFrame ControllerNode::supervisor_frame() noexcept {
+  return numbered(cfg_.ids.supervisor, supervisor_.supervisor_state(), supervisor_counter_, cfg_.e2e.profile);
 }
 
 // The supervisor judges the inputs, the command step decides the valves on its verdict, the
@@ -414,6 +436,7 @@ void ControllerNode::frame_step(ControllerTick& t) noexcept {
     status_phase_ = 0;
     t.has_status = true;
     t.status = status_frame(t);
+    t.supervisor = supervisor_frame();
     if (active_ == static_cast<int>(kRobust)) {
       t.has_load = true;
       t.load = load_frame(t);

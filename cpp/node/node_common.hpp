@@ -24,6 +24,7 @@ struct CanIds {
   std::uint32_t reference = can::kReferenceId;
   std::uint32_t status = can::kStatusId;
   std::uint32_t load_estimate = can::kLoadEstimateId;  // sent while controller IV is active
+  std::uint32_t supervisor = can::kSupervisorId;       // the supervisor's state, with the status
   // SecOC authentication frames (used only with a key, docs/SAFETY.md "SecOC").
   std::uint32_t sensor_auth = can::secoc::kSensorAuthId;
   std::uint32_t valve_cmd_auth = can::secoc::kValveCmdAuthId;

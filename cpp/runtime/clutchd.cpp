@@ -28,24 +28,12 @@ using namespace clutchctl::runtime;
 
 namespace {
 
-const char* kUsage =
-    "usage: clutchd --can IFACE [--config FILE] [--duration S] [--stats-json FILE [--stats-histogram]]\n"
-    "               [--quiet]\n"
-    "  --can IFACE        SocketCAN interface (can0, vcan0), or an in-process bus without a\n"
-    "                     kernel CAN: 'sim' (the simulated actuator of the configured valveset,\n"
-    "                     realistic plant, and a reference playing the Fig. 2 sequence in a loop)\n"
-    "                     or 'null' (no frames in, frames out discarded: stays in the safe state)\n"
-    "  --config FILE      TOML configuration (docs/DEPLOY.md); default: built-in defaults\n"
-    "  --duration S       stop after S seconds (tests); default: run until SIGTERM/SIGINT\n"
-    "  --stats-json FILE  write the run summary (lateness percentiles, frames, faults) as JSON\n"
-    "  --stats-histogram  add the lateness histogram (1 us bins) to --stats-json\n"
-    "  --check-config     parse the configuration, print the effective settings, exit\n"
-    "  --secoc-key FILE   authenticate frames (SecOC, CMAC-AES-128; overrides secoc.key_file):\n"
-    "                     FILE holds 32 hex digits, owned by root, mode 0600 or 0400\n"
-    "  --time-scale N     tests in slow emulators only: N ms of wall clock per 1 ms period\n"
-    "  --quiet            no summary on stdout\n"
+const char* kAbout =
+    "clutchd: the deploy daemon. Runs the clutch controller every 1 ms on CAN.\n"
+    "  clutchd --can IFACE [--config FILE] [--duration S] [--stats-json FILE [--stats-histogram]] [--quiet]";
+const char* kExit =
     "exit status: 0 done (the final both-closed frame queued, the summary written); 1 runtime\n"
-    "  failure (CAN interface, final frame, --stats-json file); 2 usage or configuration error\n";
+    "  failure (CAN interface, final frame, --stats-json file); 2 usage or configuration error";
 
 const Cli kCli{"clutchd"};
 
@@ -58,7 +46,7 @@ int run_daemon(ControllerNode& node, Port& port, const DaemonConfig& cfg, const 
   extra.controller = &node.stats();
   extra.secured = node.secured();
   // The warm-up's shadow of the node: made here (configure time), locked with the rest.
-  const auto warm = std::make_unique<WarmUp<ControllerNode>>(node, std::int64_t(cfg.rt.warm_us) * 1000);
+  const auto warm = std::make_unique<WarmUp>(node, std::int64_t(cfg.rt.warm_us) * 1000);
   const std::unique_ptr<LoopStats> st = kCli.run(cfg.rt, extra, [&](LoopStats& s) {
     run_controller(node, port, s, &g_stop, o.duration_ns(), o.time_scale, warm.get());
   });
@@ -68,10 +56,10 @@ int run_daemon(ControllerNode& node, Port& port, const DaemonConfig& cfg, const 
   int rc = st->shutdown_sent ? 0 : 1;
   if (!st->shutdown_sent) std::fprintf(stderr, "clutchd: error: the final both-closed frame could not be queued\n");
   const bool written = kCli.report(o, text, [&] {
-    std::string j = summary_json(*st, extra);
-    if (sim) j = add_json_key(j, "sim", sim_json(*sim));
-    if (histogram) j = add_json_key(j, "lateness_histogram_us", histogram_json(st->lateness));
-    return j;
+    Json j = summary_doc(*st, extra);
+    if (sim) j["sim"] = sim_json(*sim);
+    if (histogram) j["lateness_histogram_us"] = histogram_json(st->lateness);
+    return json_text(j);
   });
   return written ? rc : 1;
 }
@@ -112,14 +100,19 @@ int main(int argc, char** argv) {
   CommonOptions o;
   std::string config_path, secoc_key;
   bool check_only = false, histogram = false;
-  kCli.parse(argc, argv, kUsage, o, [&](const std::string& a, auto&& value) {
-    if (a == "--config") config_path = value();
-    else if (a == "--stats-histogram") histogram = true;
-    else if (a == "--check-config") check_only = true;
-    else if (a == "--secoc-key") secoc_key = value();
-    else return false;
-    return true;
-  });
+  CommandLine cl(kCli, kAbout, kExit, o);
+  cl.app().get_option("--can")->description(
+      "SocketCAN interface (can0, vcan0), or an in-process bus without a kernel CAN:\n"
+      "'sim' (the simulated actuator of the configured valveset, realistic plant, and a\n"
+      "reference playing the Fig. 2 sequence in a loop) or 'null' (no frames in, frames\n"
+      "out discarded: stays in the safe state)");
+  cl.text("--config", config_path, "FILE", "TOML configuration (docs/DEPLOY.md); default: built-in defaults");
+  cl.flag("--stats-histogram", histogram, "add the lateness histogram (1 us bins) to --stats-json");
+  cl.flag("--check-config", check_only, "parse the configuration, print the effective settings, exit");
+  cl.text("--secoc-key", secoc_key, "FILE",
+          "authenticate frames (SecOC, CMAC-AES-128; overrides secoc.key_file):\n"
+          "FILE holds 32 hex digits, owned by root, mode 0600 or 0400");
+  cl.parse(argc, argv);
   if (o.iface.empty() && !check_only) kCli.usage_error("--can IFACE is required");
   if (histogram && o.stats_path.empty()) kCli.usage_error("--stats-histogram needs --stats-json FILE");
 
@@ -136,10 +129,17 @@ int main(int argc, char** argv) {
     const ControllerNodeConfig& n = cfg.node;
     std::printf("valveset %d, controller type %d, safe_state %s, recovery %s\n", cfg.valveset,
                 int(n.controller.type), to_string(n.safe_state), to_string(n.recovery));
-    std::printf("ids: sensor 0x%03X, valve 0x%03X, reference 0x%03X, status 0x%03X, load estimate 0x%03X\n",
-                n.ids.sensor, n.ids.valve_cmd, n.ids.reference, n.ids.status, n.ids.load_estimate);
+    std::printf("ids: sensor 0x%03X, valve 0x%03X, reference 0x%03X, status 0x%03X, load estimate 0x%03X, "
+                "supervisor 0x%03X\n",
+                n.ids.sensor, n.ids.valve_cmd, n.ids.reference, n.ids.status, n.ids.load_estimate,
+                n.ids.supervisor);
     std::printf("timeouts: sensor %g ms, reference %g ms; e2e_error_limit %d; status every %d ms\n",
                 n.sensor_timeout * 1e3, n.reference_timeout * 1e3, n.e2e_error_limit, n.status_every);
+    std::printf("e2e: profile %s; sensor window %d (valid: >= %d OK, <= %d errors), reference window %d; "
+                "overruns: %d of %d ticks trip\n",
+                can::to_string(n.e2e.profile), n.e2e.sensor.window_size, n.e2e.sensor.min_ok_valid,
+                n.e2e.sensor.max_error_valid, n.e2e.reference.window_size, n.escalation.overrun_limit,
+                n.escalation.overrun_window);
     std::printf("timing: min_open_interval %g s, min_on %g s, min_off %g s, changeover %g s\n",
                 n.controller.timing.min_open_interval, n.controller.timing.min_on,
                 n.controller.timing.min_off, n.controller.timing.changeover);

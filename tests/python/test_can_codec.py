@@ -416,33 +416,33 @@ def test_busload_with_secoc_matches_the_docs():
     for m in (DB.get_message_by_frame_id(r.frame_id) for r in auth):
         assert m.dbc.attributes["SecOCAuthenticates"].value == {0x102: 0x100, 0x103: 0x101, 0x111: 0x110}[m.frame_id]
         assert m.cycle_time == DB.get_message_by_frame_id(m.dbc.attributes["SecOCAuthenticates"].value).cycle_time
-    assert sum(r.rate_hz for r in rows) == 4400
-    assert sum(r.rate_hz * r.bits_nominal for r in rows) == 488_400
-    assert sum(r.rate_hz * r.bits_worst for r in rows) == 594_000
+    assert sum(r.rate_hz for r in rows) == 4500  # with the supervisor frame (0x182)
+    assert sum(r.rate_hz * r.bits_nominal for r in rows) == 499_500
+    assert sum(r.rate_hz * r.bits_worst for r in rows) == 607_500
     rt = dict(zip((r.name for r in rows), bl.response_times(rows, 1_000_000)))
     assert round(rt["ClutchValveCmdAuth"] * 1e6) == 675 and all(
         t <= r.cycle_s for t, r in zip(rt.values(), rows))
     assert math.isinf(max(bl.response_times(rows, 500_000)))
     for doc in ("CAN.md", "SAFETY.md"):
         text = (ROOT / "docs" / doc).read_text()
-        for number in ("488 400", "594 000", "59.4 %", "118.8 %", "675 µs"):
+        for number in ("499 500", "607 500", "60.8 %", "121.5 %", "675 µs"):
             assert number in text, (doc, number)
 
 
 def test_busload_numbers_match_the_doc():
     bl = load_busload()
     rows = bl.frame_rows(DB)
-    assert sum(r.rate_hz for r in rows) == 2300
-    assert sum(r.rate_hz * r.bits_nominal for r in rows) == 255_300
-    assert sum(r.rate_hz * r.bits_worst for r in rows) == 310_500
+    assert sum(r.rate_hz for r in rows) == 2400
+    assert sum(r.rate_hz * r.bits_nominal for r in rows) == 266_400
+    assert sum(r.rate_hz * r.bits_worst for r in rows) == 324_000
     doc = (ROOT / "docs" / "CAN.md").read_text()
-    for text in ("255 300", "310 500", "51.1 %", "62.1 %", "25.5 %", "31.1 %"):
+    for text in ("266 400", "324 000", "53.3 %", "64.8 %", "26.6 %", "32.4 %"):
         assert text in doc, text
     # Without the load estimate frame (controllers I-III and the baselines).
     rest = [r for r in rows if r.name != "ClutchLoadEstimate"]
-    assert sum(r.rate_hz * r.bits_nominal for r in rest) == 244_200
-    assert sum(r.rate_hz * r.bits_worst for r in rest) == 297_000
-    for text in ("244 200", "297 000"):
+    assert sum(r.rate_hz * r.bits_nominal for r in rest) == 255_300
+    assert sum(r.rate_hz * r.bits_worst for r in rest) == 310_500
+    for text in ("255 300", "310 500"):
         assert text in doc, text
     rt = bl.response_times(rows, 500_000)
     assert all(r <= row.cycle_s for r, row in zip(rt, rows))

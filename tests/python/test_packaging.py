@@ -75,9 +75,10 @@ def test_extras():
     assert {_requirement_name(r) for r in extras["control"]} == {"control"}
     assert {_requirement_name(r) for r in extras["mdf"]} == {"asammdf"}
     assert {_requirement_name(r) for r in extras["parquet"]} == {"pandas", "pyarrow"}
-    assert extras["all"] == ["clutchctl[can,plot,dask,control,mdf,parquet]"]
+    assert {_requirement_name(r) for r in extras["fmu"]} == {"fmpy"}
+    assert extras["all"] == ["clutchctl[can,plot,dask,control,mdf,parquet,fmu]"]
     assert set(metadata.metadata("clutchctl").get_all("Provides-Extra")) >= {
-        "can", "plot", "dask", "control", "mdf", "parquet", "all", "test"}
+        "can", "plot", "dask", "control", "mdf", "parquet", "fmu", "all", "test"}
 
 
 def test_the_test_extra_has_everything_the_tests_need():
@@ -130,7 +131,7 @@ def test_busload_without_cantools_names_the_can_extra():
 
 def test_busload_runs_with_cantools():
     r = subprocess.run([sys.executable, str(BUSLOAD)], capture_output=True, text=True, check=True)
-    assert "500 kbit/s: load 51.1 % nominal" in r.stdout  # with the load-estimate frame
+    assert "500 kbit/s: load 53.3 % nominal" in r.stdout  # with the load-estimate and supervisor frames
 
 
 def test_tests_without_their_extra_say_so_in_one_line(monkeypatch):
@@ -168,7 +169,8 @@ def test_decoder_stubs_are_precise_tuples():
                        "decode_valve_cmd": "tuple[DecodeStatus, ValveCmdFrame]",
                        "decode_reference": "tuple[DecodeStatus, ReferenceFrame]",
                        "decode_status": "tuple[DecodeStatus, StatusFrame]",
-                       "decode_load_estimate": "tuple[DecodeStatus, LoadEstimateFrame]"}
+                       "decode_load_estimate": "tuple[DecodeStatus, LoadEstimateFrame]",
+                       "decode_supervisor": "tuple[DecodeStatus, SupervisorFrame]"}
     can = _core.can
     status, frame = can.decode_sensor(can.encode(can.SensorFrame(0.004, 2e5, 3)))
     assert status == can.DecodeStatus.OK and isinstance(frame, can.SensorFrame)

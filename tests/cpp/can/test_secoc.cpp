@@ -266,7 +266,7 @@ TEST_CASE("closed loop with SecOC: the same valve commands as without it, nothin
   CHECK(sec.plant.stats().secoc_authenticated == 1500 && sec.plant.stats().secoc_refused == 0);
 }
 
-TEST_CASE("a forged sender on the sensor ID without the key: refused, counted, never the sample") {
+TEST_CASE("a forged sender on the sensor ID without the key: refused, counted, never the sample, trips") {
   const auto cc = helpers::default_config();
   SecureBench b(cc, helpers::plant_config());
   for (int k = 0; k < 300; ++k) b.step(10e-3);
@@ -274,6 +274,7 @@ TEST_CASE("a forged sender on the sensor ID without the key: refused, counted, n
   CmacAes128 forger_key(kOtherKey);
   Sender forger(b.ctrl.stats().secoc_authenticated + 100000);
   std::uint8_t counter = 0;
+  int first_trip = -1;
   for (int k = 0; k < 300; ++k) {
     // After each genuine pair: a frame with a correct CRC and counter (the genuine one + 1,
     // as the issue's forger) claiming the piston at 0 mm, with a MAC under a wrong key.
@@ -285,11 +286,19 @@ TEST_CASE("a forged sender on the sensor ID without the key: refused, counted, n
     a.id = kSensorAuthId;
     CHECK(forger.sign(forger_key, can::kSensorDataId, f.data, a.data));
     CHECK(b.ctrl.on_frame(a.id, a.data, a.dlc, b.now) == runtime::RxResult::Unauthenticated);
+    if (first_trip < 0 && b.ctrl.stats().trips > before.trips) first_trip = k;
   }
   const auto& s = b.ctrl.stats();
   CHECK(s.secoc_bad_mac - before.secoc_bad_mac == 300);
   CHECK(s.sensor_rejected - before.sensor_rejected == 300);
-  CHECK(s.trips == 0);  // one refused frame between genuine ones: below the E2E error limit
+  // Each refused authentication frame is an Error in the sensor's E2E window (one between
+  // genuine ones: never two in a row, so only the window sees it), which turns Invalid on the
+  // third within 20 frames: the supervisor trips on the attack within a few ms.
+  CHECK(s.trips > before.trips);
+  CHECK(first_trip >= 0 && first_trip <= 3);
+  CHECK((s.escalation_ever & can::escalation::kSensorWindow) != 0);
+  CHECK(s.sender_conflicts == before.sender_conflicts);  // the forger never reached the sender monitor
+  CHECK(b.ctrl.e2e(runtime::Input::Sensor).state() == runtime::E2EState::Invalid);
   CHECK(std::fabs(b.plant.plant().state()(0) - 10e-3) < 0.4e-3);  // the forged 0 mm never acted
 }
 
@@ -346,6 +355,35 @@ TEST_CASE("the controller node's tick with SecOC allocates nothing") {
   for (int k = 0; k < 2000; ++k) b.step(k < 1000 ? 12e-3 : 3e-3);
   CHECK(g_ssl_allocs.load() == ssl0);
   CHECK(alloc_counter::count() == new0);
+}
+
+// The loop's warm-up (runtime/loop.hpp, WarmUp) copies the live node and rehearses the coming
+// tick on the copy. The copy holds its own SecOC receivers and sender (fixed-size members) and
+// the same keyed CMAC context: the rehearsal signs a valve command on the copy, which advances
+// only the copy's freshness, and every MAC re-initialises the shared context from its key, so
+// nothing of the rehearsal reaches the live node's frames. Bit-identical with and without it.
+TEST_CASE("the warm-up's rehearsal on a copy: the live SecOC frames are bit-identical, nothing allocated") {
+  const auto cc = helpers::default_config();
+  SecureBench plain(cc, helpers::plant_config()), warmed(cc, helpers::plant_config());
+  runtime::ControllerNode shadow = warmed.ctrl;
+  bool same = true;
+  long ssl0 = 0, new0 = 0;
+  for (int k = 0; k < 1500; ++k) {
+    if (k == 100) ssl0 = g_ssl_allocs.load(), new0 = alloc_counter::count();
+    const double ref = k < 700 ? 10e-3 : 4e-3;
+    shadow = warmed.ctrl;                 // WarmUp::before: the copy, then the rehearsal
+    const std::uint64_t fresh = warmed.ctrl.stats().secoc_authenticated;
+    (void)shadow.rehearse(warmed.now);
+    same = same && warmed.ctrl.stats().secoc_authenticated == fresh;
+    const auto a = plain.step(ref), b = warmed.step(ref);
+    same = same && std::memcmp(a.valve.data, b.valve.data, 8) == 0 &&
+           std::memcmp(a.valve_auth.data, b.valve_auth.data, 8) == 0;
+  }
+  CHECK(same);
+  CHECK(g_ssl_allocs.load() == ssl0);
+  CHECK(alloc_counter::count() == new0);
+  CHECK(warmed.plant.stats().secoc_authenticated == 1500 && warmed.plant.stats().secoc_refused == 0);
+  CHECK(warmed.ctrl.stats().secoc_bad_mac + warmed.ctrl.stats().secoc_replayed + warmed.ctrl.stats().secoc_unpaired == 0);
 }
 
 int main() {

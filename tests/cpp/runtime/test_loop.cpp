@@ -69,7 +69,7 @@ std::vector<TxFrame> valve_frames(const FakePort& p) {
 }  // namespace
 
 TEST_CASE("the exit path: the stop flag ends the loop and the last frame is both closed") {
-  ControllerNode node(default_config());
+  ControllerNode node(fixed_sensor_config());  // a fixed reading
   FakePort port;
   volatile std::sig_atomic_t stop = 0;
   port.stop = &stop;
@@ -92,7 +92,7 @@ TEST_CASE("the exit path: the stop flag ends the loop and the last frame is both
 }
 
 TEST_CASE("--duration ends the loop too, with the shutdown frame") {
-  ControllerNode node(default_config());
+  ControllerNode node(fixed_sensor_config());  // a fixed reading
   FakePort port;
   volatile std::sig_atomic_t stop = 0;
   LoopStats st;
@@ -105,7 +105,7 @@ TEST_CASE("--duration ends the loop too, with the shutdown frame") {
 
 // A controller loop on the fake port, one controller_period per call, `now` advancing 1 ms.
 struct Loop {
-  ControllerNode node{default_config()};
+  ControllerNode node{fixed_sensor_config()};  // a fixed reading
   FakePort port;
   LoopStats st;
   std::int64_t now = 0;
@@ -214,7 +214,7 @@ TEST_CASE("kernel receive times: a frame's age counts from its arrival, not from
   CHECK(c.to_node(1000 * kMs) == 1000 * kMs);
   CHECK(c.to_node(1040 * kMs) == 1010 * kMs);
   CHECK(NodeClock{}.to_node(123) == 123);
-  ControllerNode node(default_config());
+  ControllerNode node(fixed_sensor_config());  // a fixed reading
   FakePort port;
   LoopStats st;
   port.push(port.sns.sensor(5e-3, 1.5e5));
@@ -276,11 +276,13 @@ TEST_CASE("the warm-up rehearses on a shadow: the live node's frames are bit-ide
     c.controller = valveset_controller(2, type);
     Bench* plain = new Bench(c, plant_config(2, true));
     Bench* warmed = new Bench(c, plant_config(2, true));
-    auto* warm = new WarmUp<ControllerNode>(warmed->ctrl, 50000);
+    auto* warm = new WarmUp(warmed->ctrl, 50000);
     int differ = 0, opened = 0;
     for (int k = 0; k < 4000; ++k) {
       const double ref = (k / 700) % 2 ? 14e-3 : 5e-3;
-      plain->plant_alive = warmed->plant_alive = k % 1500 < 1450;  // and a sensor outage
+      // And a sensor outage (the plant runs on: with the plant frozen instead, its valves
+      // would close 50 ms late in plant time, which the rationality monitors rightly refuse).
+      plain->sensor_link = warmed->sensor_link = k % 1500 < 1450;
       warm->before(past, warmed->ctrl, warmed->now);
       const ControllerTick a = plain->step(ref), b = warmed->step(ref);
       differ += std::memcmp(a.valve.data, b.valve.data, 8) != 0 || a.has_status != b.has_status ||
