@@ -24,6 +24,7 @@ endforeach()
 
 foreach(t ${_fuzz_targets})
   target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)  # test_mac.hpp
   target_compile_options(${t} PRIVATE ${CLUTCHCTL_WARNINGS})
   target_link_options(${t} PRIVATE -fsanitize=fuzzer)
 endforeach()

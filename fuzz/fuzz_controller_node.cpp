@@ -12,15 +12,22 @@
 //   - a holding escalation monitor (E2E window, two senders, frame loss, overruns) means the
 //     safe state, and the supervisor frame sent with each status decodes.
 // Configuration byte 0 bit 7 picks the E2E CRC variant; a sensor skip byte of 0xE0..0xEF
-// sends a forger's frame (counter + 1, other position) after the genuine one.
+// sends a forger's frame (counter + 1, other position) after the genuine one. The start time's
+// top bit turns SecOC on (a stand-in MAC, tests/cpp/test_mac.hpp): each sensor and reference
+// frame is then followed by its authentication frame, which a skip / flag byte may tamper
+// with (MAC, freshness, length) or leave out, and garbage may land on the authentication IDs;
+// the oracle adds that every valve command carries an authentication frame that verifies with
+// a fresh value, as the valve driver checks it.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 
 #include "can/frames.hpp"
+#include "can/secoc.hpp"
 #include "controller/controller.hpp"
 #include "fuzz_input.hpp"
 #include "node/controller_node.hpp"
+#include "test_mac.hpp"
 
 using namespace clutchctl;
 using namespace clutchctl::runtime;
@@ -66,6 +73,28 @@ TxFrame frame(std::uint32_t id) {
   return f;
 }
 
+// SecOC's side of the harness: signs the frames it feeds, tampered as the fuzzer says.
+struct Signer {
+  helpers::TestMac& mac;
+  can::secoc::Sender sensor{1000}, reference{5000};
+  // b: 0..11 genuine, 12 MAC flipped, 13 freshness replayed, 14 truncated, 15 left out.
+  void follow(ControllerNode& node, const TxFrame& f, std::uint32_t auth_id, std::uint16_t data_id,
+              can::secoc::Sender& s, std::uint8_t b, std::int64_t now) {
+    TxFrame a = frame(auth_id);
+    a.dlc = can::secoc::kAuthDlc;
+    const std::uint64_t fv = s.next();
+    if (!s.sign(mac, data_id, f.data, a.data)) return;
+    switch (b & 15) {
+      case 12: a.data[5] ^= 0x40; break;
+      case 13: FUZZ_CHECK(can::secoc::sign(mac, data_id, f.data, fv > 1 ? fv - 1 : fv, a.data)); break;
+      case 14: a.dlc = 4; break;
+      case 15: return;
+      default: break;
+    }
+    node.on_frame(a.id, a.data, a.dlc, now);
+  }
+};
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -88,14 +117,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   cfg.e2e.profile = (c0 & 0x80) ? can::E2EProfile::AutosarP1 : can::E2EProfile::Clutchctl;
   const can::E2EProfile profile = cfg.e2e.profile;
   if (!cfg.validate().empty()) return 0;
-  ControllerNode node(cfg);
+  const std::uint32_t start = in.u32();
+  const bool secoc = (start >> 31) != 0;
+  helpers::TestMac mac;
+  ControllerNode node = secoc ? ControllerNode(cfg, mac, 1, 0) : ControllerNode(cfg);
+  Signer signer{mac};
+  can::secoc::Receiver driver(can::kValveCmdDataId, 0);  // the valve driver's check
 
   const ValveTimingParams& tp = cfg.controller.timing;
   const double T = cfg.controller.period;
   TimingOracle oracle{limit_ticks(tp.min_open_interval, T), limit_ticks(tp.min_off, T),
                       limit_ticks(tp.changeover, T), tp.shared_interval};
 
-  std::int64_t now = static_cast<std::int64_t>(in.u32()) * kMs;  // any start time
+  std::int64_t now = static_cast<std::int64_t>(start & 0x7FFFFFFFu) * kMs;  // any start time
   std::uint8_t sensor_counter = 0, ref_counter = 0;
   std::uint64_t overruns = 0;
   for (int n = 0; n < kMaxPeriods && !in.empty(); ++n) {
@@ -112,9 +146,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       can::encode(can::SensorFrame{x1, p, sensor_counter}, f.data, profile);
       sensor_counter = can::next_counter(sensor_counter);
       node.on_frame(f.id, f.data, f.dlc, now);
+      if (secoc) signer.follow(node, f, cfg.ids.sensor_auth, can::kSensorDataId, signer.sensor, skip, now);
       if ((skip & 0xF0) == 0xE0) {  // a second sender: the genuine counter + 1, another position
         can::encode(can::SensorFrame{x1 + 1e-3 * (skip & 0x0F), p, sensor_counter}, f.data, profile);
         node.on_frame(f.id, f.data, f.dlc, now);
+        if (secoc) signer.follow(node, f, cfg.ids.sensor_auth, can::kSensorDataId, signer.sensor, 12, now);
       }
     }
     if (ops & 0x02) {  // a reference frame as the TCU sends it
@@ -126,11 +162,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                   f.data, profile);
       ref_counter = can::next_counter(ref_counter);
       node.on_frame(f.id, f.data, f.dlc, now);
+      if (secoc) signer.follow(node, f, cfg.ids.reference_auth, can::kReferenceDataId, signer.reference, b >> 4, now);
     }
     if (ops & 0x04) {  // garbage: any of the node's IDs or another, any DLC, any bytes
       const std::uint8_t b = in.u8();
+      const std::uint32_t other = static_cast<std::uint32_t>(in.u16() & 0x7FF);
       const std::uint32_t ids[4] = {cfg.ids.sensor, cfg.ids.reference, cfg.ids.valve_cmd,
-                                    static_cast<std::uint32_t>(in.u16() & 0x7FF)};
+                                    secoc && (other & 1) ? (other & 2 ? cfg.ids.sensor_auth : cfg.ids.reference_auth)
+                                                         : other};
       std::uint8_t d[8];
       in.bytes(d, 8);
       node.on_frame(ids[b & 3], d, static_cast<std::uint8_t>((b >> 2) % 10), now);
@@ -153,6 +192,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     FUZZ_CHECK(can::decode(t.valve.data, t.valve.dlc, v, profile) == can::DecodeStatus::Ok);
     FUZZ_CHECK(v.supply == t.cmd.supply && v.exhaust == t.cmd.exhaust);
     FUZZ_CHECK(!(v.supply && v.exhaust));
+    FUZZ_CHECK(t.has_valve_auth == secoc);
+    if (secoc) {  // the driver takes the command only with it: it must verify, freshly
+      std::uint8_t out[8], out_dlc = 0;
+      driver.hold(t.valve.data, t.valve.dlc);
+      FUZZ_CHECK(t.valve_auth.id == cfg.ids.valve_cmd_auth);
+      FUZZ_CHECK(driver.verify(mac, t.valve_auth.data, t.valve_auth.dlc, out, out_dlc) == can::secoc::Verdict::Ok);
+    }
     const bool sent[2] = {v.supply, v.exhaust};
     oracle.check(n, sent);
     FUZZ_CHECK(t.safe == node.safe());

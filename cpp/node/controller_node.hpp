@@ -171,14 +171,16 @@ class ControllerNode {
   void set_load_estimate(const LoadEstimate& L) noexcept;
 
  private:
-  // The frame step of one input: decode, the E2E check (CRC, counter), the supervisor told of
-  // the outcome; an accepted frame replaces `latest`.
   // The E2E receive path of a data frame (SecOC: once it is authenticated).
   RxResult dispatch(std::uint32_t can_id, const std::uint8_t d[8], std::uint8_t dlc, std::int64_t now_ns) noexcept;
   // SecOC in front of dispatch: holds data frames, verifies authentication frames.
   RxResult authenticated(std::uint32_t can_id, const std::uint8_t d[8], std::uint8_t dlc,
                          std::int64_t now_ns) noexcept;
+  // A refusal counted by reason, as a rejected frame, and (a failed MAC or a replay) as an
+  // Error in the stream's E2E window.
   void refused(Input in, can::secoc::Verdict v, const std::uint8_t d[8]) noexcept;
+  // The frame step of one input: decode, the E2E check (CRC, counter), the supervisor told of
+  // the outcome; an accepted frame replaces `latest`.
   template <class Frame>
   RxResult receive(Input in, const std::uint8_t d[8], std::uint8_t dlc, std::int64_t now_ns,
                    Frame& latest) noexcept;

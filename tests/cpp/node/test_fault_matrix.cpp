@@ -21,6 +21,7 @@
 #include "can/secoc.hpp"
 #include "check.hpp"
 #include "node_helpers.hpp"
+#include "test_mac.hpp"
 #include "plant/truck.hpp"
 
 using namespace helpers;
@@ -54,21 +55,8 @@ struct Scenario {
   int bound;
   const char* note;           // the action and recovery said in words, for the table
   SafeState safe_state = SafeState::Hold;  // clutchd's default unless the row says otherwise
-  bool secoc = false;         // every node and the TCU authenticate their frames (TestMac)
-};
-
-// The SecOC rows' MAC primitive: keyed FNV-1a, NOT a cryptographic MAC. These rows measure how
-// the nodes handle authenticated and refused frames; CMAC-AES-128 itself (OpenSSL, RFC 4493)
-// is tests/cpp/can/test_secoc.cpp's, so this test needs no libcrypto (it also runs in the ECU
-// build under qemu).
-class TestMac final : public can::secoc::Mac {
- public:
-  bool tag(const std::uint8_t* msg, std::size_t n, std::uint8_t out[can::secoc::kTagBytes]) noexcept override {
-    std::uint64_t h = 0xcbf29ce484222325ull ^ 0x5ec0c0ffee5ec0c0ull;
-    for (std::size_t i = 0; i < n; ++i) h = (h ^ msg[i]) * 0x100000001b3ull;
-    for (std::size_t i = 0; i < can::secoc::kTagBytes; ++i) out[i] = static_cast<std::uint8_t>(h >> (8 * (i % 8)));
-    return true;
-  }
+  bool secoc = false;         // every node and the TCU authenticate their frames (test_mac.hpp:
+                              // the nodes' handling is measured here, CMAC-AES-128 in test_secoc)
 };
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();

@@ -1,5 +1,6 @@
 // The SecOC key file (runtime/secoc_setup.hpp): 32 hex digits in a root-only regular file, else
-// one line naming the file; and the set-up that keys the MAC from it.
+// one line naming the file; and the set-up that keys the MAC from it (or, in a build without
+// libcrypto, refuses it).
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -67,11 +68,16 @@ TEST_CASE("set-up: no key file, no SecOC; a good one keys the MAC and starts fro
   std::fclose(f);
   chmod(path.c_str(), 0600);
   SecocSetup on;
+#if CLUTCHCTL_HAVE_SECOC
   CHECK(setup_secoc(path, on).empty() && on.mac != nullptr);
   CHECK(on.freshness_start > 1700000000000ull);  // ms since 1970, after 2023
   CHECK(on.reference == on.freshness_start - (1ull << 31));
   std::uint8_t tag[can::secoc::kTagBytes];
   CHECK(on.mac->tag(nullptr, 0, tag) && tag[0] == 0xbb && tag[15] == 0x46);  // RFC 4493, empty message
+#else
+  // A build without libcrypto (cpp/can/secoc_none.cpp) refuses a good key, saying why.
+  CHECK(setup_secoc(path, on).find("SecOC is not in this build") != std::string::npos && on.mac == nullptr);
+#endif
   std::remove(path.c_str());
   rmdir(dir);
 }
