@@ -45,8 +45,10 @@ unsigned in_range(double v, double lo, double hi) {  // the inverse of fuzz::Inp
 // A controller-node program: configuration bytes, start time, then `periods` periods of a
 // sensor frame (the clutch at x1, pressure p) and a reference frame every 10th period.
 // skip 0xE0..0xEF: each sensor frame is followed by a forger's (counter + 1, other position).
-Bytes node_seed(std::uint8_t c0, std::uint8_t c1, double x_ref, int periods, std::uint8_t skip = 0) {
-  Bytes b{c0, c1, 0, 0, 0, 0};
+// secoc: the start time's top bit, SecOC on (each frame with its genuine authentication frame).
+Bytes node_seed(std::uint8_t c0, std::uint8_t c1, double x_ref, int periods, std::uint8_t skip = 0,
+                bool secoc = false) {
+  Bytes b{c0, c1, 0, 0, 0, static_cast<std::uint8_t>(secoc ? 0x80 : 0)};
   for (int n = 0; n < periods; ++n) {
     const bool ref = n % 10 == 0;
     b.push_back(ref ? 0x03 : 0x01);
@@ -138,5 +140,7 @@ int main(int argc, char** argv) {
   write("fuzz_controller_node", 3, node_seed(0x09, 0x00, 12e-3, 60));  // PID, valveset 2
   write("fuzz_controller_node", 4, node_seed(0x84, 0x00, 10e-3, 60));  // III, profile 1 CRC
   write("fuzz_controller_node", 5, node_seed(0x04, 0x00, 10e-3, 60, 0xE0));  // a genuine + 1 forger
+  write("fuzz_controller_node", 6, node_seed(0x04, 0x00, 10e-3, 60, 0, true));     // III with SecOC
+  write("fuzz_controller_node", 7, node_seed(0x04, 0x00, 10e-3, 60, 0xE0, true));  // SecOC, a forger
   return 0;
 }
