@@ -27,7 +27,7 @@ const char* kAbout =
     "sensor frames every 1 ms.\n"
     "  clutch-plant --can IFACE [--valveset 1|2] [--realistic] [--x1-init-mm MM] [--valve-timeout-ms MS]\n"
     "               [--e2e-profile clutchctl|autosar_p1] [--priority P] [--duration S] [--stats-json FILE]\n"
-    "               [--fault KIND@T[+D][:V] ...]\n"
+    "               [--fault KIND@T[+D][:V] ...] [--secoc-key FILE]\n"
     "  --fault injects a fault from T s of plant time on, for D s (default: to the end); KIND and V:\n"
     "  supply-stuck-open, supply-stuck-closed, exhaust-stuck-open, exhaust-stuck-closed;\n"
     "  supply-loss[:bar abs] (default ambient); position-frozen, pressure-frozen, position-jump,\n"
