@@ -4,11 +4,15 @@ hand:
 
     python benchmarks/bench_montecarlo.py --runs 1000 --rounds 3 --workers 2
 
-Each round measures, side by side in this process, in this order:
+Each round measures, side by side in this process (in an order rotated per round, below):
 
 * ``bare``: ``clutchctl.simulate`` of the same cases (the Monte Carlo draw), with
   their parameters built beforehand (so it is the simulation alone, all signals logged, as a
   user calls it), in this process: the reference cost of a run;
+* ``bare xN``: the same bare loop split over ``--workers`` forked processes running at once,
+  each timing only its own loop: the cost of a run when every core is busy (on a VM's vCPUs,
+  which may share a physical core and its caches, a run costs more CPU when its neighbour is
+  busy; that is not the batch's doing, so the pooled batches are also compared with this);
 * ``serial``: the batch in this process (``executor="serial"``: parameters, the simulation with
   the metric signals only, the metrics);
 * ``process``: the batch on a process pool of ``--workers`` processes (started and stopped
@@ -20,7 +24,9 @@ Each round measures, side by side in this process, in this order:
 CPU is user + system time: this process and, for the pool, its reaped workers (``os.times``);
 for dask, each worker process's own ``os.times`` read through ``client.run`` before and after,
 plus this process (client and scheduler). The overhead of a batch is its CPU per run over the
-bare CPU per run, minus 1. The machine is shared: the load average is printed with each round.
+bare CPU per run, minus 1 (and, for the pooled batches, over ``bare xN``'s). The phases of a
+round run in an order rotated from round to round, so a drift of the machine's speed does not
+always favour the same phase. The machine is shared: the load average is printed with each round.
 """
 from __future__ import annotations
 
@@ -64,18 +70,46 @@ def same(a: np.ndarray, b: np.ndarray) -> bool:
                for n in a.dtype.names if n != "wall_s")
 
 
-def bare(cs) -> tuple:
-    """(CPU, wall) per run of simulate alone, parameters built beforehand."""
+def _build(cs) -> list:
     built = []
     for case in cs:
         c = dict(case)
         ref = batch._reference(c.pop("reference"), c.pop("repeats"))
         c.pop("full_state", None)
         built.append((ref, *batch._params(c)))
+    return built
+
+
+def bare(built) -> tuple:
+    """(CPU, wall) per run of simulate alone, parameters built beforehand."""
     c0, t0 = _cpu_self(), time.perf_counter()
     for ref, cp, pp in built:
         clutchctl.simulate(ref, cp, plant=pp)
-    return (_cpu_self() - c0) / len(cs), (time.perf_counter() - t0) / len(cs)
+    return (_cpu_self() - c0) / len(built), (time.perf_counter() - t0) / len(built)
+
+
+_BUILT: list = []
+
+
+def _bare_slice(k: int, n: int) -> float:
+    """A forked worker's bare loop over every n-th case from k; its own CPU seconds."""
+    c0 = _cpu_self()
+    for ref, cp, pp in _BUILT[k::n]:
+        clutchctl.simulate(ref, cp, plant=pp)
+    return _cpu_self() - c0
+
+
+def bare_parallel(built, workers: int) -> tuple:
+    """(CPU, wall) per run of the bare loop on ``workers`` forked processes at once (the cases
+    inherited through fork, so nothing is sent; the pool's start-up is outside the CPU count)."""
+    import multiprocessing
+    global _BUILT
+    _BUILT = built
+    with multiprocessing.get_context("fork").Pool(workers) as pool:
+        t0 = time.perf_counter()
+        cpu = sum(pool.starmap(_bare_slice, [(k, workers) for k in range(workers)]))
+        wall = time.perf_counter() - t0
+    return cpu / len(built), wall / len(built)
 
 
 def main(argv=None) -> int:
@@ -103,28 +137,46 @@ def main(argv=None) -> int:
     if client is not None:
         client.run(_warm_up)
         print(f"dask LocalCluster start-up and worker warm-up: {time.perf_counter() - t:.2f} s")
-    rows = {k: [] for k in ("bare", "serial", "process", "dask")}
+    built = _build(cs)
+    bare_n = f"bare x{a.workers}"
+    rows = {k: [] for k in ("bare", bare_n, "serial", "process", "dask")}
+    tables = {}
+
+    def run_serial():
+        c0, t0 = _cpu_self(), time.perf_counter()
+        tables["serial"] = batch.run_batch(cs, executor="serial", progress=False)
+        return (_cpu_self() - c0) / a.runs, (time.perf_counter() - t0) / a.runs
+
+    def run_process():
+        c0, t0 = _cpu_all(), time.perf_counter()
+        tables["process"] = batch.run_batch(cs, max_workers=a.workers, progress=False)
+        return (_cpu_all() - c0) / a.runs, (time.perf_counter() - t0) / a.runs
+
+    def run_dask():
+        w0, c0, t0 = sum(client.run(_worker_cpu).values()), _cpu_self(), time.perf_counter()
+        tables["dask"] = batch.run_batch(cs, executor=client.get_executor(), max_workers=a.workers,
+                                         progress=False)
+        wall = time.perf_counter() - t0
+        workers_cpu, here = sum(client.run(_worker_cpu).values()) - w0, _cpu_self() - c0
+        print(f"  dask CPU per run: workers {workers_cpu / a.runs * 1e3:.3f} ms, this process "
+              f"(client, scheduler) {here / a.runs * 1e3:.3f} ms")
+        return (workers_cpu + here) / a.runs, wall / a.runs
+
+    phases = [("bare", lambda: bare(built)), (bare_n, lambda: bare_parallel(built, a.workers)),
+              ("serial", run_serial), ("process", run_process)]
+    if client is not None:
+        phases.append(("dask", run_dask))
     try:
         for r in range(a.rounds):
             load = os.getloadavg()[0]
-            rows["bare"].append(bare(cs))
-            c0, t0 = _cpu_self(), time.perf_counter()
-            table = batch.run_batch(cs, executor="serial", progress=False)
-            rows["serial"].append(((_cpu_self() - c0) / a.runs, (time.perf_counter() - t0) / a.runs))
-            c0, t0 = _cpu_all(), time.perf_counter()
-            pooled = batch.run_batch(cs, max_workers=a.workers, progress=False)
-            rows["process"].append(((_cpu_all() - c0) / a.runs, (time.perf_counter() - t0) / a.runs))
-            assert same(table, pooled)
-            if client is not None:
-                w0, c0, t0 = sum(client.run(_worker_cpu).values()), _cpu_self(), time.perf_counter()
-                dasked = batch.run_batch(cs, executor=client.get_executor(), max_workers=a.workers,
-                                         progress=False)
-                wall = time.perf_counter() - t0
-                workers_cpu, here = sum(client.run(_worker_cpu).values()) - w0, _cpu_self() - c0
-                rows["dask"].append(((workers_cpu + here) / a.runs, wall / a.runs))
-                print(f"  dask CPU per run: workers {workers_cpu / a.runs * 1e3:.3f} ms, this process "
-                      f"(client, scheduler) {here / a.runs * 1e3:.3f} ms")
-                assert same(table, dasked)
+            k = r % len(phases)
+            order = phases[k:] + phases[:k]
+            for name, run in order:
+                rows[name].append(run())
+            for name in ("process", "dask"):
+                if name in tables:
+                    assert same(tables["serial"], tables[name]), name
+            print(f"  order: {', '.join(n for n, _ in order)}")
             line = "  ".join(f"{k} {v[-1][0] * 1e3:6.3f}/{v[-1][1] * 1e3:6.3f}" for k, v in rows.items() if v)
             print(f"round {r + 1} (load {load:.1f} before, {os.getloadavg()[0]:.1f} after), ms per run "
                   f"CPU/wall: {line}")
@@ -134,17 +186,22 @@ def main(argv=None) -> int:
             cluster.close()
 
     ref_cpu = [c for c, _ in rows["bare"]]
+    par_cpu = [c for c, _ in rows[bare_n]]
     print("\nper run [ms], min / median over the rounds; overhead = CPU per run / bare CPU per run - 1 "
-          "(same round)")
+          f"(same round); 'over {bare_n}' the same against the bare loop on {a.workers} processes")
     for k, v in rows.items():
         if not v:
             continue
         cpu, wall = [c for c, _ in v], [w for _, w in v]
         over = [c / b - 1 for c, b in zip(cpu, ref_cpu)]
         workers = 1 if k in ("bare", "serial") else a.workers
+        extra = ""
+        if k in ("process", "dask"):
+            op = [c / b - 1 for c, b in zip(cpu, par_cpu)]
+            extra = f"   over {bare_n} {100 * min(op):+5.1f} / {100 * statistics.median(op):+5.1f} %"
         print(f"  {k:8s} CPU {min(cpu) * 1e3:6.3f} / {statistics.median(cpu) * 1e3:6.3f}   wall "
               f"{min(wall) * 1e3:6.3f} / {statistics.median(wall) * 1e3:6.3f}   overhead "
-              f"{100 * min(over):+5.1f} / {100 * statistics.median(over):+5.1f} %   runs/s per core: "
+              f"{100 * min(over):+5.1f} / {100 * statistics.median(over):+5.1f} %{extra}   runs/s per core: "
               f"{1 / statistics.median(cpu):6.1f} (CPU), {1 / (statistics.median(wall) * workers):6.1f} (wall)")
     return 0
 

@@ -130,6 +130,18 @@ def test_dask_client_executor():
     np.testing.assert_array_equal(serial[same], table[same])
 
 
+def test_dask_takes_a_chunk_as_one_value_with_its_own_key():
+    """The chunk wrapper keeps dask from hashing every case into the task key (its client CPU per
+    run was ~7 % of a run), and two chunks of equal cases still get different keys."""
+    import dask.base
+
+    cases = [{"Kl": 4000.0 + i, "noise": {"seed": i}} for i in range(32)]
+    a, b = batch._Chunk(cases, "x-0"), batch._Chunk(list(cases), "x-32")
+    assert dask.base.tokenize(a) != dask.base.tokenize(b)
+    assert dask.base.tokenize(a) == dask.base.tokenize(batch._Chunk([], "x-0"))  # the token alone
+    assert batch._run_chunk(a, True, lambda c: {"k": c["Kl"]}) == [{"k": c["Kl"]} for c in cases]
+
+
 def metrics_the_slow_way(run):
     """The table's columns from metrics.step_metrics / run_metrics, step by step."""
     steps = metrics.step_metrics(run)

@@ -50,6 +50,7 @@ import functools
 import math
 import os
 import time
+import uuid
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
 
@@ -201,10 +202,29 @@ def _openings(cmd: np.ndarray) -> int:
     return int(c[0] == 1) + int(np.count_nonzero((c[1:] == 1) & (c[:-1] == 0)))
 
 
-def _run_chunk(cases: List[Dict[str, Any]], record_errors: bool,
+class _Chunk:
+    """A task's cases, opaque to the executor. dask walks a task's arguments (looking for futures
+    to depend on) and, on a ``Client.get_executor()`` (pure by default), hashes them into the
+    task's key: for chunks of 32 Monte Carlo cases that was ~0.3 ms of client CPU per run, about
+    7 % of a run (cProfile: dask.tokenize and _task_spec.parse_input). dask takes an object it
+    does not know as one value, and the token below (unique per chunk, so no two tasks share a
+    key) replaces the hash."""
+
+    __slots__ = ("cases", "token")
+
+    def __init__(self, cases: List[Dict[str, Any]], token: str) -> None:
+        self.cases, self.token = cases, token
+
+    def __dask_tokenize__(self) -> str:
+        return self.token
+
+
+def _run_chunk(cases: Union[_Chunk, List[Dict[str, Any]]], record_errors: bool,
                worker: Callable[[Mapping[str, Any]], Dict[str, Any]] = run_case) -> List[Dict[str, Any]]:
     """Several cases per task: the per-task cost of an executor (~0.1-1 ms) stays small against
     runs of a few ms."""
+    if isinstance(cases, _Chunk):
+        cases = cases.cases
     out = []
     for case in cases:
         try:
@@ -282,9 +302,11 @@ def run_batch(cases: Iterable[Mapping[str, Any]], *, executor: Union[Executor, s
             else:
                 pool = executor
             futures: Dict[Any, int] = {}
+            batch_id = uuid.uuid4().hex
             try:
                 for i in range(0, n, size):
-                    futures[pool.submit(_run_chunk, cases[i:i + size], record, worker)] = i
+                    task = _Chunk(cases[i:i + size], f"{batch_id}-{i}")
+                    futures[pool.submit(_run_chunk, task, record, worker)] = i
                 done = 0
                 for fut in as_completed(futures):
                     i = futures[fut]
