@@ -53,7 +53,9 @@ struct RobustParams {
   double valve_gain_min = 0.6, valve_gain_max = 1.5;
   int max_pulse = 40;
   int max_fine_pulses = 6;
-  double friction_prior = 30.0;
+  // Of the order of a truck clutch's seal friction (150 N): with a prior std of 30 N the
+  // estimate needed 5 or more rests to get there, and reversals meanwhile ignored the stick band.
+  double friction_prior = 100.0;
 
   static constexpr int kMaxWindow = 32;
 
