@@ -1,6 +1,7 @@
 #include "controller/controller.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 namespace clutchctl {
@@ -164,15 +165,20 @@ ControllerOutput Controller::step(const ControllerInput& in) noexcept {
   ControllerOutput o;
   const double x1 = in.x1, x1s = in.x1_ref;
   o.x2_hat = in.has_x2 ? in.x2 : x2_filt;
-  o.x3 = in.p * m.V(x1);  // eq (21)
-  o.x3_err = o.x3 - m.x3_star(x1s);
-  const BacksteppingZ z = backstepping_z(m, p_.gains, x1, o.x2_hat, o.x3, x1s);
+  // The reference's terms (3 exps) only when x1* changed, bit for bit (so the outputs are those
+  // of the laws computed afresh); one exp and one log per tick at the position.
+  if (std::memcmp(&x1s, &ref_.x1s, sizeof x1s) != 0) ref_ = reference_terms(m, x1s);
+  const PositionTerms at = position_terms(m, x1);
+  const double log_v = log_volume_ratio(at, ref_);
+  o.x3 = in.p * at.V;  // eq (21)
+  o.x3_err = o.x3 - ref_.x3_star;
+  const BacksteppingZ z = backstepping_z(m, p_.gains, at, o.x2_hat, o.x3, x1s);
   o.z1 = z.z1;
   o.z2 = z.z2;
   o.z3 = z.z3;
   o.V1 = V1(p_.gains, z);
-  o.s = s_of(m, p_.gains, x1, o.x3, x1s);
-  o.V2 = V2(m, p_.gains, x1, o.x2_hat, o.x3, x1s);
+  o.s = s_of(m, p_.gains, o.x3, log_v, ref_);
+  o.V2 = V2(m, p_.gains, at, o.x2_hat, o.x3, log_v, ref_);
 
   // The dual-mode switch, eq (20): the local law w1 inside Omega1 (here V1 <= eps, the invariant
   // level of eqs (12)-(13)), the global law w2 elsewhere.

@@ -157,6 +157,8 @@ class Controller {
   VelocityFilter filter_;
   ValveTiming timing_;
   int missed_ = 0;  // consecutive refused measurements
+  // The laws' terms of the last reference (NaN at first: no x1* compares equal bitwise to it).
+  ReferenceTerms ref_{kNaNOut, kNaNOut, kNaNOut, kNaNOut};
   RobustCore robust_;
   ControllerOutput step_robust(const ControllerInput& in, double x2_hat) noexcept;
   PidCore pid_;

@@ -54,12 +54,13 @@ struct ActuatorModel {
   }
 
   double V(double x1) const noexcept { return V0 + A * x1; }
-  double fl(double x1) const noexcept { return Kl * (1.0 - std::exp(-Ll * x1)) - Ml * x1; }
+  // fl and Fl given e = exp(-Ll x1), so that the controller tick takes one exp for both.
+  double fl_exp(double x1, double e) const noexcept { return Kl * (1.0 - e) - Ml * x1; }
+  double Fl_exp(double x1, double e) const noexcept { return Kl * (x1 + e / Ll) - 0.5 * Ml * x1 * x1; }
+  double fl(double x1) const noexcept { return fl_exp(x1, std::exp(-Ll * x1)); }
   double dfl(double x1) const noexcept { return Kl * Ll * std::exp(-Ll * x1) - Ml; }
   // Antiderivative of fl, for the energy functions V2 and VC.
-  double Fl(double x1) const noexcept {
-    return Kl * (x1 + std::exp(-Ll * x1) / Ll) - 0.5 * Ml * x1 * x1;
-  }
+  double Fl(double x1) const noexcept { return Fl_exp(x1, std::exp(-Ll * x1)); }
   // Equilibrium accumulated air x3* at rest at x1*, eq (2) [J].
   double x3_star(double x1s) const noexcept { return V(x1s) / A * (fl(x1s) + A * P0); }
   // f(x1, x3) of eq (14): x2' = -f - (D/M) x2 [m/s^2].

@@ -214,6 +214,46 @@ TEST_CASE("deterministic: the same input stream gives bit-identical outputs") {
   CHECK(a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
 }
 
+TEST_CASE("the tick's cached reference terms give the laws' values bit for bit") {
+  // Controller::step keeps V(x1*), x3*(x1*) and Fl(x1*) while x1* stays and takes one exp(-Ll x1)
+  // and one log per tick; its outputs must be those of the laws computed afresh, and of the
+  // textbook forms of s (eq 17) and V2 (eq 14), bit for bit: also when the reference returns to an
+  // earlier value, and at x1* = +0 and -0.
+  const auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  const double refs[] = {5e-3, 12e-3, 0.0, -0.0, 5e-3, 16e-3, 16e-3, 1e-3};
+  int compared = 0;
+  for (int vs : {1, 2}) {
+    for (ControllerType t : {ControllerType::Local, ControllerType::Global, ControllerType::Combined}) {
+      const ControllerParams cp = valveset_controller(vs, t);
+      const ActuatorModel& m = cp.model;
+      const Gains& g = cp.gains;
+      Controller c(cp);
+      Rng rng(3);
+      for (int k = 0; k < 4000; ++k) {
+        const double x1s = refs[(k / 250) % 8];
+        const double x1 = 20e-3 * rng.uniform(), p = 1.1e5 + 5e5 * rng.uniform();
+        const ControllerOutput o = c.step(input(x1, p, x1s));
+        const double x3 = p * m.V(x1);
+        const BacksteppingZ z = backstepping_z(m, g, x1, o.x2_hat, x3, x1s);
+        const double x3e = x3 - m.x3_star(x1s);
+        const double s_text = g.lambda2 * x3e - g.alpha2 / m.M * std::log(m.V(x1) / m.V(x1s));
+        const double V2_text =
+            g.alpha2 * ((m.Fl(x1) - m.Fl(x1s) - x3 * std::log(m.V(x1) / m.V(x1s)) + m.A * m.P0 * (x1 - x1s)) / m.M) +
+            0.5 * g.alpha2 * o.x2_hat * o.x2_hat + 0.5 * g.lambda2 * x3e * x3e;
+        const bool ok = same(o.x3, x3) && same(o.x3_err, x3e) && same(o.z1, z.z1) && same(o.z2, z.z2) &&
+                        same(o.z3, z.z3) && same(o.V1, V1(g, z)) && same(o.s, s_of(m, g, x1, x3, x1s)) &&
+                        same(o.V2, V2(m, g, x1, o.x2_hat, x3, x1s)) && same(o.s, s_text) && same(o.V2, V2_text);
+        if (!ok) {
+          CHECK(ok);
+          return;
+        }
+        ++compared;
+      }
+    }
+  }
+  CHECK(compared == 6 * 4000);
+}
+
 TEST_CASE("invalid controller parameters are rejected with the field's name") {
   auto msg = [](auto edit) {
     ControllerParams p;
