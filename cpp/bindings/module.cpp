@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "bindings/fast_calls.hpp"
 #include "bindings/fields.hpp"
 #include "controller/controller.hpp"
 #include "plant/plant.hpp"
@@ -142,6 +143,52 @@ std::vector<double> reference_copy(const py::array_t<double, py::array::c_style 
   return std::vector<double>(ref.data(), ref.data() + ref.shape(0));
 }
 
+// The lean path for loops stepped from Python (bindings/fast_calls.hpp says why): raw METH_FASTCALL
+// methods on the pybind11 classes, docstrings in pybind11's form so the stubs read them alike.
+PyMethodDef kControllerFast[] = {
+    {"step_w", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(&bindings::fast::controller_step_w)),
+     METH_FASTCALL | METH_KEYWORDS,
+     "step_w(self: clutchctl._core.Controller, x1: typing.SupportsFloat | typing.SupportsIndex, p: "
+     "typing.SupportsFloat | typing.SupportsIndex, x1_ref: typing.SupportsFloat | typing.SupportsIndex) -> int\n\n"
+     "step without x2, returning only w: +1 supply, 0 closed, -1 exhaust (the same tick as step; the full "
+     "ControllerOutput stays with step)"},
+    {nullptr, nullptr, 0, nullptr}};
+PyMethodDef kPlantFast[] = {
+    {"measure_xp", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(&bindings::fast::plant_measure_xp)),
+     METH_FASTCALL,
+     "measure_xp(self: clutchctl._core.Plant) -> tuple[float, float]\n\n"
+     "measure as a tuple (x1 [m], p [Pa abs]), no Measurement object"},
+    {"step_w", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(&bindings::fast::plant_step_w)),
+     METH_FASTCALL | METH_KEYWORDS,
+     "step_w(self: clutchctl._core.Plant, w: typing.SupportsInt | typing.SupportsIndex) -> None\n\n"
+     "step holding w: +1 supply, 0 closed, -1 exhaust"},
+    {nullptr, nullptr, 0, nullptr}};
+PyMethodDef kLoopPeriod = {
+    "loop_period", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(&bindings::fast::loop_period_call)),
+    METH_FASTCALL | METH_KEYWORDS,
+    "loop_period(controller: clutchctl._core.Controller, plant: clutchctl._core.Plant, x1_ref: "
+    "typing.SupportsFloat | typing.SupportsIndex) -> int\n\n"
+    "one period in one call: measure, controller tick, plant period; returns w"};
+
+void add_methods(const py::object& cls, PyMethodDef* defs) {
+  for (PyMethodDef* d = defs; d->ml_name != nullptr; ++d) {
+    py::object descr = py::reinterpret_steal<py::object>(
+        PyDescr_NewMethod(reinterpret_cast<PyTypeObject*>(cls.ptr()), d));
+    if (!descr) throw py::error_already_set();
+    py::setattr(cls, d->ml_name, descr);
+  }
+}
+
+void register_fast_calls(py::module_& m) {
+  bindings::fast::controller_type = py::detail::get_type_info(typeid(Controller));
+  bindings::fast::plant_type = py::detail::get_type_info(typeid(Plant));
+  add_methods(m.attr("Controller"), kControllerFast);
+  add_methods(m.attr("Plant"), kPlantFast);
+  py::object f = py::reinterpret_steal<py::object>(PyCFunction_NewEx(&kLoopPeriod, nullptr, m.attr("__name__").ptr()));
+  if (!f) throw py::error_already_set();
+  m.add_object("loop_period", f);
+}
+
 void register_runtime(py::module_& m) {
   py::class_<ValveCommand>(m, "ValveCommand")
       .def(py::init<>())
@@ -196,18 +243,6 @@ void register_runtime(py::module_& m) {
            },
            py::arg("x1"), py::arg("p"), py::arg("x1_ref"), py::arg("x2") = py::none(),
            "One 1 ms tick from measured x1 [m], p [Pa abs], reference [m], optional x2 [m/s].")
-      // The lean path for loops stepped from Python: plain floats in, the valve input w out, no
-      // result object (the same tick as step; the full ControllerOutput stays with step).
-      .def("step_w",
-           [](Controller& c, double x1, double p, double x1_ref) {
-             ControllerInput in;
-             in.x1 = x1;
-             in.p = p;
-             in.x1_ref = x1_ref;
-             return c.step(in).cmd.w();
-           },
-           py::arg("x1"), py::arg("p"), py::arg("x1_ref"),
-           "step without x2, returning only w: +1 supply, 0 closed, -1 exhaust")
       .def("reset", &Controller::reset)
       .def_property_readonly("params", &Controller::params)
       .def("load_estimate", &Controller::load_estimate, py::arg("x1_ref") = 0.0,
@@ -240,14 +275,6 @@ void register_runtime(py::module_& m) {
            py::arg("x1"), py::arg("x2"), py::arg("x3"), "state now: x1 [m], x2 [m/s], x3 = p V [J]")
       .def("measure", &Plant::measure)
       .def("step", &Plant::step, py::arg("cmd"))
-      .def("measure_xp", [](Plant& p) {
-        const Measurement y = p.measure();
-        return py::make_tuple(y.x1, y.p);
-      }, "measure as a tuple (x1 [m], p [Pa abs]), no Measurement object")
-      .def("step_w", [](Plant& p, int w) {
-        if (w < -1 || w > 1) throw std::invalid_argument("valve input w must be +1 (supply), 0 (closed) or -1 (exhaust)");
-        p.step(ValveCommand{w > 0, w < 0});
-      }, py::arg("w"), "step holding w: +1 supply, 0 closed, -1 exhaust")
       .def_property_readonly("state", [](const Plant& p) {
         return py::make_tuple(p.state()(0), p.state()(1), p.state()(2));
       })
@@ -259,15 +286,7 @@ void register_runtime(py::module_& m) {
       .def_property_readonly("exhaust_open", &Plant::exhaust_open)
       .def_property_readonly("params", &Plant::params);
 
-  m.def("loop_period",
-        [](Controller& c, Plant& plant, double x1_ref) {
-          Measurement y;
-          const ControllerOutput o = loop_period(c, plant, x1_ref, false, y);
-          plant.step(o.cmd);
-          return o.cmd.w();
-        },
-        py::arg("controller"), py::arg("plant"), py::arg("x1_ref"),
-        "one period in one call: measure, controller tick, plant period; returns w");
+  register_fast_calls(m);
 
   py::class_<ClosedLoop>(m, "ClosedLoop",
                          "The closed loop kept alive between run() calls, for long runs in chunks.")

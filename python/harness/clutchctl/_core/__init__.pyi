@@ -1499,7 +1499,7 @@ class Controller:
         """
     def step_w(self, x1: typing.SupportsFloat | typing.SupportsIndex, p: typing.SupportsFloat | typing.SupportsIndex, x1_ref: typing.SupportsFloat | typing.SupportsIndex) -> int:
         """
-        step without x2, returning only w: +1 supply, 0 closed, -1 exhaust
+        step without x2, returning only w: +1 supply, 0 closed, -1 exhaust (the same tick as step; the full ControllerOutput stays with step)
         """
     @property
     def params(self) -> ControllerParams:
