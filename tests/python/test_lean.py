@@ -54,6 +54,75 @@ def test_step_w_and_step_agree_and_bad_w_is_refused():
     assert pl.time == 0.0  # a refused w does not advance the plant
 
 
+def test_fast_entry_points_check_their_arguments():
+    # step_w, measure_xp, Plant.step_w and loop_period are raw CPython calls (bindings/fast_calls.hpp):
+    # a wrong self, a wrong type or count of arguments is a TypeError, never a crash, and the
+    # values are taken as pybind11 took them (ints, numpy scalars, keywords).
+    c, pl = _core.Controller(cc.controller_params(1)), _core.Plant(cc.plant_params(1))
+    ref = cc.Controller(valveset=1)
+    args = (0.002, 3e5, 0.01)
+    w = ref.step(*args).cmd.w
+    assert c.step_w(*args) == w
+    assert c.step_w(np.float64(0.002), np.float32(3e5), 0.01) == ref.step(0.002, float(np.float32(3e5)), 0.01).cmd.w
+    assert c.step_w(0, 300000, 0.01) == ref.step(0.0, 3e5, 0.01).cmd.w
+    assert c.step_w(x1_ref=0.01, p=3e5, x1=0.002) == ref.step(*args).cmd.w
+    for bad in [("x", 3e5, 0.01), (0.002, None, 0.01), (0.002, 3e5), (0.002, 3e5, 0.01, 1.0)]:
+        with pytest.raises(TypeError):
+            c.step_w(*bad)
+    with pytest.raises(TypeError, match="keyword"):
+        c.step_w(0.002, 3e5, x1=0.01)
+    with pytest.raises(TypeError, match="keyword"):
+        c.step_w(0.002, 3e5, ref=0.01)
+    for not_a_controller in (pl, None, 1.0, ref):
+        with pytest.raises(TypeError):
+            _core.Controller.step_w(not_a_controller, *args)
+    for not_a_plant in (c, None, 1.0, cc.Plant(valveset=1)):
+        with pytest.raises(TypeError):
+            _core.Plant.step_w(not_a_plant, 0)
+        with pytest.raises(TypeError):
+            _core.Plant.measure_xp(not_a_plant)
+    with pytest.raises(TypeError):
+        pl.measure_xp(1)
+    for bad_w in (1.0, "1", None, np.float64(1.0), 2**40):
+        with pytest.raises(TypeError):
+            pl.step_w(bad_w)
+    pl.step_w(np.int8(1))
+    pl.step_w(w=True)
+    assert pl.time == pytest.approx(2e-3)
+    with pytest.raises(TypeError):
+        _core.loop_period(pl, c, 0.01)
+    with pytest.raises(TypeError):
+        _core.loop_period(c, pl, "0.01")
+    assert _core.loop_period(controller=c, plant=pl, x1_ref=0.01) in (-1, 0, 1)
+
+    bare = _core.Controller.__new__(_core.Controller)  # __init__ not run: no C++ object behind it
+    with pytest.raises(TypeError, match="initialised"):
+        bare.step_w(*args)
+    with pytest.raises(TypeError, match="initialised"):
+        _core.loop_period(bare, pl, 0.01)
+    with pytest.raises(TypeError, match="initialised"):
+        _core.Plant.__new__(_core.Plant).measure_xp()
+
+    class Sub(_core.Controller):
+        pass
+
+    assert Sub(cc.controller_params(1)).step_w(*args) == w
+
+
+def test_step_w_refuses_non_finite_input_as_step_does():
+    a, b = cc.Controller(valveset=1), cc.Controller(valveset=1)
+    nan, inf = float("nan"), float("inf")
+    stream = [(0.0, 1.1e5, 0.016), (nan, 1e5, 0.01), (0.003, inf, 0.01), (0.003, 2e5, nan),
+              (-inf, 2e5, 0.01), (0.003, 2e5, -1e-3), (0.003, 2e5, 0.01), (nan, nan, nan),
+              (nan, 1e5, 0.01), (nan, 1e5, 0.01), (0.004, 2.5e5, 0.012)]
+    for x1, p, r in stream:
+        assert a.step_w(x1, p, r) == b.step(x1, p, r).cmd.w
+    # and the state the refusals left (filter, valve timing) is the same afterwards
+    for k in range(200):
+        x1, p = 0.004 + 1e-5 * k, 2.5e5 + 300 * k
+        assert a.step_w(x1, p, 0.012) == b.step(x1, p, 0.012).cmd.w
+
+
 def test_arrays_own_the_cpp_buffers(bench1):
     log = _core.run_closed_loop(cc.controller_params(1), cc.plant_params(1), bench1)
     for name, a in log.items():
