@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import resource
 import statistics
 import sys
 import time
@@ -74,17 +75,19 @@ def simulate_only(a) -> int:
     print(f"clutchctl.simulate, 9 s benchmark, valveset {a.valveset}, controller {a.controller}, "
           f"paper plant; {a.cpp_repeats} runs per round")
     print(f"{'round':>5s} {'wall min':>9s} {'median':>9s} {'cpu min':>9s} {'median':>9s} "
-          f"{'x real time (median wall)':>26s} {'load':>6s}")
+          f"{'x real time (median wall)':>26s} {'faults/run':>10s} {'load':>6s}")
     for r in range(a.rounds):
         walls, cpus = [], []
+        faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
         for _ in range(a.cpp_repeats):
             c, t = time.process_time(), time.perf_counter()
             clutchctl.simulate(ref, cp, plant=pp)
             walls.append(time.perf_counter() - t)
             cpus.append(time.process_time() - c)
+        faults = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults) / a.cpp_repeats
         mw = statistics.median(walls)
         print(f"{r + 1:5d} {min(walls) * 1e3:7.3f}ms {mw * 1e3:7.3f}ms {min(cpus) * 1e3:7.3f}ms "
-              f"{statistics.median(cpus) * 1e3:7.3f}ms {sim_s / mw:26.0f} {os.getloadavg()[0]:6.2f}")
+              f"{statistics.median(cpus) * 1e3:7.3f}ms {sim_s / mw:26.0f} {faults:10.1f} {os.getloadavg()[0]:6.2f}")
     return 0
 
 

@@ -7,9 +7,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <optional>
 #include <stdexcept>
 #include <string>
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include "bindings/fast_calls.hpp"
 #include "bindings/fields.hpp"
@@ -342,8 +347,24 @@ void register_can(py::module_& m);    // can.cpp
 void register_nodes(py::module_& m);  // nodes.cpp
 void register_plant_options(py::module_& m);  // plant_options.cpp
 
+// glibc returns the free top of the heap to the kernel once it exceeds the trim threshold (128 kB
+// until its dynamic threshold moves), so each run freed its log (1.4 MB for the 9 s benchmark) to
+// the kernel and the next run faulted it in again: 322 minor faults, ~0.4 ms of a 3 ms simulate
+// (docs/PERFORMANCE.md section 2). The values are those glibc's dynamic thresholds rise to by
+// themselves (mmap 32 MiB, trim twice that), fixed from the start; at most 64 MiB of free heap
+// stay with the process. CLUTCHCTL_MALLOPT=0 leaves glibc's defaults.
+static void keep_freed_heap() {
+#if defined(__GLIBC__)
+  const char* env = std::getenv("CLUTCHCTL_MALLOPT");
+  if (env != nullptr && std::string(env) == "0") return;
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 64 << 20);
+#endif
+}
+
 PYBIND11_MODULE(_core, m) {
   m.doc() = "clutchctl C++ core: actuator model, controllers I/II/III, plant, closed loop";
+  keep_freed_heap();
   register_params(m);
   register_laws(m);
   register_runtime(m);
