@@ -34,8 +34,9 @@ T* cpp_object(PyObject* obj, const py::detail::type_info* ti, const char* fn, co
   if (obj != nullptr && PyObject_TypeCheck(obj, ti->type)) {
     auto* inst = reinterpret_cast<py::detail::instance*>(obj);
     const py::detail::value_and_holder vh = inst->get_value_and_holder(ti, false);
-    if (vh.inst != nullptr && vh.holder_constructed() && vh.value_ptr() != nullptr)
-      return vh.template value_ptr<T>();
+    // As pybind11's own caster: the value pointer decides (null until __init__ ran; set without a
+    // holder for an instance that refers to a C++ object owned elsewhere).
+    if (vh.inst != nullptr && vh.value_ptr() != nullptr) return vh.template value_ptr<T>();
   }
   PyErr_Format(PyExc_TypeError, "%s(): %s must be an initialised %s, got %s", fn, what, ti->type->tp_name,
                obj == nullptr ? "nothing" : Py_TYPE(obj)->tp_name);
