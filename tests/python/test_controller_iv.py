@@ -55,6 +55,19 @@ def test_iv_meets_the_requirement_on_a_worn_clutch_where_ii_does_not(vs):
     assert res["II"][0] < n  # the baseline does not: the test could fail
 
 
+@pytest.mark.parametrize("vs", [1, 2])
+def test_iv_learns_the_truck_friction_after_one_reversal_and_none_where_there_is_none(vs):
+    truck = cc.plant_params(vs, plant="truck", **NOISE)
+    run = cc.simulate(BENCH, "IV", vs, plant=truck)
+    fc = truck.friction.Fc
+    # By 2 s the benchmark has made its first reversal (16 -> 10 mm at 1.5 s) and rested twice:
+    # the estimate is most of the way there (with the former prior std of 30 N: 42-56 N).
+    assert run.Fc_hat[2000] >= 0.6 * fc
+    assert 0.6 * fc <= run.Fc_hat[-1] <= 1.2 * fc
+    for plant in ("paper", "realistic"):  # frictionless pistons: noise must not become friction
+        assert np.max(cc.simulate(BENCH, "IV", vs, plant=plant, **NOISE).Fc_hat) < 20.0
+
+
 def test_iv_estimate_and_mode_are_reported():
     ctrl = cc.Controller(valveset=1, controller="IV")
     out = ctrl.step(0.0, 1.095e5, 5e-3)
