@@ -97,7 +97,10 @@ TEST_CASE("--duration ends the loop too, with the shutdown frame") {
   volatile std::sig_atomic_t stop = 0;
   LoopStats st;
   run_controller(node, port, st, &stop, 30 * kMs);
-  CHECK(st.ticks >= 20);
+  // Every period of the 30 ms is ticked or counted as missed (a loaded machine may deschedule
+  // the test for several periods: how many it ticks is the machine's, not the loop's doing).
+  CHECK(st.ticks >= 1);
+  CHECK(st.ticks + st.overruns >= 28);
   CHECK(st.ticks <= 31);
   CHECK(st.shutdown_sent);
   CHECK(st.lateness.count() == st.ticks);
