@@ -6,6 +6,14 @@ foreach(b bench_tick tick_count bench_sim)
   target_compile_options(${b} PRIVATE ${CLUTCHCTL_WARNINGS})
 endforeach()
 
+# The controller node with and without SecOC (CMAC-AES-128 from libcrypto).
+if(CLUTCHCTL_HAVE_SECOC)
+  add_executable(bench_secoc bench_secoc.cpp)
+  target_link_libraries(bench_secoc PRIVATE clutchctl_nodes clutchctl_secoc)
+  target_include_directories(bench_secoc PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)
+  target_compile_options(bench_secoc PRIVATE ${CLUTCHCTL_WARNINGS})
+endif()
+
 # The cold tick after a 1 ms sleep, with and without the loop's warm-up (Linux runtime only).
 if(TARGET clutchctl_runtime)
   add_executable(cold_tick cold_tick.cpp)

@@ -70,3 +70,25 @@ if(NOT SKBUILD AND CMAKE_SYSTEM_NAME STREQUAL "Linux")
   clutchctl_header_lib(clutchctl_nlohmann_json "${CLUTCHCTL_NLOHMANN_JSON_INCLUDE_DIR}" nlohmann)
   message(STATUS "CLI11 ${_cli11_v}, nlohmann-json ${_json_v}")
 endif()
+
+# OpenSSL 3's libcrypto (Debian libssl-dev; tools/ensure_libs.sh installs it): CMAC-AES-128 for
+# SecOC in clutchd and clutch-plant (docs/SAFETY.md, "SecOC"), never in the wheel. A native
+# build needs it (or -DCLUTCHCTL_SECOC=OFF); a cross build (`make ecu`) without a libcrypto of
+# the target builds the daemons without SecOC, says so here, and they refuse a key at start-up.
+option(CLUTCHCTL_SECOC "SecOC (CMAC-AES-128 from OpenSSL's libcrypto) in clutchd and clutch-plant" ON)
+set(CLUTCHCTL_HAVE_SECOC OFF)
+if(NOT SKBUILD AND CLUTCHCTL_SECOC)
+  find_package(OpenSSL 3.0 COMPONENTS Crypto)
+  if(OpenSSL_FOUND AND TARGET OpenSSL::Crypto)
+    set(CLUTCHCTL_HAVE_SECOC ON)
+    message(STATUS "SecOC: OpenSSL ${OPENSSL_VERSION} libcrypto ${OPENSSL_CRYPTO_LIBRARY}")
+  elseif(CMAKE_CROSSCOMPILING)
+    message(WARNING "SecOC is OFF in this cross build: no OpenSSL >= 3.0 libcrypto for ${CMAKE_SYSTEM_PROCESSOR} "
+                    "under ${CMAKE_FIND_ROOT_PATH}; clutchd and clutch-plant are built without it and refuse "
+                    "--secoc-key / secoc.key_file (point OPENSSL_ROOT_DIR at the target's OpenSSL to have it, "
+                    "or -DCLUTCHCTL_SECOC=OFF to silence this)")
+  else()
+    message(FATAL_ERROR "SecOC needs OpenSSL >= 3.0 libcrypto: run tools/ensure_libs.sh (Debian: apt-get install "
+                        "libssl-dev), or configure with -DCLUTCHCTL_SECOC=OFF to build the daemons without SecOC")
+  endif()
+endif()

@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# Makes sure the header-only libraries of the C++ tree are installed (cmake/ThirdParty.cmake):
-# toml++, CLI11 and nlohmann-json from Debian's packages, installed when missing (needs root;
+# Makes sure the third-party libraries of the C++ tree are installed (cmake/ThirdParty.cmake):
+# the header-only toml++, CLI11 and nlohmann-json, and OpenSSL 3's libcrypto (SecOC in clutchd
+# and clutch-plant, docs/SAFETY.md) from Debian's packages, installed when missing (needs root;
 # `apt-get update` first). The wheel needs none of them (toml++ has a copy in third_party/).
 set -euo pipefail
 declare -A header=([libtomlplusplus-dev]=toml++/toml.h [libcli11-dev]=CLI/CLI.hpp
-                   [nlohmann-json3-dev]=nlohmann/json.hpp)
+                   [nlohmann-json3-dev]=nlohmann/json.hpp [libssl-dev]=openssl/core_names.h)
 missing=()
-for pkg in libtomlplusplus-dev libcli11-dev nlohmann-json3-dev; do
+for pkg in libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libssl-dev; do
   [ -f "/usr/include/${header[$pkg]}" ] || missing+=("$pkg")
 done
 [ ${#missing[@]} -eq 0 ] && exit 0

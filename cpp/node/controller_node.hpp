@@ -70,6 +70,8 @@ struct ControllerTick {
   bool has_status = false;
   TxFrame load;                   // send when has_load: with the status, while IV is active
   bool has_load = false;
+  TxFrame valve_auth;             // SecOC: send right after `valve` when has_valve_auth
+  bool has_valve_auth = false;
   TxFrame supervisor;             // send when has_status: the supervisor's state, with the status
   ValveCommand cmd;               // what `valve` says
   ControllerOutput ctrl;          // the controller's own output of this tick (a held tick:
@@ -104,6 +106,10 @@ struct ControllerNodeStats {
   // Largest age of the latest accepted sensor sample at a tick [ns, node time]: how close the
   // stream came to sensor_timeout (bus silence, kernel delivery and this loop's lateness).
   std::int64_t max_sensor_age_ns = 0;
+  // SecOC (with a key only): frames released to the E2E checks, and the ones refused, by reason
+  // (each refusal also counts as a rejected frame of its input).
+  std::uint64_t secoc_authenticated = 0;
+  std::uint64_t secoc_bad_mac = 0, secoc_replayed = 0, secoc_unpaired = 0;
 };
 
 class ControllerNode {
@@ -111,6 +117,13 @@ class ControllerNode {
   // Throws std::invalid_argument with validate()'s message (configure time), before any
   // member is built from the configuration.
   explicit ControllerNode(const ControllerNodeConfig& cfg);
+  // With SecOC (docs/SAFETY.md): sensor and reference frames count only with a valid
+  // authentication frame, and every valve command gets one (ControllerTick::valve_auth). `mac`
+  // (keyed, outliving the node) is used on the 1 ms path; `freshness_start` is the first
+  // freshness value of the valve commands, `reference` where the receivers' reconstruction
+  // starts (secoc::Receiver).
+  ControllerNode(const ControllerNodeConfig& cfg, can::secoc::Mac& mac, std::uint64_t freshness_start,
+                 std::uint64_t reference);
 
   RxResult on_frame(std::uint32_t can_id, const std::uint8_t* data, std::uint8_t dlc,
                     std::int64_t now_ns) noexcept;
@@ -128,6 +141,10 @@ class ControllerNode {
   // whatever safe_state says, because that is also what the valve driver does when our frames
   // stop; sending it first means the valves see one transition, not two. Advances the counter.
   TxFrame shutdown_frame() noexcept;
+  // With SecOC: the authentication frame of `f` (a valve command just made) into `auth`;
+  // false without SecOC or if the MAC failed (then the driver drops the command: valves close).
+  bool authenticate(const TxFrame& f, TxFrame& auth) noexcept;
+  bool secured() const noexcept { return mac_ != nullptr; }
 
   // The loop's warm-up (runtime/loop.hpp, rt.warm_us) runs this on a COPY of the node just
   // before the deadline: the latest sample taken as new and the tick run, the result dropped,
@@ -154,6 +171,14 @@ class ControllerNode {
   void set_load_estimate(const LoadEstimate& L) noexcept;
 
  private:
+  // The E2E receive path of a data frame (SecOC: once it is authenticated).
+  RxResult dispatch(std::uint32_t can_id, const std::uint8_t d[8], std::uint8_t dlc, std::int64_t now_ns) noexcept;
+  // SecOC in front of dispatch: holds data frames, verifies authentication frames.
+  RxResult authenticated(std::uint32_t can_id, const std::uint8_t d[8], std::uint8_t dlc,
+                         std::int64_t now_ns) noexcept;
+  // A refusal counted by reason, as a rejected frame, and (a failed MAC or a replay) as an
+  // Error in the stream's E2E window.
+  void refused(Input in, can::secoc::Verdict v, const std::uint8_t d[8]) noexcept;
   // The frame step of one input: decode, the E2E check (CRC, counter), the supervisor told of
   // the outcome; an accepted frame replaces `latest`.
   template <class Frame>
@@ -196,6 +221,9 @@ class ControllerNode {
   std::uint8_t valve_counter_ = 0, status_counter_ = 0, load_counter_ = 0, supervisor_counter_ = 0;
   ControllerTick last_{};
   ControllerNodeStats stats_;
+  can::secoc::Mac* mac_ = nullptr;     // SecOC's key (null: frames are not authenticated)
+  can::secoc::Receiver secoc_rx_[2];   // per Input
+  can::secoc::Sender secoc_tx_;        // the valve commands
 };
 
 }  // namespace clutchctl::runtime

@@ -114,8 +114,12 @@ std::string PlantNodeConfig::validate() const {
   for (const PlantFault& f : faults)
     if (!(std::isfinite(f.start) && f.start >= 0.0 && f.duration > 0.0) || static_cast<int>(f.kind) >= kPlantFaultKinds)
       return std::string("faults: ") + to_string(f.kind) + " needs an onset >= 0 and a positive duration";
-  if (ids.sensor > 0x7FFu || ids.valve_cmd > 0x7FFu || ids.sensor == ids.valve_cmd)
-    return "sensor and valve command IDs must be distinct standard 11-bit identifiers";
+  const std::uint32_t id[] = {ids.sensor, ids.valve_cmd, ids.sensor_auth, ids.valve_cmd_auth};
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < i; ++j)
+      if (id[i] > 0x7FFu || id[i] == id[j])
+        return "sensor and valve command IDs (and their SecOC authentication IDs) must be distinct standard "
+               "11-bit identifiers";
   return {};
 }
 
@@ -134,11 +138,40 @@ PlantNode::PlantNode(const PlantNodeConfig& cfg)
       timeout_ns_(seconds_to_ns(cfg.valve_timeout)),
       fault_rng_(cfg.fault_seed) {}
 
+PlantNode::PlantNode(const PlantNodeConfig& cfg, can::secoc::Mac& mac, std::uint64_t freshness_start,
+                     std::uint64_t reference)
+    : PlantNode(cfg) {
+  mac_ = &mac;
+  secoc_rx_ = can::secoc::Receiver(can::kValveCmdDataId, reference);
+  secoc_tx_ = can::secoc::Sender(freshness_start);
+}
+
 RxResult PlantNode::on_frame(std::uint32_t can_id, const std::uint8_t* data, std::uint8_t dlc,
                              std::int64_t now_ns) noexcept {
-  if (can_id != cfg_.ids.valve_cmd) return RxResult::Ignored;
   std::uint8_t d[8];
   copy_payload(data, dlc, d);
+  if (mac_ == nullptr) return can_id == cfg_.ids.valve_cmd ? take_command(d, dlc, now_ns) : RxResult::Ignored;
+  // SecOC: the command waits for its authentication frame (as in ControllerNode).
+  if (can_id == cfg_.ids.valve_cmd) {
+    if (secoc_rx_.hold(d, dlc)) {
+      ++stats_.secoc_refused;
+      ++stats_.cmd_rejected;
+    }
+    return RxResult::AuthPending;
+  }
+  if (can_id != cfg_.ids.valve_cmd_auth) return RxResult::Ignored;
+  std::uint8_t m[8];
+  std::uint8_t mdlc = 0;
+  if (secoc_rx_.verify(*mac_, d, dlc, m, mdlc) != can::secoc::Verdict::Ok) {
+    ++stats_.secoc_refused;
+    ++stats_.cmd_rejected;
+    return RxResult::Unauthenticated;
+  }
+  ++stats_.secoc_authenticated;
+  return take_command(m, mdlc, now_ns);
+}
+
+RxResult PlantNode::take_command(const std::uint8_t d[8], std::uint8_t dlc, std::int64_t now_ns) noexcept {
   can::ValveCmdFrame f;
   RxResult r = rx_result(can::decode(d, dlc, f, cfg_.e2e_profile));
   if (r == RxResult::Accepted && !can::counter_accepted(counter_.update(f.counter)))
@@ -206,6 +239,20 @@ TxFrame PlantNode::tick(std::int64_t now_ns, int periods) noexcept {
   if (!sent_) ++stats_.sensor_suppressed;
   prev_counter_ = s.counter;
   counter_out_ = can::next_counter(counter_out_);
+  has_auth_ = false;
+  if (mac_ != nullptr && sent_) {  // signed after the injected faults: the MAC holds, E2E judges
+    auth_.id = cfg_.ids.sensor_auth;
+    auth_.dlc = can::secoc::kAuthDlc;
+    has_auth_ = secoc_tx_.sign(*mac_, can::kSensorDataId, f.data, auth_.data);
+  }
+  if (mac_ != nullptr && forged_) {
+    // The second sender has no key: it numbers its freshness one ahead, as it does its counter,
+    // and can only guess the MAC (here one that is always wrong: the genuine one inverted).
+    forged_auth_ = auth_;
+    const std::uint32_t fv = std::uint32_t(secoc_tx_.next());
+    for (int i = 0; i < 4; ++i) forged_auth_.data[i] = static_cast<std::uint8_t>(fv >> (8 * i));
+    for (std::size_t i = can::secoc::kFreshnessBytes; i < 8; ++i) forged_auth_.data[i] ^= 0xFFu;
+  }
   return f;
 }
 
@@ -227,6 +274,11 @@ bool PlantNode::fault_on(PlantFaultKind k, const PlantFault*& f) const noexcept 
 bool PlantNode::forged_frame(TxFrame& f) const noexcept {
   if (forged_) f = forged_frame_;
   return forged_;
+}
+
+bool PlantNode::forged_auth(TxFrame& f) const noexcept {
+  if (forged_ && mac_ != nullptr) f = forged_auth_;
+  return forged_ && mac_ != nullptr;
 }
 
 void PlantNode::apply_valve_faults(ValveCommand& u) noexcept {
@@ -279,6 +331,13 @@ void PlantNode::apply_sensor_faults(can::SensorFrame& s) noexcept {
     corrupted = true;
   }
   if (corrupted) ++stats_.sensor_corrupted;
+}
+
+bool PlantNode::take_auth(TxFrame& out) noexcept {
+  if (!has_auth_) return false;
+  has_auth_ = false;
+  out = auth_;
+  return true;
 }
 
 }  // namespace clutchctl::runtime

@@ -98,11 +98,17 @@ struct PlantNodeStats {
   std::uint64_t sensor_suppressed = 0;  // sensor frames not sent (SensorSilent)
   std::uint64_t sensor_corrupted = 0;   // sensor frames sent with an injected fault
   std::uint64_t forged_sent = 0;        // frames of the second sender (ForgedSender)
+  // SecOC (with a key only): commands authenticated, and the ones refused (also in cmd_rejected).
+  std::uint64_t secoc_authenticated = 0, secoc_refused = 0;
 };
 
 class PlantNode {
  public:
   explicit PlantNode(const PlantNodeConfig& cfg);  // throws std::invalid_argument
+  // With SecOC (docs/SAFETY.md): valve commands count only with a valid authentication frame,
+  // and every sensor frame gets one (take_auth). As ControllerNode's SecOC constructor.
+  PlantNode(const PlantNodeConfig& cfg, can::secoc::Mac& mac, std::uint64_t freshness_start,
+            std::uint64_t reference);
 
   RxResult on_frame(std::uint32_t can_id, const std::uint8_t* data, std::uint8_t dlc,
                     std::int64_t now_ns) noexcept;
@@ -111,10 +117,15 @@ class PlantNode {
   // at most kMaxCatchUpPeriods, the rest counted in skipped_periods) with the valve command
   // in force, then samples the sensors into a frame (with the injected faults in force).
   TxFrame tick(std::int64_t now_ns, int periods = 1) noexcept;
+  // With SecOC: the authentication frame of the latest tick's sensor frame, once (send it
+  // right after that frame); false without SecOC, or if the MAC failed.
+  bool take_auth(TxFrame& out) noexcept;
   // Whether the frame of the latest tick is to be sent (not while SensorSilent holds).
   bool sensor_sent() const noexcept { return sent_; }
   // The second sender's frame after the latest tick's (ForgedSender): true and `f` set.
   bool forged_frame(TxFrame& f) const noexcept;
+  // With SecOC: the second sender's authentication frame after its frame (a wrong MAC: it has no key).
+  bool forged_auth(TxFrame& f) const noexcept;
 
   const Plant& plant() const noexcept { return plant_; }
   ValveCommand command() const noexcept { return cmd_; }     // latest accepted command
@@ -142,6 +153,13 @@ class PlantNode {
   Timed in_force_{ValveCommand{}, 0, false};
   std::uint8_t counter_out_ = 0;
   PlantNodeStats stats_;
+  can::secoc::Mac* mac_ = nullptr;
+  can::secoc::Receiver secoc_rx_;
+  can::secoc::Sender secoc_tx_;
+  TxFrame auth_{}, forged_auth_{};
+  bool has_auth_ = false;
+
+  RxResult take_command(const std::uint8_t d[8], std::uint8_t dlc, std::int64_t now_ns) noexcept;
   // Fault injection state.
   void apply_valve_faults(ValveCommand& u) noexcept;
   void apply_sensor_faults(can::SensorFrame& f) noexcept;

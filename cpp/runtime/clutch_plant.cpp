@@ -14,6 +14,7 @@
 #include "runtime/cli.hpp"
 #include "runtime/loop.hpp"
 #include "runtime/rt.hpp"
+#include "runtime/secoc_setup.hpp"
 #include "runtime/summary.hpp"
 
 using namespace clutchctl;
@@ -26,14 +27,16 @@ const char* kAbout =
     "sensor frames every 1 ms.\n"
     "  clutch-plant --can IFACE [--valveset 1|2] [--realistic] [--x1-init-mm MM] [--valve-timeout-ms MS]\n"
     "               [--e2e-profile clutchctl|autosar_p1] [--priority P] [--duration S] [--stats-json FILE]\n"
-    "               [--fault KIND@T[+D][:V] ...]\n"
+    "               [--fault KIND@T[+D][:V] ...] [--secoc-key FILE]\n"
     "  --fault injects a fault from T s of plant time on, for D s (default: to the end); KIND and V:\n"
     "  supply-stuck-open, supply-stuck-closed, exhaust-stuck-open, exhaust-stuck-closed;\n"
     "  supply-loss[:bar abs] (default ambient); position-frozen, pressure-frozen, position-jump,\n"
     "  pressure-jump; position-offset:mm, pressure-offset:bar, position-noise:mm (std dev),\n"
     "  pressure-noise:bar; sensor-silent; crc[:fraction], counter[:fraction] (of the frames, evenly\n"
     "  spaced; default 1); forged-sender (docs/SAFETY.md, \"Fault matrix\")";
-const char* kExit = "exit status: 0 done; 1 runtime failure (CAN interface, --stats-json file); 2 usage error";
+const char* kExit =
+    "exit status: 0 done; 1 runtime failure (CAN interface, --stats-json file); 2 usage error or\n"
+    "  a bad --secoc-key file";
 
 const Cli kCli{"clutch-plant"};
 
@@ -61,6 +64,10 @@ int main(int argc, char** argv) {
       ->type_name("KIND@T[+D][:V]")
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   cl.whole("--fault-seed", fault_seed, 0, 1 << 30, "seed of the faults' random draws (default 1)");
+  std::string secoc_key;
+  cl.text("--secoc-key", secoc_key, "FILE",
+          "sign the sensor frames, take only authenticated commands (SecOC,\n"
+          "CMAC-AES-128; the key of clutchd: 32 hex digits, root-only file)");
   cl.parse(argc, argv);
   if (profile_name == "autosar_p1") profile = can::E2EProfile::AutosarP1;
   else if (profile_name != "clutchctl") kCli.usage_error("--e2e-profile must be clutchctl or autosar_p1, got " + profile_name);
@@ -73,6 +80,12 @@ int main(int argc, char** argv) {
     if (!faults.push_back(f)) kCli.usage_error("at most " + std::to_string(kMaxPlantFaults) + " --fault options");
   }
 
+  SecocSetup secoc;
+  const std::string key_error = setup_secoc(secoc_key, secoc);
+  if (!key_error.empty()) {
+    std::fprintf(stderr, "clutch-plant: error: %s\n", key_error.c_str());
+    return 2;
+  }
   PlantNode* node = nullptr;
   try {
     PlantNodeConfig cfg;
@@ -82,14 +95,14 @@ int main(int argc, char** argv) {
     cfg.e2e_profile = profile;
     cfg.faults = faults;
     cfg.fault_seed = static_cast<std::uint64_t>(fault_seed);
-    node = new PlantNode(cfg);
+    node = secoc.mac ? new PlantNode(cfg, *secoc.mac, secoc.freshness_start, secoc.reference) : new PlantNode(cfg);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "clutch-plant: error: %s\n", e.what());
     return 2;
   }
   can::SocketCanPort port;
-  const std::uint32_t rx_ids[] = {node->config().ids.valve_cmd};
-  const std::string err = port.open(o.iface, rx_ids, 1, false);
+  const std::uint32_t rx_ids[] = {node->config().ids.valve_cmd, node->config().ids.valve_cmd_auth};
+  const std::string err = port.open(o.iface, rx_ids, secoc.mac ? 2 : 1, false);
   if (!err.empty()) {
     std::fprintf(stderr, "clutch-plant: error: %s\n", err.c_str());
     delete node;
@@ -99,6 +112,7 @@ int main(int argc, char** argv) {
   SummaryExtra extra;
   extra.interface = o.iface;
   extra.plant = &node->stats();
+  extra.secured = secoc.mac != nullptr;
   rt::RtRequest req;
   req.priority = priority;
   req.lock_memory = priority > 0;

@@ -19,6 +19,7 @@
 #include "runtime/cli.hpp"
 #include "runtime/loop.hpp"
 #include "runtime/rt.hpp"
+#include "runtime/secoc_setup.hpp"
 #include "runtime/sim_port.hpp"
 #include "runtime/summary.hpp"
 
@@ -43,6 +44,7 @@ int run_daemon(ControllerNode& node, Port& port, const DaemonConfig& cfg, const 
   SummaryExtra extra;
   extra.interface = iface;
   extra.controller = &node.stats();
+  extra.secured = node.secured();
   // The warm-up's shadow of the node: made here (configure time), locked with the rest.
   const auto warm = std::make_unique<WarmUp>(node, std::int64_t(cfg.rt.warm_us) * 1000);
   const std::unique_ptr<LoopStats> st = kCli.run(cfg.rt, extra, [&](LoopStats& s) {
@@ -96,7 +98,7 @@ void save_load(const ControllerNode& node, const DaemonConfig& cfg) {
 
 int main(int argc, char** argv) {
   CommonOptions o;
-  std::string config_path;
+  std::string config_path, secoc_key;
   bool check_only = false, histogram = false;
   CommandLine cl(kCli, kAbout, kExit, o);
   cl.app().get_option("--can")->description(
@@ -107,6 +109,9 @@ int main(int argc, char** argv) {
   cl.text("--config", config_path, "FILE", "TOML configuration (docs/DEPLOY.md); default: built-in defaults");
   cl.flag("--stats-histogram", histogram, "add the lateness histogram (1 us bins) to --stats-json");
   cl.flag("--check-config", check_only, "parse the configuration, print the effective settings, exit");
+  cl.text("--secoc-key", secoc_key, "FILE",
+          "authenticate frames (SecOC, CMAC-AES-128; overrides secoc.key_file):\n"
+          "FILE holds 32 hex digits, owned by root, mode 0600 or 0400");
   cl.parse(argc, argv);
   if (o.iface.empty() && !check_only) kCli.usage_error("--can IFACE is required");
   if (histogram && o.stats_path.empty()) kCli.usage_error("--stats-histogram needs --stats-json FILE");
@@ -119,6 +124,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "clutchd: config error: %s\n", e.what());
     return 2;
   }
+  if (!secoc_key.empty()) cfg.secoc_key_file = secoc_key;
   if (check_only) {
     const ControllerNodeConfig& n = cfg.node;
     std::printf("valveset %d, controller type %d, safe_state %s, recovery %s\n", cfg.valveset,
@@ -139,13 +145,26 @@ int main(int argc, char** argv) {
                 n.controller.timing.min_off, n.controller.timing.changeover);
     std::printf("controller IV state file: %s\n",
                 cfg.robust_state_file.empty() ? "(none)" : cfg.robust_state_file.c_str());
+    std::printf("SecOC: %s\n", cfg.secoc_key_file.empty() ? "off" : ("key " + cfg.secoc_key_file).c_str());
     return 0;
+  }
+  if (!cfg.secoc_key_file.empty() && o.iface == "sim") {
+    std::fprintf(stderr, "clutchd: error: --can sim has no SecOC: its simulated sensor does not sign\n");
+    return 2;
+  }
+  // The key before anything else: a key file anyone may read refuses the start.
+  SecocSetup secoc;
+  const std::string key_error = setup_secoc(cfg.secoc_key_file, secoc);
+  if (!key_error.empty()) {
+    std::fprintf(stderr, "clutchd: error: %s\n", key_error.c_str());
+    return 2;
   }
 
   // Configure time: everything that allocates happens here.
   ControllerNode* node = nullptr;
   try {
-    node = new ControllerNode(cfg.node);
+    node = secoc.mac ? new ControllerNode(cfg.node, *secoc.mac, secoc.freshness_start, secoc.reference)
+                     : new ControllerNode(cfg.node);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "clutchd: config error: %s\n", e.what());
     return 2;
@@ -174,8 +193,9 @@ int main(int argc, char** argv) {
     return rc;
   }
   can::SocketCanPort port;
-  const std::uint32_t rx_ids[] = {cfg.node.ids.sensor, cfg.node.ids.reference};
-  const std::string err = port.open(o.iface, rx_ids, 2, cfg.error_frames);
+  const std::uint32_t rx_ids[] = {cfg.node.ids.sensor, cfg.node.ids.reference, cfg.node.ids.sensor_auth,
+                                  cfg.node.ids.reference_auth};
+  const std::string err = port.open(o.iface, rx_ids, node->secured() ? 4 : 2, cfg.error_frames);
   if (!err.empty()) {
     std::fprintf(stderr, "clutchd: error: %s\n", err.c_str());
     delete node;

@@ -116,6 +116,11 @@ Json summary_doc(const LoopStats& st, const SummaryExtra& x) {
     o["sensor_e2e_state"] = e2e_state_name(c.sensor_e2e_state);
     o["reference_e2e_state"] = e2e_state_name(c.reference_e2e_state);
     o["sender_conflicts"] = c.sender_conflicts;
+    o["secoc"] = x.secured;
+    o["secoc_authenticated"] = c.secoc_authenticated;
+    o["secoc_bad_mac"] = c.secoc_bad_mac;
+    o["secoc_replayed"] = c.secoc_replayed;
+    o["secoc_unpaired"] = c.secoc_unpaired;
   }
   if (x.plant) {
     o["plant_periods"] = x.plant->periods;
@@ -126,6 +131,9 @@ Json summary_doc(const LoopStats& st, const SummaryExtra& x) {
     o["fault_suppressed"] = x.plant->sensor_suppressed;  // --fault injections
     o["fault_corrupted"] = x.plant->sensor_corrupted;
     o["fault_forged"] = x.plant->forged_sent;
+    o["secoc"] = x.secured;
+    o["secoc_authenticated"] = x.plant->secoc_authenticated;
+    o["secoc_refused"] = x.plant->secoc_refused;
   }
   o["rt_warnings"] = x.rt_warnings;
   return o;
@@ -170,6 +178,13 @@ std::string summary_text(const LoopStats& st, const SummaryExtra& x) {
                   (unsigned long long)c.escalation_trips, joined(escalation_names(c.escalation_ever)).c_str(),
                   (unsigned long long)c.sender_conflicts);
     o += b;
+    if (x.secured) {
+      std::snprintf(b, sizeof b,
+                    "  SecOC: %llu frames authenticated; refused %llu bad MAC, %llu replayed, %llu unpaired\n",
+                    (unsigned long long)c.secoc_authenticated, (unsigned long long)c.secoc_bad_mac,
+                    (unsigned long long)c.secoc_replayed, (unsigned long long)c.secoc_unpaired);
+      o += b;
+    }
   }
   if (x.plant) {
     std::snprintf(b, sizeof b,
@@ -178,6 +193,11 @@ std::string summary_text(const LoopStats& st, const SummaryExtra& x) {
                   (unsigned long long)x.plant->periods, (unsigned long long)x.plant->stale_periods,
                   (unsigned long long)x.plant->skipped_periods, kMaxCatchUpPeriods);
     o += b;
+    if (x.secured) {
+      std::snprintf(b, sizeof b, "  SecOC: %llu commands authenticated, %llu refused\n",
+                    (unsigned long long)x.plant->secoc_authenticated, (unsigned long long)x.plant->secoc_refused);
+      o += b;
+    }
   }
   return o;
 }

@@ -25,6 +25,7 @@ struct SummaryExtra {
   std::vector<std::string> rt_warnings;
   const ControllerNodeStats* controller = nullptr;
   const PlantNodeStats* plant = nullptr;
+  bool secured = false;  // SecOC on (a key was given)
 };
 std::string summary_text(const LoopStats& st, const SummaryExtra& x);
 // The --stats-json object, and its text (json_text(summary_doc(...))).

@@ -16,6 +16,11 @@ Scenarios (each writes DIR/<name>.log (candump -L), <name>-clutchd.json, <name>-
   iv        controller IV (the same configuration with type = "IV"), started from a saved load
             estimate (DIR/iv-state.toml, written here first): 0, 10 mm at 0.2 s, 5 mm at 1.4 s,
             to 2.6 s, then SIGTERM (clutchd saves the estimate again); DIR/iv.toml is its config
+  secoc     SecOC: clutchd and clutch-plant with one key (a root-only file), the TCU signing its
+            references (tests/vm/secoc_frames.py); 0, 10 mm at 0.2 s, 5 mm at 1.2 s, to 2 s;
+            from 0.4 to 1.0 s a forger without the key sends, every 3 ms, either a sensor frame
+            (correct CRC, counter = genuine + 1, 0 mm) with a made-up MAC or a genuine sensor
+            pair recorded 100 ms before (a replay); DIR/secoc-key.hex is the (test) key
 Timing: in the TCG guest CPU-bound code runs ~20x slower on one emulated CPU; --time-scale N
 stretches every node's period to N ms of wall clock (the node logic sees 1 ms periods), so the
 loop keeps up there; --time-scale auto measures the scale this machine needs now (calibrate()). The log's timestamps are wall clock. No real-time latency is asserted from
@@ -54,13 +59,26 @@ def stop(p, sig=signal.SIGTERM, timeout=10.0):
     return p.returncode, err
 
 
-def tcu(iface, reference, period_s=0.01):
-    """Sends reference (positions [m] at period_s) as reference frames, reads the status."""
+def tcu(iface, reference, period_s=0.01, key=None):
+    """Sends reference (positions [m] at period_s) as reference frames, reads the status; with
+    a SecOC key each frame is followed by its authentication frame."""
     import can
     from clutchctl import canbridge as cb
     bus = can.Bus(interface="socketcan", channel=iface,
                   can_filters=[{"can_id": 0x180, "can_mask": 0x7FF, "extended": False}])
     sender = cb.ReferenceSender(reference, every=1)
+    if key is not None:
+        import secoc_frames as sf
+        plain_tick = sender.tick
+        fv = [int(time.time() * 1000)]  # the wall clock in ms, as clutchd and clutch-plant
+
+        def signed_tick(now_ns, periods=1):
+            out = []
+            for can_id, data in plain_tick(now_ns, periods):
+                out += [(can_id, data), (sf.AUTH_ID[can_id], sf.auth_frame(key, can_id, data, fv[0]))]
+                fv[0] += 1
+            return out
+        sender.tick = signed_tick
     try:
         # Bounded: a TCU starved of CPU must not hang the test (it then fails on the data).
         stats = cb.run([cb.Endpoint(sender, bus)], 3.0 * len(reference) * period_s + 5.0,
@@ -136,10 +154,11 @@ def calibrate(args, scales=(8, 16, 32, 64), max_missed=0.05, node_s=0.5):
 
 
 def scenario(name, args, reference, config=None, kill=None, step_s=0.5, kill_after_open_s=0.0,
-             restart_after_s=None):
+             restart_after_s=None, secoc_key=None, forge=None):
     """kill: None, "plant" or "clutchd", SIGKILLed kill_after_open_s [node s] after clutchd opens
     the supply valve for the step at step_s; a clutchd killed is started again restart_after_s
-    [node s] later."""
+    [node s] later. secoc_key: every node and the TCU authenticate with it; forge: (from, to)
+    [node s after the TCU starts] of the forger (tests/vm/secoc_frames.py)."""
     out = args.out
     log = os.path.join(out, f"{name}.log")
     # With --plant-priority > 0 the daemons run SCHED_FIFO; candump must then not be starved by
@@ -147,13 +166,23 @@ def scenario(name, args, reference, config=None, kill=None, step_s=0.5, kill_aft
     rt = ["chrt", "-f", "30"] if args.plant_priority > 0 and os.geteuid() == 0 and shutil.which("chrt") else []
     dump = start(rt + ["candump", "-L", args.iface], log)
     time.sleep(0.3)  # candump is listening before anything is sent (checked below: its log fills)
+    if forge is not None:  # a process of its own (a thread would take the TCU's interpreter lock)
+        forger = subprocess.Popen([sys.executable, os.path.join(HERE, "secoc_frames.py"), "forge", args.iface,
+                                   str(args.time_scale), f"{forge[0]},{forge[1]}"],
+                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        if forger.stdout.readline().strip() != b"ready":
+            raise SystemExit(f"the forger did not start: {forger.stderr.read().decode(errors='replace')}")
+    key_args = []
+    if secoc_key is not None:
+        import secoc_frames as sf
+        key_args = ["--secoc-key", sf.write_key(secoc_key)]
     plant = start([os.path.join(args.bin_dir, "clutch-plant"), "--can", args.iface, "--quiet",
                    "--priority", str(args.plant_priority), "--time-scale", str(args.time_scale),
-                   "--stats-json", os.path.join(out, f"{name}-plant.json")])
+                   "--stats-json", os.path.join(out, f"{name}-plant.json")] + key_args)
     def clutchd(stats):
         return start([os.path.join(args.bin_dir, "clutchd"), "--can", args.iface, "--config", config or args.config,
                       "--quiet", "--time-scale", str(args.time_scale),
-                      "--stats-json", os.path.join(out, stats)])
+                      "--stats-json", os.path.join(out, stats)] + key_args)
     # The TCU starts once the plant's sensor frames are in candump's log and clutchd sends: a
     # plant that came up late made the first step start without samples (seen at time scale 32).
     wait_for_log(log, 60.0)
@@ -161,8 +190,12 @@ def scenario(name, args, reference, config=None, kill=None, step_s=0.5, kill_aft
     wait_for(args.iface, 0x101, 60.0)
     t0 = time.time()
     killed_at = restarted_at = None
+    forged = {"forged": 0, "replayed": 0}
+    if forge is not None:
+        forger.stdin.write(f"{time.time()!r}\n".encode())
+        forger.stdin.flush()
     if kill is None:
-        sender, stats = tcu(args.iface, reference, 0.01 * args.time_scale)
+        sender, stats = tcu(args.iface, reference, 0.01 * args.time_scale, key=secoc_key)
     else:
         # The TCU runs on while a process is SIGKILLed (no shutdown frame): the plant (the
         # daemon's sensor timeout must trip), or clutchd and then a new clutchd (the twin's
@@ -187,6 +220,11 @@ def scenario(name, args, reference, config=None, kill=None, step_s=0.5, kill_aft
             ctrl = clutchd(f"{name}-clutchd2.json")
         th.join()
         sender, stats = res["sender"], res["stats"]
+    if forge is not None:
+        fout, ferr = forger.communicate(timeout=120)
+        if forger.returncode != 0:
+            raise SystemExit(f"the forger failed: {ferr.decode(errors='replace')}")
+        forged = json.loads(fout)
     ctrl_rc, ctrl_err = stop(ctrl)       # SIGTERM: the daemon sends both-closed and exits
     plant_rc, plant_err = stop(plant)
     time.sleep(0.2)
@@ -199,7 +237,7 @@ def scenario(name, args, reference, config=None, kill=None, step_s=0.5, kill_aft
             "clutchd_restarted_wall": restarted_at, "tcu_periods": stats.periods,
             "tcu_overruns": stats.overruns, "tcu_lateness_us": stats.lateness_us(), "status": statuses,
             "bad_status": sender.bad_status, "clutchd_rc": ctrl_rc, "clutchd_stderr": ctrl_err,
-            "plant_rc": plant_rc, "plant_stderr": plant_err}
+            "plant_rc": plant_rc, "plant_stderr": plant_err, "forger": forged}
     with open(os.path.join(out, f"{name}-tcu.json"), "w") as f:
         json.dump(info, f, indent=1)
     print(f"{name}: tcu {stats.periods} periods ({stats.overruns} missed), {len(statuses)} status frames, "
@@ -212,7 +250,7 @@ def main():
     ap.add_argument("--out", required=True)
     ap.add_argument("--iface", default="vcan0")
     ap.add_argument("--config", default=CONFIG)
-    ap.add_argument("--only", choices=("loop", "failsafe", "iv", "restart"))
+    ap.add_argument("--only", choices=("loop", "failsafe", "iv", "restart", "secoc"))
     ap.add_argument("--time-scale", default="1",
                     help="N ms of wall clock per 1 ms period for every node (slow emulators), or "
                          "'auto': calibrated on this machine now (calibrate())")
@@ -253,6 +291,14 @@ def main():
         # step, a new clutchd started 280 ms later; the reference goes on to 2.5 s.
         ref = np.concatenate([np.zeros(50), np.full(200, 16e-3)])            # 2.5 s
         scenario("restart", args, ref, kill="clutchd", kill_after_open_s=0.01, restart_after_s=0.28)
+    if args.only in (None, "secoc"):
+        sys.path.insert(0, HERE)
+        import secoc_frames  # noqa: F401 (before the daemons start, as above)
+        key = bytes(range(0x40, 0x50))  # a test key; the checks read it from DIR/secoc-key.hex
+        with open(os.path.join(args.out, "secoc-key.hex"), "w") as f:
+            f.write(key.hex() + "\n")
+        ref = np.concatenate([np.zeros(20), np.full(100, 10e-3), np.full(80, 5e-3)])  # 2 s
+        scenario("secoc", args, ref, secoc_key=key, forge=(0.4, 1.0))
     print(f"scenarios done in {time.time() - t:.1f} s", flush=True)
 
 

@@ -18,8 +18,10 @@
 #include <string>
 #include <vector>
 
+#include "can/secoc.hpp"
 #include "check.hpp"
 #include "node_helpers.hpp"
+#include "test_mac.hpp"
 #include "plant/truck.hpp"
 
 using namespace helpers;
@@ -53,6 +55,8 @@ struct Scenario {
   int bound;
   const char* note;           // the action and recovery said in words, for the table
   SafeState safe_state = SafeState::Hold;  // clutchd's default unless the row says otherwise
+  bool secoc = false;         // every node and the TCU authenticate their frames (test_mac.hpp:
+                              // the nodes' handling is measured here, CMAC-AES-128 in test_secoc)
 };
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -147,6 +151,10 @@ const Scenario kScenarios[] = {
     {"exhaust valve stuck closed", "twin: `exhaust-stuck-closed`", K::ExhaustStuckClosed, true, kNaN,
      NodeFault::None, 12e-3, 2e-3, fault::kPositionStuck | fault::kPressureStuck | fault::kModelInconsistent, 20,
      "hold; latched until enable 0 → 1"},
+    {"SecOC: forged sender without the key (counter + 1, a wrong MAC)", "twin: `forged-sender`, both `--secoc-key`",
+     K::ForgedSender, true, kNaN, NodeFault::None, 2e-3, 12e-3, fault::kSensorE2E, 20,
+     "hold (SecOC refuses each forged frame, an error in the E2E window; never two-sender evidence); auto once "
+     "the window is valid again", SafeState::Hold, true},
 };
 
 // One run's measurements.
@@ -179,9 +187,14 @@ Measured run(const Scenario& sc, PlantPreset preset) {
   // clutchd's defaults: rationality on, hold, auto recovery.
   ControllerNodeConfig cc = default_config(1);
   cc.safe_state = sc.safe_state;
-  std::unique_ptr<ControllerNode> node(new ControllerNode(cc));
-  PlantNode plant(pc);
+  TestMac mac;
+  auto make_node = [&] { return sc.secoc ? new ControllerNode(cc, mac, 1000, 0) : new ControllerNode(cc); };
+  std::unique_ptr<ControllerNode> node(make_node());
+  PlantNode plant = sc.secoc ? PlantNode(pc, mac, 1, 0) : PlantNode(pc);
   Sender tcu;
+  can::secoc::Sender tcu_auth(1);
+  TxFrame auth;
+  auth.dlc = can::secoc::kAuthDlc;
   Measured m;
   std::uint64_t overruns = 0;
   int ack_from = -1;  // tick of the TCU's first enable = 0 after a latched trip
@@ -193,7 +206,7 @@ Measured run(const Scenario& sc, PlantPreset preset) {
     const std::int64_t now = std::int64_t(k) * kMs;
     const bool during = k >= kOnset && k < end;
     const double ref = k < step_at ? sc.ref_before : sc.ref_after;
-    if (sc.node == NodeFault::Kill && k == end) node.reset(new ControllerNode(cc));
+    if (sc.node == NodeFault::Kill && k == end) node.reset(make_node());
     ControllerNode& ctrl = *node;
     const bool killed = during && sc.node == NodeFault::Kill;
     // In bus-off the controller neither sends nor receives; killed, it does nothing at all.
@@ -210,21 +223,31 @@ Measured run(const Scenario& sc, PlantPreset preset) {
       continue;
     }
     if (plant.sensor_sent() && !deaf) feed(ctrl, s, now);
+    if (plant.take_auth(auth) && !deaf) feed(ctrl, auth, now);  // SecOC rows: right behind it
     TxFrame forged;
     if (plant.forged_frame(forged) && !deaf) feed(ctrl, forged, now);
+    if (plant.forged_auth(auth) && !deaf) feed(ctrl, auth, now);
     // The TCU: a reference every 10 ms; after a latched trip, once the fault is over, enable = 0
     // for 20 ms, then enable = 1 again (its acknowledgement).
     const bool ref_lost = during && sc.node == NodeFault::ReferenceLoss;
     bool enable = true;
     if (m.acked && k >= end && k < end + 20) enable = false;
     if (m.acked && ack_from < 0 && k == end) ack_from = k;
-    if (k % 10 == 0 && !ref_lost && !deaf) feed(ctrl, tcu.reference(ref, enable), now);
+    if (k % 10 == 0 && !ref_lost && !deaf) {
+      const TxFrame r = tcu.reference(ref, enable);
+      feed(ctrl, r, now);
+      auth.id = can::secoc::kReferenceAuthId;
+      if (sc.secoc && tcu_auth.sign(mac, can::kReferenceDataId, r.data, auth.data)) feed(ctrl, auth, now);
+    }
     if (sc.node == NodeFault::BusOff && k == kOnset) ctrl.on_bus_event(BusEvent::BusOff);
     if (sc.node == NodeFault::BusOff && k == end) ctrl.on_bus_event(BusEvent::Restarted);
     const ControllerTick t = ctrl.tick(now);
     // The valve command goes out, and the port reports the write's result.
     if (sc.node == NodeFault::TxFailure && during) ctrl.on_bus_event(BusEvent::TxFailed);
-    else if (!deaf) plant.on_frame(t.valve.id, t.valve.data, t.valve.dlc, now);
+    else if (!deaf) {
+      plant.on_frame(t.valve.id, t.valve.data, t.valve.dlc, now);
+      if (t.has_valve_auth) plant.on_frame(t.valve_auth.id, t.valve_auth.data, t.valve_auth.dlc, now);
+    }
     if (sc.node == NodeFault::TxFailure && !during) ctrl.on_bus_event(BusEvent::TxOk);
     if (k < kOnset) continue;
     // Hold: both closed; exhaust: never the supply.
@@ -239,6 +262,13 @@ Measured run(const Scenario& sc, PlantPreset preset) {
     if (during && m.detect != kNone) m.moved_mm = std::fabs(plant.plant().state()(0) - x_detect) * 1e3;
     const int from = m.acked ? ack_from : end;
     if (m.detect != kNone && m.recover == kNone && from >= 0 && k >= from && !t.safe) m.recover = k - from;
+  }
+  // SecOC rows: the forger's frames were refused before the E2E checks, so never evidence of a
+  // second sender (the E2E window's errors tripped), and every genuine frame was authenticated.
+  if (sc.secoc) {
+    CHECK(node->stats().sender_conflicts == 0);
+    CHECK(node->stats().secoc_bad_mac > 0 && node->stats().secoc_replayed == 0 && node->stats().secoc_unpaired == 0);
+    CHECK(plant.stats().secoc_refused == 0);
   }
   return m;
 }

@@ -1,0 +1,34 @@
+// SecOC at start-up for clutchd and clutch-plant (docs/SAFETY.md, "SecOC"): the key file read
+// and checked, the CMAC context keyed, the freshness start taken from the wall clock.
+// Configure time only: the loop gets a keyed context that it never re-keys.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "can/secoc_openssl.hpp"
+
+namespace clutchctl::runtime {
+
+// Reads a key file: 32 hex digits (16 bytes; `openssl rand -hex 16`), one optional newline.
+// The file must be a regular file owned by root with no group or other permission (0600 or
+// 0400): a key anyone can read authenticates anyone. "" on success, else what is wrong (one
+// line naming the file).
+std::string read_key_file(const std::string& path, can::secoc::Key& key);
+
+struct SecocSetup {
+  std::unique_ptr<can::secoc::CmacAes128> mac;  // null: SecOC off
+  // First freshness value of this run's frames: the wall clock in ms, so that a restart
+  // continues above every value the previous run sent (one frame per ms at most).
+  std::uint64_t freshness_start = 1;
+  // Where the receivers reconstruct from before their first frame: 2^31 ms (about 24 days)
+  // below our clock, so a sender with a clock that close is found at once.
+  std::uint64_t reference = 0;
+};
+
+// "" (SecOC off for an empty key_file, or set up), else the key file's problem, one line
+// naming the file.
+std::string setup_secoc(const std::string& key_file, SecocSetup& out);
+
+}  // namespace clutchctl::runtime
