@@ -13,14 +13,17 @@ namespace fault = can::fault;
 namespace {
 constexpr double kKappa = 1.4;  // the orifice law of the realistic plants (air)
 
+double psi(double x) noexcept {
+  return std::sqrt(2.0 * kKappa / (kKappa - 1.0) * (std::pow(x, 2.0 / kKappa) - std::pow(x, (kKappa + 1.0) / kKappa)));
+}
+// The critical ratio and psi there, once at load time (they were two pow calls per flow bound).
+const double kRc = std::pow(2.0 / (kKappa + 1.0), kKappa / (kKappa - 1.0));
+const double kPsiRc = psi(kRc);
+
 // Normalised orifice flow function psi(r), r = p_down / p_up, divided by its choked maximum.
 double orifice_fraction(double r) noexcept {
   if (!(r < 1.0)) return 0.0;
-  const double rc = std::pow(2.0 / (kKappa + 1.0), kKappa / (kKappa - 1.0));
-  const auto psi = [](double x) {
-    return std::sqrt(2.0 * kKappa / (kKappa - 1.0) * (std::pow(x, 2.0 / kKappa) - std::pow(x, (kKappa + 1.0) / kKappa)));
-  };
-  return r <= rc ? 1.0 : psi(r) / psi(rc);
+  return r <= kRc ? 1.0 : psi(r) / kPsiRc;
 }
 
 // The largest net force on the piston over the stroke [N]: full supply pressure on the area
@@ -109,12 +112,20 @@ std::uint16_t Rationality::rate(const Entry& now) const noexcept {
 std::uint16_t Rationality::balance(const Entry& now) noexcept {
   std::uint16_t found = 0;
   double x_lo = now.x1, x_hi = now.x1, p_lo = now.p, p_hi = now.p;
+  // fl'(x_lo) for held_force, recomputed only when x_lo moves: at rest it is one exp per tick,
+  // not one per window length (24 by default; that loop was most of the node tick's cost).
+  double stiff_x = std::numeric_limits<double>::quiet_NaN(), stiffness = 0.0;
   const int n = std::min(count_, r_.window_ticks);
   for (int i = 1; i <= n; ++i) {
     const Entry& e = ring_[(head_ + kMaxWindow - i) % kMaxWindow];
     x_lo = std::min(x_lo, e.x1), x_hi = std::max(x_hi, e.x1);
     p_lo = std::min(p_lo, e.p), p_hi = std::max(p_hi, e.p);
-    if (held_force(x_lo, x_hi, p_lo, p_hi, i)) {
+    const bool still = held_band(x_lo, x_hi, i);
+    if (still && !(x_lo == stiff_x)) {
+      stiff_x = x_lo;
+      stiffness = m_.Kl * m_.Ll * std::exp(-m_.Ll * x_lo) + m_.Ml;  // largest |fl'| on the band
+    }
+    if (still && held_force(x_lo, x_hi, p_lo, p_hi, i, stiffness)) {
       found |= fault::kPositionStuck;
       break;
     }
@@ -135,12 +146,15 @@ std::uint16_t Rationality::balance(const Entry& now) noexcept {
 // holds the force balance of (1): A (p - P0) = fl(x1) + M x2' + D x2, with x2 and x2' as small
 // as the band allows and friction up to friction_band. A pressure that moved by more is
 // force no still piston can hold: the position reading is stuck.
-bool Rationality::held_force(double x_lo, double x_hi, double p_lo, double p_hi, int ticks) const noexcept {
+bool Rationality::held_band(double x_lo, double x_hi, int ticks) const noexcept {
+  if (ticks < 4 || x_hi - x_lo > 2.0 * r_.x1_band) return false;
+  return !(x_lo < r_.stop_margin || x_hi > m_.x1_max - r_.stop_margin);
+}
+// stiffness: the largest |fl'| on the band, Kl Ll exp(-Ll x_lo) + Ml (the caller keeps it).
+bool Rationality::held_force(double x_lo, double x_hi, double p_lo, double p_hi, int ticks,
+                             double stiffness) const noexcept {
   const double band = x_hi - x_lo;
-  if (ticks < 4 || band > 2.0 * r_.x1_band) return false;
-  if (x_lo < r_.stop_margin || x_hi > m_.x1_max - r_.stop_margin) return false;
   const double T = ticks * dt_;
-  const double stiffness = m_.Kl * m_.Ll * std::exp(-m_.Ll * x_lo) + m_.Ml;  // largest |fl'| on the band
   const double f_tol = r_.friction_band + r_.rate_margin * stiffness * band +
                        m_.M * 4.0 * band / (T * T) + m_.D * 2.0 * band / T;
   return (p_hi - p_lo) * m_.A > f_tol + 2.0 * r_.p_band * m_.A;

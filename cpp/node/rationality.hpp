@@ -105,7 +105,8 @@ class Rationality {
   double w_nominal(bool s, bool e, double p) const noexcept;
   std::uint16_t rate(const Entry& now) const noexcept;
   std::uint16_t balance(const Entry& now) noexcept;
-  bool held_force(double x_lo, double x_hi, double p_lo, double p_hi, int ticks) const noexcept;
+  bool held_band(double x_lo, double x_hi, int ticks) const noexcept;
+  bool held_force(double x_lo, double x_hi, double p_lo, double p_hi, int ticks, double stiffness) const noexcept;
   std::uint16_t observe(double pv, bool fresh) noexcept;
 
   RationalityParams r_;
