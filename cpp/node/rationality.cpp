@@ -44,6 +44,11 @@ Rationality::Rationality(const RationalityParams& r, const ControllerParams& c) 
       a_max_(max_force(c.model) / c.model.M),
       open_mask_((1u << (r.open_pipeline_ticks + 1)) - 1u),
       close_mask_((1u << (r.close_pipeline_ticks + 1)) - 1u) {
+  hold_k_[0] = 0.0;
+  for (int i = 1; i <= kMaxWindow; ++i) {
+    const double T = i * dt_;
+    hold_k_[i] = m_.M * 4.0 / (T * T) + m_.D * 2.0 / T;
+  }
   reset();
 }
 
@@ -112,15 +117,17 @@ std::uint16_t Rationality::rate(const Entry& now) const noexcept {
 std::uint16_t Rationality::balance(const Entry& now) noexcept {
   std::uint16_t found = 0;
   double x_lo = now.x1, x_hi = now.x1, p_lo = now.p, p_hi = now.p;
-  // fl'(x_lo) for held_force, recomputed only when x_lo moves: at rest it is one exp per tick,
-  // not one per window length (24 by default; that loop was most of the node tick's cost).
+  // fl'(x_lo) for held_force, recomputed only when x_lo moves: at rest one exp per tick, not
+  // one per window length (24 by default). This loop is most of the monitors' cost per tick.
   double stiff_x = std::numeric_limits<double>::quiet_NaN(), stiffness = 0.0;
   const int n = std::min(count_, r_.window_ticks);
+  const double x_band2 = 2.0 * r_.x1_band, x_top = m_.x1_max - r_.stop_margin;
   for (int i = 1; i <= n; ++i) {
-    const Entry& e = ring_[(head_ + kMaxWindow - i) % kMaxWindow];
+    const Entry& e = ring_[static_cast<unsigned>(head_ + kMaxWindow - i) & (kMaxWindow - 1u)];
     x_lo = std::min(x_lo, e.x1), x_hi = std::max(x_hi, e.x1);
     p_lo = std::min(p_lo, e.p), p_hi = std::max(p_hi, e.p);
-    const bool still = held_band(x_lo, x_hi, i);
+    // At rest away from the stops over these i ticks (held_force's premise).
+    const bool still = i >= 4 && !(x_hi - x_lo > x_band2) && !(x_lo < r_.stop_margin || x_hi > x_top);
     if (still && !(x_lo == stiff_x)) {
       stiff_x = x_lo;
       stiffness = m_.Kl * m_.Ll * std::exp(-m_.Ll * x_lo) + m_.Ml;  // largest |fl'| on the band
@@ -146,17 +153,12 @@ std::uint16_t Rationality::balance(const Entry& now) noexcept {
 // holds the force balance of (1): A (p - P0) = fl(x1) + M x2' + D x2, with x2 and x2' as small
 // as the band allows and friction up to friction_band. A pressure that moved by more is
 // force no still piston can hold: the position reading is stuck.
-bool Rationality::held_band(double x_lo, double x_hi, int ticks) const noexcept {
-  if (ticks < 4 || x_hi - x_lo > 2.0 * r_.x1_band) return false;
-  return !(x_lo < r_.stop_margin || x_hi > m_.x1_max - r_.stop_margin);
-}
-// stiffness: the largest |fl'| on the band, Kl Ll exp(-Ll x_lo) + Ml (the caller keeps it).
+// The caller checks that premise (balance()) and passes stiffness, the largest |fl'| on the
+// band: Kl Ll exp(-Ll x_lo) + Ml.
 bool Rationality::held_force(double x_lo, double x_hi, double p_lo, double p_hi, int ticks,
                              double stiffness) const noexcept {
   const double band = x_hi - x_lo;
-  const double T = ticks * dt_;
-  const double f_tol = r_.friction_band + r_.rate_margin * stiffness * band +
-                       m_.M * 4.0 * band / (T * T) + m_.D * 2.0 * band / T;
+  const double f_tol = r_.friction_band + band * (r_.rate_margin * stiffness + hold_k_[ticks]);
   return (p_hi - p_lo) * m_.A > f_tol + 2.0 * r_.p_band * m_.A;
 }
 

@@ -78,7 +78,8 @@ struct RationalityParams {
 
 class Rationality {
  public:
-  static constexpr int kMaxWindow = 64;
+  static constexpr int kMaxWindow = 64;  // a power of two: the ring index is masked
+  static_assert((kMaxWindow & (kMaxWindow - 1)) == 0, "kMaxWindow must be a power of two");
 
   Rationality(const RationalityParams& r, const ControllerParams& c) noexcept;
 
@@ -105,7 +106,6 @@ class Rationality {
   double w_nominal(bool s, bool e, double p) const noexcept;
   std::uint16_t rate(const Entry& now) const noexcept;
   std::uint16_t balance(const Entry& now) noexcept;
-  bool held_band(double x_lo, double x_hi, int ticks) const noexcept;
   bool held_force(double x_lo, double x_hi, double p_lo, double p_hi, int ticks, double stiffness) const noexcept;
   std::uint16_t observe(double pv, bool fresh) noexcept;
 
@@ -116,6 +116,9 @@ class Rationality {
   std::uint32_t open_mask_, close_mask_;
   double lo_ = 0, hi_ = 0;  // cumulative air bounds since reset [J]
   Entry ring_[kMaxWindow];
+  // held_force's inertia and damping terms per window length i ticks (T = i dt): M 4 / T^2 +
+  // D 2 / T, so that the at-rest check of each window needs no division.
+  double hold_k_[kMaxWindow + 1];
   int count_ = 0, head_ = 0, since_sample_ = 0;
   int stuck_run_ = 0;
   double x3_hat_ = 0, innov_ = 0, max_innov_ = 0;
