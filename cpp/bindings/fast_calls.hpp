@@ -11,6 +11,8 @@
 
 #include <pybind11/pybind11.h>
 
+#include <exception>
+#include <new>
 #include <typeinfo>
 
 #include "controller/controller.hpp"
@@ -142,6 +144,25 @@ inline PyObject* loop_period_call(PyObject*, PyObject* const* args, Py_ssize_t n
   const ControllerOutput o = loop_period(*c, *plant, ref, false, y);
   plant->step(o.cmd);
   return PyLong_FromLong(o.cmd.w());
+}
+
+// The entry as CPython calls it: no C++ exception may cross into CPython's C frames. The calls
+// above are noexcept, but pybind11's type lookup for a Python subclass fills a cache on its first
+// use and may throw (error_already_set, bad_alloc).
+template <auto F, class... Args>
+PyObject* guarded(PyObject* self, Args... args) noexcept {
+  try {
+    return F(self, args...);
+  } catch (py::error_already_set& e) {
+    e.restore();
+  } catch (const std::bad_alloc&) {
+    PyErr_NoMemory();
+  } catch (const std::exception& e) {
+    PyErr_SetString(PyExc_RuntimeError, e.what());
+  } catch (...) {
+    PyErr_SetString(PyExc_RuntimeError, "unknown C++ exception");
+  }
+  return nullptr;
 }
 
 }  // namespace fast

@@ -151,7 +151,7 @@ std::vector<double> reference_copy(const py::array_t<double, py::array::c_style 
 // The lean path for loops stepped from Python (bindings/fast_calls.hpp says why): raw METH_FASTCALL
 // methods on the pybind11 classes, docstrings in pybind11's form so the stubs read them alike.
 PyMethodDef kControllerFast[] = {
-    {"step_w", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(&bindings::fast::controller_step_w)),
+    {"step_w", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(&bindings::fast::guarded<&bindings::fast::controller_step_w, PyObject* const*, Py_ssize_t, PyObject*>)),
      METH_FASTCALL | METH_KEYWORDS,
      "step_w(self: clutchctl._core.Controller, x1: typing.SupportsFloat | typing.SupportsIndex, p: "
      "typing.SupportsFloat | typing.SupportsIndex, x1_ref: typing.SupportsFloat | typing.SupportsIndex) -> int\n\n"
@@ -159,17 +159,17 @@ PyMethodDef kControllerFast[] = {
      "ControllerOutput stays with step)"},
     {nullptr, nullptr, 0, nullptr}};
 PyMethodDef kPlantFast[] = {
-    {"measure_xp", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(&bindings::fast::plant_measure_xp)),
+    {"measure_xp", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(&bindings::fast::guarded<&bindings::fast::plant_measure_xp, PyObject* const*, Py_ssize_t>)),
      METH_FASTCALL,
      "measure_xp(self: clutchctl._core.Plant) -> tuple[float, float]\n\n"
      "measure as a tuple (x1 [m], p [Pa abs]), no Measurement object"},
-    {"step_w", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(&bindings::fast::plant_step_w)),
+    {"step_w", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(&bindings::fast::guarded<&bindings::fast::plant_step_w, PyObject* const*, Py_ssize_t, PyObject*>)),
      METH_FASTCALL | METH_KEYWORDS,
      "step_w(self: clutchctl._core.Plant, w: typing.SupportsInt | typing.SupportsIndex) -> None\n\n"
      "step holding w: +1 supply, 0 closed, -1 exhaust"},
     {nullptr, nullptr, 0, nullptr}};
 PyMethodDef kLoopPeriod = {
-    "loop_period", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(&bindings::fast::loop_period_call)),
+    "loop_period", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(&bindings::fast::guarded<&bindings::fast::loop_period_call, PyObject* const*, Py_ssize_t, PyObject*>)),
     METH_FASTCALL | METH_KEYWORDS,
     "loop_period(controller: clutchctl._core.Controller, plant: clutchctl._core.Plant, x1_ref: "
     "typing.SupportsFloat | typing.SupportsIndex) -> int\n\n"
@@ -349,16 +349,17 @@ void register_plant_options(py::module_& m);  // plant_options.cpp
 
 // glibc returns the free top of the heap to the kernel once it exceeds the trim threshold (128 kB
 // until its dynamic threshold moves), so each run freed its log (1.4 MB for the 9 s benchmark) to
-// the kernel and the next run faulted it in again: 322 minor faults, ~0.4 ms of a 3 ms simulate
-// (docs/PERFORMANCE.md section 2). The values are those glibc's dynamic thresholds rise to by
-// themselves (mmap 32 MiB, trim twice that), fixed from the start; at most 64 MiB of free heap
-// stay with the process. CLUTCHCTL_MALLOPT=0 leaves glibc's defaults.
+// the kernel and the next run faulted it in again: 250-322 minor faults, ~0.4 ms of a 3 ms
+// simulate (docs/PERFORMANCE.md section 2). Fixed thresholds sized for that: blocks up to 4 MiB
+// from the heap, up to 8 MiB of free heap kept per malloc arena. Setting them turns glibc's
+// dynamic adjustment off for the whole process; CLUTCHCTL_MALLOPT=0 leaves glibc's defaults.
 static void keep_freed_heap() {
 #if defined(__GLIBC__)
   const char* env = std::getenv("CLUTCHCTL_MALLOPT");
   if (env != nullptr && std::string(env) == "0") return;
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);
-  mallopt(M_TRIM_THRESHOLD, 64 << 20);
+  // mallopt returns 0 when it refuses a value; then glibc keeps its defaults, which is only slower.
+  (void)mallopt(M_MMAP_THRESHOLD, 4 << 20);
+  (void)mallopt(M_TRIM_THRESHOLD, 8 << 20);
 #endif
 }
 

@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <string.h>  // explicit_bzero (glibc)
 #include <ctime>
 #include <exception>
 
@@ -53,9 +54,9 @@ std::string read_key_file(const std::string& path, can::secoc::Key& key) {
     ok = hi >= 0 && lo >= 0;
     if (ok) key[i] = static_cast<std::uint8_t>(hi << 4 | lo);
   }
-  std::memset(text, 0, sizeof text);
+  explicit_bzero(text, sizeof text);  // not a dead store the compiler may drop, as memset is
   if (!ok) {
-    key.fill(0);
+    explicit_bzero(key.data(), key.size());
     return head + "expected 32 hex digits (a 128-bit key, `openssl rand -hex 16`) and at most a newline";
   }
   return {};
@@ -71,7 +72,7 @@ std::string setup_secoc(const std::string& key_file, SecocSetup& out) {
   } catch (const std::exception& ex) {
     e = ex.what();
   }
-  key.fill(0);
+  explicit_bzero(key.data(), key.size());
   if (!e.empty()) return e;
   timespec ts{};
   clock_gettime(CLOCK_REALTIME, &ts);

@@ -321,7 +321,8 @@ TEST_CASE("replayed and unpaired frames at the node: refused, counted by reason,
   b.ctrl.on_frame(old.id, old.data, old.dlc, b.now);
   CHECK(b.ctrl.on_frame(old_auth.id, old_auth.data, 4, b.now) == runtime::RxResult::Unauthenticated);
   CHECK(b.ctrl.stats().secoc_bad_mac == before.secoc_bad_mac + 1);
-  // None of it moved the E2E state: the genuine stream goes on with no rejection of its own.
+  // The replayed and the truncated frame are two errors in the E2E window (docs/SAFETY.md), below
+  // its trip count; the genuine stream goes on with no rejection of its own and no trip.
   const auto mid = b.ctrl.stats();
   for (int k = 0; k < 50; ++k) b.step(10e-3);
   CHECK(b.ctrl.stats().sensor_rejected == mid.sensor_rejected);
