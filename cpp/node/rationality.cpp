@@ -138,7 +138,7 @@ std::uint16_t Rationality::balance(const Entry& now) noexcept {
     }
     const double d = now.pv - e.pv, tol = now.err + e.err;
     if (d >= (now.lo - e.lo) - tol && d <= (now.hi - e.hi) + tol) continue;
-    const bool x_stuck = x_hi - x_lo <= 2.0 * r_.x1_band;
+    const bool x_stuck = x_hi - x_lo <= x_band2;
     const bool p_stuck = p_hi - p_lo <= 2.0 * r_.p_band;
     if (x_stuck) found |= fault::kPositionStuck;
     if (p_stuck) found |= fault::kPressureStuck;

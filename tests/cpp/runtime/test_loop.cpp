@@ -102,7 +102,6 @@ TEST_CASE("--duration ends the loop too, with the shutdown frame") {
   CHECK(st.ticks >= 1);
   CHECK(st.ticks + st.overruns >= 28);
   CHECK(st.ticks + st.overruns <= 31);  // and none counted that did not pass
-  if (st.overruns == 0) CHECK(st.ticks >= 28);
   CHECK(st.shutdown_sent);
   CHECK(st.lateness.count() == st.ticks);
 }

@@ -187,7 +187,6 @@ TEST_CASE("sim: run_controller on the real clock ends with both valves closed at
   CHECK(st.ticks >= 1);
   CHECK(st.ticks + st.overruns >= 195);  // every period ticked or counted missed (see test_loop)
   CHECK(st.ticks + st.overruns <= 201);
-  if (st.overruns == 0) CHECK(st.ticks >= 195);
   CHECK(port.stats().valve_frames == st.ticks + 1);  // + the shutdown frame
   CHECK(!node.safe());
   // The shutdown frame reached the plant like every other command, and it is in force.
