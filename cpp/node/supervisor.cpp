@@ -199,7 +199,9 @@ Verdict Supervisor::tick(std::int64_t now_ns, const can::SensorFrame& sample, co
   // The rationality monitors judge only samples the other checks passed.
   const bool fresh = sample_fresh_;
   sample_fresh_ = false;
-  if (v.active & kSensorFaults)
+  const bool gap = gap_;
+  gap_ = false;
+  if ((v.active & kSensorFaults) || gap)
     rationality_.reset();
   else
     rational_latched_ |= rationality_.tick(fresh, sample.x1_m, sample.p_pa);

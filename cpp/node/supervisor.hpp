@@ -112,8 +112,12 @@ class Supervisor {
   void on_overrun() noexcept { overran_ = true; }
   // The samples of this period do not follow the last ones by one period (a loop overrun, a
   // read backlog): the rationality monitors start afresh rather than judge a step of several
-  // periods as one.
-  void on_gap() noexcept { rationality_.reset(); }
+  // periods as one, from the sample after this tick's (tick()): after a stall of the whole
+  // machine the sample read in the gap tick can be one queued before the stall and the next
+  // one the sensor's first after it, a step of several periods that would follow it as one
+  // (seen in the SocketCAN VM tests: a 13-period catch-up of the plant twin tripped
+  // PositionRate's acceleration bound).
+  void on_gap() noexcept { gap_ = true; }
   // The valve command sent this tick, for the rationality monitors' air balance.
   void on_command(bool supply, bool exhaust) noexcept { rationality_.on_command(supply, exhaust); }
 
@@ -165,6 +169,7 @@ class Supervisor {
   std::uint16_t seen_ = 0;          // fault bits since the previous status frame
   Rationality rationality_;
   bool sample_fresh_ = false;       // an accepted sensor frame since the previous tick
+  bool gap_ = false;                // on_gap() since the previous tick
   std::uint16_t rational_latched_ = 0;  // kRationalityFaults set since the last enable = 0
   E2EMonitor e2e_[2];               // per Input
   WindowSum<kOverrunMaxWindow> overruns_;  // ticks with an overrun, over overrun_window

@@ -634,6 +634,43 @@ TEST_CASE("loop overrun: one closed gap tick, the controller restarts, the next 
   CHECK(w.tick().cmd.supply);
 }
 
+TEST_CASE("a stall of the whole rig: the sample queued before it does not start the monitors' history") {
+  // clutchd and the plant twin stall together mid-stroke (a starved emulator): clutchd's gap
+  // tick reads the plant's last frame from before the stall, the twin then integrates the
+  // stalled periods in one tick, and clutchd reads that frame in its next tick. The two
+  // samples are 14 periods apart, not one: the monitors must not take them as consecutive
+  // (they did, as in the VM run: PositionRate's acceleration bound tripped, latched, on the
+  // deceleration after the catch-up's jump, and the step was never taken).
+  for (int stalled : {0, 13}) {
+    Bench b(default_config(1), plant_config(1));
+    b.delay = 1;  // a frame is read in the controller's next tick
+    int k = 0;
+    while (b.plant.plant().state()(0) < 6e-3 && k++ < 2000) b.step(k < 100 ? 0.0 : 10e-3);
+    CHECK(b.ticks.back().cmd.supply);  // mid-stroke, the supply open
+    if (stalled > 0) {
+      b.now += stalled * kMs;
+      const double before = b.plant.plant().state()(0);
+      const TxFrame caught_up = b.plant.tick(b.now, stalled + 1);
+      const double jump = b.plant.plant().state()(0) - before;
+      std::printf("whole-rig stall: the twin moved %.3f mm in one frame from %.3f mm\n", jump * 1e3, before * 1e3);
+      CHECK(jump > 2.4e-3);  // 14 periods of stroke in one frame (the VM run: 2.7 mm)
+      b.ctrl.on_timing(stalled * kMs, std::uint64_t(stalled));
+      feed(b.ctrl, b.pending_sensor, b.now);  // queued before the stall
+      b.pending_sensor = caught_up;
+      const ControllerTick t = b.ctrl.tick(b.now);
+      CHECK(closed(t));  // the gap tick
+      b.plant.on_frame(t.valve.id, t.valve.data, t.valve.dlc, b.now);
+      b.now += kMs;
+    }
+    std::uint16_t active = 0;
+    for (int i = 0; i < 600; ++i) active |= b.step(10e-3).active;
+    CHECK((active & kRationalityFaults) == 0);
+    CHECK(b.ctrl.stats().trips == 0);
+    CHECK(std::fabs(b.plant.plant().state()(0) - 10e-3) < 0.4e-3);  // and the step is taken
+    CHECK(b.ctrl.stats().gap_ticks == (stalled > 0 ? 1u : 0u));
+  }
+}
+
 TEST_CASE("bus-off without CAN_ERR_RESTARTED clears after 10 sends and 10 received frames") {
   // `ip link set can0 down; ip link set can0 up` restarts the controller without a RESTARTED
   // error frame. The loop's TxOk after each send, and accepted frames, clear it.
