@@ -27,6 +27,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 import can  # noqa: F401 (python-can>=4 is a test dependency: missing, these tests fail, not skip)
@@ -137,6 +138,37 @@ def _valves(msgs):
     return out
 
 
+def _stall(msgs, t_from, t_to):
+    """A step's stall [s] in its transient [t_from, t_to) on the bus: how much longer than 1.5
+    periods the largest gap between sensor frames, and between valve frames, was (jitter up to
+    half a period counts as one late tick), summed."""
+    return sum(max(0.0, _gaps(msgs, cid, t_from, t_to) - 1.5 * PERIOD) for cid in (0x100, 0x101))
+
+
+class _OvershootEnvelope:
+    """The overshoot [mm] of step k of `ref` (1 ms samples, controller III, valveset I) in the
+    envelope the simulation gives for 0 to D ms of extra dead time on the valve path, D = 3 ms
+    (the loop's two transport periods plus one late tick) plus the stall rounded up to whole
+    ms: the overshoot depends on when the last valve closes, far from monotonically (simulated
+    at 7 mm: 0.26, 0.18, 0.36, 0.16, 0.76 mm for 0-4 ms of dead time). D is capped at the
+    plant's longest dead time (28 periods with no valve delay): a longer stall gets no more
+    allowance than that (seen under load: a 26 ms stall made the simulation raise)."""
+
+    def __init__(self, ref):
+        self.ref, self.sims = ref, {}
+
+    def _sim(self, d_ms):
+        if d_ms not in self.sims:
+            self.sims[d_ms] = [m.overshoot_mm for m in metrics.step_metrics(
+                clutchctl.simulate(self.ref, "III", 1, dead_time=d_ms * 1e-3))]
+        return self.sims[d_ms]
+
+    def __call__(self, k, stall):
+        """(envelope [mm], D [ms]) of step k after a measured stall [s]."""
+        d_max = min(28, 3 + math.ceil(stall * 1e3 - 1e-6))
+        return max(self._sim(d)[k] for d in range(d_max + 1)), d_max
+
+
 def test_closed_loop_over_vcan_tracks_like_the_simulation(artifacts):
     msgs, t0, js = _load(artifacts, "loop")
     ref = sequences.benchmark(repeats=1)
@@ -160,9 +192,7 @@ def test_closed_loop_over_vcan_tracks_like_the_simulation(artifacts):
     # "Close": the in-process loop with every frame one period late (test_canbridge) moves t_02
     # by at most 2 ms and keeps every end error inside the 0.4 mm dead band. The bus adds the
     # 10 ms phase of the reference frames, scheduling jitter and stalls of the emulated machine.
-    # A step's stall is measured in its transient (the first 150 ms) on the bus: how much
-    # longer than 1.5 periods the largest gap between sensor frames, and between valve frames,
-    # was (jitter up to half a period counts as one late tick, below). So:
+    # A step's stall is measured in its transient (the first 150 ms) on the bus (_stall). So:
     # - time to the dead band (t_04, where the controller stops) within 5 ms plus the stall (a
     #   stall freezes plant and controller alike: the step arrives that much later);
     # - t_02 likewise, where the simulation settles inside 0.2 mm (end error below 0.15 mm: the
@@ -171,29 +201,15 @@ def test_closed_loop_over_vcan_tracks_like_the_simulation(artifacts):
     #   decides whether it gets there (seen at the release to 0 mm: never within 0.2 mm over the
     #   bus, end error 0.296 mm against 0.295 simulated, t_04 within 1 ms);
     # - end error below the dead band;
-    # - overshoot: it depends on when the last valve closes, far from monotonically (simulated
-    #   at 7 mm: 0.26, 0.18, 0.36, 0.16, 0.76 mm for 0-4 ms of dead time). It must lie in the
-    #   envelope the simulation gives for 0 to D ms of extra dead time on the valve path, plus
-    #   0.05 mm, where D is 3 ms (the loop's two transport periods plus one late tick) plus the
-    #   stall rounded up to whole ms.
-    sims = {}
-
-    def overshoot_sim(d_ms):
-        if d_ms not in sims:
-            sims[d_ms] = [m.overshoot_mm for m in
-                          metrics.step_metrics(clutchctl.simulate(ref, "III", 1, dead_time=d_ms * 1e-3))]
-        return sims[d_ms]
-
+    # - overshoot: in the simulation's envelope for the step's stall (_OvershootEnvelope),
+    #   plus 0.05 mm.
+    envelope = _OvershootEnvelope(ref)
     checked = []
     for k, (b, s) in enumerate(zip(bus, sim)):
         if math.isnan(s.t_04):
             continue
-        lo, hi = t0 + b.t_start, t0 + min(b.t_end, b.t_start + 0.15)
-        stall = sum(max(0.0, _gaps(msgs, cid, lo, hi) - 1.5 * PERIOD) for cid in (0x100, 0x101))
-        # Capped at the plant's longest dead time (28 periods with no valve delay): a longer
-        # stall gets no more allowance than that (seen under load: a 26 ms stall).
-        d_max = min(28, 3 + math.ceil(stall * 1e3 - 1e-6))
-        env = max(overshoot_sim(d)[k] for d in range(d_max + 1))
+        stall = _stall(msgs, t0 + b.t_start, t0 + min(b.t_end, b.t_start + 0.15))
+        env, d_max = envelope(k, stall)
         checked.append((b, s, env, stall))
         rows[k] += f", stall {stall * 1e3:.1f} ms, envelope {env:.3f} mm (0-{d_max} ms)"
     print("\nsimulation / vcan (" + ("native" if artifacts["native"] else f"VM, time scale {artifacts['scale']}")
@@ -265,6 +281,13 @@ def test_sigterm_sends_both_valves_closed_last(artifacts):
     assert js["tcu"]["clutchd_rc"] == 0, js["tcu"]["clutchd_stderr"]
 
 
+def _tries(art, name):
+    """The kill scenario's tries as the scenario reported them (kill_scenario: tried again when
+    the supply was closed at the kill)."""
+    m = re.search(rf"^{name}: (\d+ tr\w+), premise", art["stdout"], re.M)
+    return f"{name}: {m.group(1) if m else '? tries'}"
+
+
 def test_failsafe_when_the_plant_stops(artifacts):
     msgs, _, js = _load(artifacts, "failsafe")
     sensors = [m.timestamp for m in msgs if m.arbitration_id == 0x100]
@@ -283,7 +306,7 @@ def test_failsafe_when_the_plant_stops(artifacts):
     # arrived) and trips at the first tick more than the timeout later: timeout + 2 periods,
     # plus the scheduling jitter of the run (its largest wake-up lateness, in node time).
     jitter = js["clutchd"]["lateness_us"]["max"] * 1e-6 / artifacts["scale"]
-    print(f"\nvalves closed {delay * 1e3:.2f} ms after the last sensor frame (timeout "
+    print(f"\n{_tries(artifacts, 'failsafe')}; valves closed {delay * 1e3:.2f} ms after the last sensor frame (timeout "
           f"{SENSOR_TIMEOUT * 1e3:g} ms, allowance {(SENSOR_TIMEOUT + 2 * PERIOD + jitter) * 1e3:.2f} ms)")
     assert delay <= SENSOR_TIMEOUT + 2 * PERIOD + jitter
     assert len(after) - len(open_after) > 50  # and it keeps sending the safe command
@@ -332,7 +355,7 @@ def test_sigkill_and_restart_of_clutchd(artifacts):
     rec_bound = 10 * PERIOD + 10e-3 + 3 * PERIOD + ctrl_late
     last_sensor = [m for m in msgs if m.arbitration_id == 0x100][-1]
     status, f = _core.can.decode_sensor(bytes(last_sensor.data))
-    print(f"\nclutchd SIGKILL: the twin dropped its command {(t_drop - t_last) * 1e3:.2f} ms after the last frame "
+    print(f"\n{_tries(artifacts, 'restart')}; clutchd SIGKILL: the twin dropped its command {(t_drop - t_last) * 1e3:.2f} ms after the last frame "
           f"(bound {bound * 1e3:.2f} ms); the restarted daemon acted {(t_act - t_new) * 1e3:.2f} ms after its first "
           f"frame (bound {rec_bound * 1e3:.2f} ms); end position {f.x1_m * 1e3:.3f} mm (target 16 mm)")
     assert t_drop - t_last <= bound
@@ -457,7 +480,31 @@ def test_secoc_closed_loop_and_a_forged_sender_over_vcan(artifacts):
                 assert st == _core.can.DecodeStatus.OK
                 genuine.append((held[0] - t0, f.x1_m))
             held = None
-    assert max(x for _, x in genuine) < 11e-3, max(x for _, x in genuine)
+    # Below 11 mm throughout (the forged 0 mm would open the supply to the end stop), except
+    # where the emulated machine stalled in the 10 mm stroke before the forger started: a twin
+    # that stalled with the supply in force integrates the stalled periods with it, as a real
+    # piston would move on (seen: a 13 ms stall, 11.49 mm). There the stroke's peak must lie
+    # in the simulation's overshoot envelope for the stall measured on the bus, as in the loop
+    # test, and never below 11 mm; from the forger's start on, 11 mm whatever the stall.
+    refs = [(m.timestamp - t0, _core.can.decode_reference(bytes(m.data))[1].x1_ref_m)
+            for m in msgs if m.arbitration_id == sf.REFERENCE_ID]
+    t_step = next(t for t, x in refs if x > 9e-3)
+    forger_from = (tcu["wall_start"] - t0) / artifacts["scale"] + tcu["forge"][0]
+    stall = _stall(msgs, t0 + t_step, t0 + min(t_step + 0.15, forger_from))
+    stroke_bound = 11e-3
+    if stall > 0:
+        ref = np.repeat(np.asarray(tcu["reference"]), 10)  # the TCU's 10 ms samples at 1 ms
+        k = next(i for i, m in enumerate(metrics.step_metrics(clutchctl.simulate(ref, "III", 1)))
+                 if abs(m.ref_mm - 10.0) < 1e-6)
+        env, d_max = _OvershootEnvelope(ref)(k, stall)
+        stroke_bound = max(11e-3, 10e-3 + (env + 0.05) * 1e-3)
+        print(f"stall {stall * 1e3:.1f} ms in the 10 mm stroke: its peak within {stroke_bound * 1e3:.3f} mm "
+              f"(overshoot envelope {env:.3f} mm, 0-{d_max} ms)")
+    stroke = [x for t, x in genuine if t < forger_from]
+    later = [x for t, x in genuine if t >= forger_from]
+    assert stroke and later, (len(stroke), len(later))
+    assert max(stroke) < stroke_bound, (max(stroke), stroke_bound, stall)
+    assert max(later) < 11e-3, max(later)
     assert abs(genuine[-1][1] - 5e-3) < 0.4e-3, genuine[-1]
     # Refused frames count as E2E rejections; the loaded guest adds timeouts and overruns.
     assert set(ctl["faults_ever"]) <= {"SensorE2E", "ReferenceE2E", "SensorTimeout", "ReferenceTimeout", "Overrun"}, ctl

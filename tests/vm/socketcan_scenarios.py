@@ -9,10 +9,13 @@ tools/vm/vmrun guest elsewhere.
 Scenarios (each writes DIR/<name>.log (candump -L), <name>-clutchd.json, <name>-plant.json,
 <name>-tcu.json):
   loop      the benchmark (4.5 s) as reference frames every 10 ms from python-can; then SIGTERM
-  failsafe  0 mm, then 16 mm at 0.5 s; 5 ms after the supply opens for it the plant is killed
-            (SIGKILL); the reference goes on to 2 s, then SIGTERM
-  restart   0 mm, then 16 mm at 0.5 s; 10 ms after the supply opens clutchd is killed (SIGKILL),
-            a new clutchd starts 280 ms later (restart-clutchd2.json); to 2.5 s, then SIGTERM
+  failsafe  0 mm, then 16 mm at 0.5 s; once the supply has been open 5 ms for it (and still is)
+            the plant is killed (SIGKILL); the reference goes on to 2 s, then SIGTERM
+  restart   0 mm, then 16 mm at 0.5 s; once the supply has been open 10 ms (and still is)
+            clutchd is killed (SIGKILL), a new clutchd starts 280 ms later
+            (restart-clutchd2.json); to 2.5 s, then SIGTERM
+  (both tried again, up to 3 times, when the log shows the supply closed at the kill after
+  all: kill_scenario)
   iv        controller IV (the same configuration with type = "IV"), started from a saved load
             estimate (DIR/iv-state.toml, written here first): 0, 10 mm at 0.2 s, 5 mm at 1.4 s,
             to 2.6 s, then SIGTERM (clutchd saves the estimate again); DIR/iv.toml is its config
@@ -88,29 +91,91 @@ def tcu(iface, reference, period_s=0.01, key=None):
     return sender, stats
 
 
-def wait_for(iface, can_id, timeout_s, supply_open=False):
-    """Blocks until a frame of can_id is on the bus (supply_open: a valve frame with supply = 1);
-    returns False after timeout_s [s, wall clock]. The scenarios are timed from such events,
-    not from the wall clock: on a loaded machine a process starts, and a step's opening comes,
-    late by an unknown amount."""
+def wait_for(iface, can_id, timeout_s):
+    """Blocks until a frame of can_id is on the bus; returns False after timeout_s [s, wall
+    clock]. The scenarios are timed from such events, not from the wall clock: on a loaded
+    machine a process starts late by an unknown amount."""
     import can
-    from clutchctl import _core
     bus = can.Bus(interface="socketcan", channel=iface,
                   can_filters=[{"can_id": can_id, "can_mask": 0x7FF, "extended": False}])
     try:
         end = time.time() + timeout_s
         while time.time() < end:
             m = bus.recv(timeout=0.05)
-            if m is None:
-                continue
-            if not supply_open:
-                return True
-            st, f = _core.can.decode_valve_cmd(bytes(m.data))
-            if st == _core.can.DecodeStatus.OK and f.supply:
+            if m is not None:
                 return True
         return False
     finally:
         bus.shutdown()
+
+
+def kill_while_supply_open(iface, proc, after_s, timeout_s):
+    """SIGKILLs proc while clutchd's supply valve is open: once the newest valve frame on the
+    bus has said supply = 1 for after_s [s, wall clock] (by this watcher's clock), and only if
+    the newest frame still says so at the kill; an opening that closed first re-arms it for the
+    next one. Returns the wall time of the kill, or None after timeout_s.
+
+    Why the newest frame: the guest's Python sees a frame late (measured: 136 ms of node time
+    at time scale 8), and the frame it reads first is the oldest queued one; killing a fixed
+    time after *that* found the opening long closed (controller III pulses the supply near the
+    target). A raw socket of the standard library (no python-can), drained to its newest frame
+    before every decision, keeps the watcher's own latency to a few statements."""
+    import socket
+    import struct
+    from clutchctl import _core
+    fmt = "=IB3x8s"  # struct can_frame
+    sock = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+    sock.setsockopt(socket.SOL_CAN_RAW, socket.CAN_RAW_FILTER, struct.pack("=II", 0x101, 0x7FF))
+    sock.bind((iface,))
+    try:
+        end = time.time() + timeout_s
+        armed = None
+        while time.time() < end:
+            sock.settimeout(0.05)
+            try:
+                frame = sock.recv(16)
+            except socket.timeout:
+                continue
+            sock.setblocking(False)
+            while True:  # to the newest queued frame
+                try:
+                    frame = sock.recv(16)
+                except BlockingIOError:
+                    break
+            _, dlc, data = struct.unpack(fmt, frame)
+            st, f = _core.can.decode_valve_cmd(bytes(data[:dlc]))
+            if st != _core.can.DecodeStatus.OK or not f.supply:
+                armed = None
+                continue
+            now = time.time()
+            if armed is None:
+                armed = now
+            if now - armed >= after_s:
+                proc.kill()
+                return now
+        return None
+    finally:
+        sock.close()
+
+
+def supply_open_at(log, t_wall):
+    """Whether the last valve frame in candump log `log` (-L format) at or before t_wall [s,
+    wall clock] had the supply open (the kill scenarios' premise, checked again by the tests)."""
+    from clutchctl import _core
+    last = None
+    with open(log) as f:
+        for line in f:
+            parts = line.split()
+            if len(parts) < 3 or not parts[2].startswith("101#"):
+                continue
+            t = float(parts[0].strip("()"))
+            if t > t_wall:
+                break
+            last = parts[2][4:]
+    if last is None:
+        return False
+    st, f = _core.can.decode_valve_cmd(bytes.fromhex(last))
+    return st == _core.can.DecodeStatus.OK and bool(f.supply)
 
 
 def wait_for_log(path, timeout_s):
@@ -205,15 +270,14 @@ def scenario(name, args, reference, config=None, kill=None, step_s=0.5, kill_aft
         th = threading.Thread(target=lambda: res.update(zip(("sender", "stats"), tcu(args.iface, reference, 0.01 * args.time_scale))))
         th.start()
         time.sleep(max(0.0, step_s - 0.1) * args.time_scale)
-        opened = wait_for(args.iface, 0x101, 2.0 * step_s * args.time_scale + 5.0, supply_open=True)
-        time.sleep(kill_after_open_s * args.time_scale)
-        killed_at = time.time()
-        if not opened:
+        victim = plant if kill == "plant" else ctrl
+        killed_at = kill_while_supply_open(args.iface, victim, kill_after_open_s * args.time_scale,
+                                           2.0 * step_s * args.time_scale + 5.0)
+        if killed_at is None:
             print(f"{name}: the supply valve never opened for the step", flush=True)
-        if kill == "plant":
-            plant.kill()
-        else:
-            ctrl.kill()
+            killed_at = time.time()
+            victim.kill()
+        if kill == "clutchd":
             ctrl.wait()
             time.sleep(restart_after_s * args.time_scale)
             restarted_at = time.time()
@@ -237,11 +301,47 @@ def scenario(name, args, reference, config=None, kill=None, step_s=0.5, kill_aft
             "clutchd_restarted_wall": restarted_at, "tcu_periods": stats.periods,
             "tcu_overruns": stats.overruns, "tcu_lateness_us": stats.lateness_us(), "status": statuses,
             "bad_status": sender.bad_status, "clutchd_rc": ctrl_rc, "clutchd_stderr": ctrl_err,
-            "plant_rc": plant_rc, "plant_stderr": plant_err, "forger": forged}
+            "plant_rc": plant_rc, "plant_stderr": plant_err, "forger": forged,
+            "forge": list(forge) if forge is not None else None, "reference": [float(x) for x in reference]}
     with open(os.path.join(out, f"{name}-tcu.json"), "w") as f:
         json.dump(info, f, indent=1)
     print(f"{name}: tcu {stats.periods} periods ({stats.overruns} missed), {len(statuses)} status frames, "
           f"clutchd rc {ctrl_rc}, plant rc {plant_rc}", flush=True)
+    return info
+
+
+def kill_premise(name, args, info):
+    """The kill scenarios' premise, as their tests check it: the supply open in the last valve
+    frame before the plant's last sensor frame (failsafe), or at the kill plus one period
+    (restart: the dead daemon's last command)."""
+    log = os.path.join(args.out, f"{name}.log")
+    if name == "restart":
+        return supply_open_at(log, info["killed_wall"] + 1e-3 * args.time_scale)
+    last_sensor = None
+    with open(log) as f:
+        for line in f:
+            parts = line.split()
+            if len(parts) >= 3 and parts[2].startswith("100#"):
+                last_sensor = float(parts[0].strip("()"))
+    return last_sensor is not None and supply_open_at(log, last_sensor)
+
+
+def kill_scenario(name, args, reference, tries=3, **kw):
+    """A kill scenario, tried again (up to `tries` times) when its premise did not hold: the
+    kill's timing is the guest's, and a starved guest can still find the supply pulse closed
+    at the kill (kill_while_supply_open decides on the newest frame it has read, not on the
+    bus's). The behaviour is checked on the last try only, as strictly as on the first; the
+    earlier tries' artifacts are kept as <name>-try<k>.*."""
+    for k in range(1, tries + 1):
+        info = scenario(name, args, reference, **kw)
+        held = kill_premise(name, args, info)
+        if held or k == tries:
+            break
+        print(f"{name}: try {k}: the supply was closed at the kill; trying again", flush=True)
+        for fn in os.listdir(args.out):
+            if fn == f"{name}.log" or fn.startswith(f"{name}-") and not fn.startswith(f"{name}-try"):
+                os.rename(os.path.join(args.out, fn), os.path.join(args.out, f"{name}-try{k}{fn[len(name):]}"))
+    print(f"{name}: {k} tr{'y' if k == 1 else 'ies'}, premise {'held' if held else 'NOT held'}", flush=True)
 
 
 def main():
@@ -273,7 +373,7 @@ def main():
         # III pulses it near the target: 30 ms later it was seen closed at time scale 64), so
         # the stale samples keep asking for air until the timeout trips.
         ref = np.concatenate([np.zeros(50), np.full(150, 16e-3)])            # 2 s
-        scenario("failsafe", args, ref, kill="plant", kill_after_open_s=0.005)
+        kill_scenario("failsafe", args, ref, kill="plant", kill_after_open_s=0.005)
     if args.only in (None, "iv"):
         state = os.path.join(args.out, "iv-state.toml")
         with open(args.config) as f:
@@ -290,7 +390,7 @@ def main():
         # 0 then 16 mm at 0.5 s; clutchd SIGKILLed 10 ms after it opened the supply for the
         # step, a new clutchd started 280 ms later; the reference goes on to 2.5 s.
         ref = np.concatenate([np.zeros(50), np.full(200, 16e-3)])            # 2.5 s
-        scenario("restart", args, ref, kill="clutchd", kill_after_open_s=0.01, restart_after_s=0.28)
+        kill_scenario("restart", args, ref, kill="clutchd", kill_after_open_s=0.01, restart_after_s=0.28)
     if args.only in (None, "secoc"):
         sys.path.insert(0, HERE)
         import secoc_frames  # noqa: F401 (before the daemons start, as above)
