@@ -60,7 +60,7 @@ struct Loop {
       if (secure) {
         TxFrame& a = rx[n++];
         a.id = can::secoc::kReferenceAuthId;
-        tcu_fv.sign(mac, can::kReferenceDataId, r.data, a.data);
+        tcu_fv.sign(mac, can::kReferenceDataId, r.data, r.dlc, a.data);
       }
     }
     const auto t0 = timed ? Clock::now() : Clock::time_point{};

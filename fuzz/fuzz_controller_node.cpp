@@ -83,10 +83,10 @@ struct Signer {
     TxFrame a = frame(auth_id);
     a.dlc = can::secoc::kAuthDlc;
     const std::uint64_t fv = s.next();
-    if (!s.sign(mac, data_id, f.data, a.data)) return;
+    if (!s.sign(mac, data_id, f.data, f.dlc, a.data)) return;
     switch (b & 15) {
       case 12: a.data[5] ^= 0x40; break;
-      case 13: FUZZ_CHECK(can::secoc::sign(mac, data_id, f.data, fv > 1 ? fv - 1 : fv, a.data)); break;
+      case 13: FUZZ_CHECK(can::secoc::sign(mac, data_id, f.data, f.dlc, fv > 1 ? fv - 1 : fv, a.data)); break;
       case 14: a.dlc = 4; break;
       case 15: return;
       default: break;

@@ -15,12 +15,12 @@ void put_le32(std::uint32_t v, std::uint8_t* p) noexcept {
   for (int i = 0; i < 4; ++i, v >>= 8) p[i] = static_cast<std::uint8_t>(v);
 }
 // The truncated MAC of `data` at `freshness` into out[0..kMacBytes).
-bool truncated_mac(Mac& mac, std::uint16_t data_id, const std::uint8_t data[8], std::uint64_t freshness,
-                   std::uint8_t out[kMacBytes]) noexcept {
+bool truncated_mac(Mac& mac, std::uint16_t data_id, const std::uint8_t data[8], std::uint8_t dlc,
+                   std::uint64_t freshness, std::uint8_t out[kMacBytes]) noexcept {
   std::uint8_t msg[kMessageBytes];
   std::uint8_t tag[kTagBytes];
-  message(data_id, data, freshness, msg);
-  if (!mac.tag(msg, sizeof msg, tag)) return false;
+  const std::size_t n = message(data_id, data, dlc, freshness, msg);
+  if (!mac.tag(msg, n, tag)) return false;
   std::memcpy(out, tag, kMacBytes);
   return true;
 }
@@ -30,31 +30,34 @@ bool same_mac(const std::uint8_t* a, const std::uint8_t* b) noexcept {
   for (std::size_t i = 0; i < kMacBytes; ++i) diff |= unsigned(a[i] ^ b[i]);
   return diff == 0;
 }
-bool mac_matches(Mac& mac, std::uint16_t data_id, const std::uint8_t data[8], std::uint64_t freshness,
-                 const std::uint8_t* sent) noexcept {
+bool mac_matches(Mac& mac, std::uint16_t data_id, const std::uint8_t data[8], std::uint8_t dlc,
+                 std::uint64_t freshness, const std::uint8_t* sent) noexcept {
   std::uint8_t m[kMacBytes];
-  return truncated_mac(mac, data_id, data, freshness, m) && same_mac(m, sent);
+  return truncated_mac(mac, data_id, data, dlc, freshness, m) && same_mac(m, sent);
 }
 }  // namespace
 
-void message(std::uint16_t data_id, const std::uint8_t data[8], std::uint64_t freshness,
-             std::uint8_t out[kMessageBytes]) noexcept {
+std::size_t message(std::uint16_t data_id, const std::uint8_t data[8], std::uint8_t dlc, std::uint64_t freshness,
+                    std::uint8_t out[kMessageBytes]) noexcept {
+  const std::size_t n = dlc > 8 ? 8 : dlc;
   out[0] = static_cast<std::uint8_t>(data_id >> 8);
   out[1] = static_cast<std::uint8_t>(data_id);
-  std::memcpy(out + 2, data, 8);
-  put_be64(freshness, out + 10);
+  std::memcpy(out + 2, data, n);
+  put_be64(freshness, out + 2 + n);
+  return 2 + n + 8;
 }
 
-bool sign(Mac& mac, std::uint16_t data_id, const std::uint8_t data[8], std::uint64_t freshness,
+bool sign(Mac& mac, std::uint16_t data_id, const std::uint8_t data[8], std::uint8_t dlc, std::uint64_t freshness,
           std::uint8_t auth[8]) noexcept {
   put_le32(static_cast<std::uint32_t>(freshness), auth);
-  if (truncated_mac(mac, data_id, data, freshness, auth + kFreshnessBytes)) return true;
+  if (truncated_mac(mac, data_id, data, dlc, freshness, auth + kFreshnessBytes)) return true;
   std::memset(auth, 0, 8);
   return false;
 }
 
-bool Sender::sign(Mac& mac, std::uint16_t data_id, const std::uint8_t data[8], std::uint8_t auth[8]) noexcept {
-  return secoc::sign(mac, data_id, data, next_++, auth);
+bool Sender::sign(Mac& mac, std::uint16_t data_id, const std::uint8_t data[8], std::uint8_t dlc,
+                  std::uint8_t auth[8]) noexcept {
+  return secoc::sign(mac, data_id, data, dlc, next_++, auth);
 }
 
 const char* to_string(Verdict v) noexcept {
@@ -84,11 +87,11 @@ Verdict Receiver::verify(Mac& mac, const std::uint8_t auth[8], std::uint8_t auth
   const std::uint32_t truncated = get_le32(auth);
   const std::uint64_t fv = reconstruct(last_, truncated);
   const std::uint8_t* sent = auth + kFreshnessBytes;
-  if (!mac_matches(mac, data_id_, held_, fv, sent)) {
+  if (!mac_matches(mac, data_id_, held_, held_dlc_, fv, sent)) {
     // The same low bits one wrap lower are a value at or below the reference: if the MAC holds
     // there, the frame is genuine but old (one extra MAC, on failures only).
     const std::uint64_t old = fv - (std::uint64_t{1} << 32);
-    if (fv > (std::uint64_t{1} << 32) && mac_matches(mac, data_id_, held_, old, sent))
+    if (fv > (std::uint64_t{1} << 32) && mac_matches(mac, data_id_, held_, held_dlc_, old, sent))
       return Verdict::Replayed;
     return Verdict::BadMac;
   }

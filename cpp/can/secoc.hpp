@@ -18,9 +18,11 @@ constexpr std::size_t kTagBytes = 16;        // a full CMAC tag
 constexpr std::size_t kMacBytes = 4;         // sent: the tag's first 32 bits (SecOC truncation)
 constexpr std::size_t kFreshnessBytes = 4;   // sent: the freshness value's low 32 bits
 constexpr std::uint8_t kAuthDlc = 8;         // authentication frame: freshness 0..3, MAC 4..7
-// Authenticated message: Data ID (big endian) || the 8 data bytes || the full 64-bit freshness
-// value (big endian), the AUTOSAR order DataId | AuthenticPdu | FreshnessValue.
-constexpr std::size_t kMessageBytes = 2 + 8 + 8;
+// Authenticated message: Data ID (big endian) || the data frame's dlc bytes || the full 64-bit
+// freshness value (big endian), the AUTOSAR order DataId | AuthenticPdu | FreshnessValue. The
+// PDU goes in at its own length, so the MAC covers the DLC: a shortened copy of a frame (the
+// same bytes, fewer of them) has a message of another length and fails the MAC.
+constexpr std::size_t kMessageBytes = 2 + 8 + 8;  // the longest (dlc 8)
 
 // Authentication frame IDs (can/clutchctl.dbc): each just below its data frame in priority, so
 // that on the bus it follows the data frame it authenticates.
@@ -55,8 +57,10 @@ class Mac {
   ~Mac() = default;
 };
 
-void message(std::uint16_t data_id, const std::uint8_t data[8], std::uint64_t freshness,
-             std::uint8_t out[kMessageBytes]) noexcept;
+// Writes the message into out and returns its length, 10 + dlc (a dlc above 8 counts as 8, as
+// SocketCAN's classic frames carry at most 8 bytes).
+std::size_t message(std::uint16_t data_id, const std::uint8_t data[8], std::uint8_t dlc, std::uint64_t freshness,
+                    std::uint8_t out[kMessageBytes]) noexcept;
 
 // The smallest freshness value above `last` whose low 32 bits are `truncated`: the receiver's
 // reconstruction (any run of up to 2^32 - 1 lost frames is bridged).
@@ -65,8 +69,9 @@ constexpr std::uint64_t reconstruct(std::uint64_t last, std::uint32_t truncated)
   return c > last ? c : c + (std::uint64_t{1} << 32);
 }
 
-// Writes the authentication frame of `data` (8 bytes). False if the MAC failed.
-bool sign(Mac& mac, std::uint16_t data_id, const std::uint8_t data[8], std::uint64_t freshness,
+// Writes the authentication frame (8 bytes) of the data frame data[0..dlc). False if the MAC
+// failed.
+bool sign(Mac& mac, std::uint16_t data_id, const std::uint8_t data[8], std::uint8_t dlc, std::uint64_t freshness,
           std::uint8_t auth[8]) noexcept;
 
 // The sending side of one stream: freshness start, +1 per frame. The start must exceed every
@@ -75,7 +80,8 @@ bool sign(Mac& mac, std::uint16_t data_id, const std::uint8_t data[8], std::uint
 class Sender {
  public:
   explicit Sender(std::uint64_t start = 1) noexcept : next_(start) {}
-  bool sign(Mac& mac, std::uint16_t data_id, const std::uint8_t data[8], std::uint8_t auth[8]) noexcept;
+  bool sign(Mac& mac, std::uint16_t data_id, const std::uint8_t data[8], std::uint8_t dlc,
+            std::uint8_t auth[8]) noexcept;
   std::uint64_t next() const noexcept { return next_; }
 
  private:

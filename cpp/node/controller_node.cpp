@@ -272,7 +272,7 @@ bool ControllerNode::authenticate(const TxFrame& f, TxFrame& auth) noexcept {
   if (mac_ == nullptr) return false;
   auth.id = cfg_.ids.valve_cmd_auth;
   auth.dlc = can::secoc::kAuthDlc;
-  return secoc_tx_.sign(*mac_, can::kValveCmdDataId, f.data, auth.data);
+  return secoc_tx_.sign(*mac_, can::kValveCmdDataId, f.data, f.dlc, auth.data);
 }
 
 void ControllerNode::on_bus_event(BusEvent e) noexcept { supervisor_.on_bus_event(e, stats_); }

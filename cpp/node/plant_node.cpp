@@ -243,7 +243,7 @@ TxFrame PlantNode::tick(std::int64_t now_ns, int periods) noexcept {
   if (mac_ != nullptr && sent_) {  // signed after the injected faults: the MAC holds, E2E judges
     auth_.id = cfg_.ids.sensor_auth;
     auth_.dlc = can::secoc::kAuthDlc;
-    has_auth_ = secoc_tx_.sign(*mac_, can::kSensorDataId, f.data, auth_.data);
+    has_auth_ = secoc_tx_.sign(*mac_, can::kSensorDataId, f.data, f.dlc, auth_.data);
   }
   if (mac_ != nullptr && forged_) {
     // The second sender has no key: it numbers its freshness one ahead, as it does its counter,

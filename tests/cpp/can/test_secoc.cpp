@@ -96,12 +96,18 @@ TEST_CASE("a MAC on the keyed context allocates nothing (OpenSSL's and C++'s all
 TEST_CASE("the authenticated message is Data ID, the data frame, the freshness value, big endian") {
   const std::uint8_t d[8] = {0x10, 0x11, 0x12, 0x13, 0x14, 0x15, 0x16, 0x17};
   std::uint8_t m[kMessageBytes];
-  message(0xC100, d, 0x0102030405060708ull, m);
+  CHECK(message(0xC100, d, 8, 0x0102030405060708ull, m) == kMessageBytes);
   CHECK(hex(m, sizeof m) == "c10010111213141516170102030405060708");
+  // A shorter PDU goes in at its own length (the MAC covers the DLC); above 8 counts as 8.
+  std::uint8_t s[kMessageBytes];
+  CHECK(message(0xC100, d, 3, 0x0102030405060708ull, s) == 13);
+  CHECK(hex(s, 13) == "c1001011120102030405060708");
+  CHECK(message(0xC100, d, 15, 0x0102030405060708ull, s) == kMessageBytes);
+  CHECK(std::memcmp(s, m, kMessageBytes) == 0);
   // The authentication frame: freshness low 32 bits little endian, then the tag's first 4 bytes.
   CmacAes128 mac(kRfcKey);
   std::uint8_t a[8], t[kTagBytes];
-  CHECK(sign(mac, 0xC100, d, 0x0102030405060708ull, a));
+  CHECK(sign(mac, 0xC100, d, 8, 0x0102030405060708ull, a));
   CHECK(mac.tag(m, sizeof m, t));
   CHECK(a[0] == 0x08 && a[1] == 0x07 && a[2] == 0x06 && a[3] == 0x05);
   CHECK(std::memcmp(a + 4, t, 4) == 0);
@@ -121,7 +127,7 @@ TEST_CASE("receiver: genuine frames pass, forged, replayed, truncated and unpair
   Sender tx(1000);
   Receiver rx(can::kSensorDataId, 0);
   std::uint8_t a[8], out[8], out_dlc = 0;
-  auto send = [&](const TxFrame& f, std::uint8_t* auth) { CHECK(tx.sign(mac, can::kSensorDataId, f.data, auth)); };
+  auto send = [&](const TxFrame& f, std::uint8_t* auth) { CHECK(tx.sign(mac, can::kSensorDataId, f.data, f.dlc, auth)); };
 
   TxFrame f = sensor_frame(0);
   send(f, a);
@@ -139,22 +145,30 @@ TEST_CASE("receiver: genuine frames pass, forged, replayed, truncated and unpair
   CHECK(rx.verify(mac, a, 8, out, out_dlc) == Verdict::BadMac);
   // Signed with another key (a forger's), or one bit of data, freshness or MAC flipped.
   std::uint8_t fa[8];
-  CHECK(sign(wrong, can::kSensorDataId, g.data, tx.next(), fa));
+  CHECK(sign(wrong, can::kSensorDataId, g.data, 8, tx.next(), fa));
   rx.hold(g.data, 8);
   CHECK(rx.verify(mac, fa, 8, out, out_dlc) == Verdict::BadMac);
   for (int bit = 0; bit < 64; ++bit) {
     std::uint8_t b[8];
-    CHECK(sign(mac, can::kSensorDataId, g.data, tx.next(), b));
+    CHECK(sign(mac, can::kSensorDataId, g.data, 8, tx.next(), b));
     b[bit / 8] = static_cast<std::uint8_t>(b[bit / 8] ^ (1u << (bit % 8)));
     rx.hold(g.data, 8);
     CHECK(rx.verify(mac, b, 8, out, out_dlc) != Verdict::Ok);
   }
   std::uint8_t good[8];
-  CHECK(sign(mac, can::kSensorDataId, g.data, tx.next(), good));
+  CHECK(sign(mac, can::kSensorDataId, g.data, 8, tx.next(), good));
   TxFrame h = g;
   h.data[3] ^= 0x01;
   rx.hold(h.data, 8);
   CHECK(rx.verify(mac, good, 8, out, out_dlc) == Verdict::BadMac);
+  // The same frame shortened, its tail bytes zero (a copy that differs only in the DLC): the
+  // MAC covers the DLC, so it fails, whatever the dropped bytes were.
+  TxFrame z = g;
+  std::memset(z.data + 6, 0, 2);
+  std::uint8_t zg[8];
+  CHECK(sign(mac, can::kSensorDataId, z.data, 8, tx.next(), zg));
+  rx.hold(z.data, 6);
+  CHECK(rx.verify(mac, zg, 8, out, out_dlc) == Verdict::BadMac);
   // Under another Data ID (a sensor frame's MAC presented on the reference stream).
   Receiver ref_rx(can::kReferenceDataId, 0);
   ref_rx.hold(g.data, 8);
@@ -176,7 +190,7 @@ TEST_CASE("freshness window: lost frames bridged, older values refused, the star
   Receiver rx(can::kValveCmdDataId, 0);
   std::uint8_t d[8] = {0, 1, 2, 3, 4, 5, 6, 7}, a[8], out[8], n = 0;
   auto at = [&](Receiver& r, std::uint64_t fv) {
-    CHECK(sign(mac, can::kValveCmdDataId, d, fv, a));
+    CHECK(sign(mac, can::kValveCmdDataId, d, 8, fv, a));
     r.hold(d, 8);
     return r.verify(mac, a, 8, out, n);
   };
@@ -216,7 +230,7 @@ struct SecureBench {  // the lockstep bench of node_helpers.hpp, every frame aut
   runtime::TxFrame auth_of(const runtime::TxFrame& f, std::uint32_t id, std::uint16_t data_id, Sender& s) {
     runtime::TxFrame a;
     a.id = id;
-    CHECK(s.sign(mac, data_id, f.data, a.data));
+    CHECK(s.sign(mac, data_id, f.data, f.dlc, a.data));
     return a;
   }
   runtime::ControllerTick step(double ref) {
@@ -284,7 +298,7 @@ TEST_CASE("a forged sender on the sensor ID without the key: refused, counted, n
     CHECK(b.ctrl.on_frame(f.id, f.data, f.dlc, b.now) == runtime::RxResult::AuthPending);
     runtime::TxFrame a;
     a.id = kSensorAuthId;
-    CHECK(forger.sign(forger_key, can::kSensorDataId, f.data, a.data));
+    CHECK(forger.sign(forger_key, can::kSensorDataId, f.data, f.dlc, a.data));
     CHECK(b.ctrl.on_frame(a.id, a.data, a.dlc, b.now) == runtime::RxResult::Unauthenticated);
     if (first_trip < 0 && b.ctrl.stats().trips > before.trips) first_trip = k;
   }
@@ -340,7 +354,7 @@ TEST_CASE("the plant twin takes only authenticated valve commands") {
   CmacAes128 wrong(kOtherKey);
   runtime::TxFrame a;
   a.id = kValveCmdAuthId;
-  CHECK(sign(wrong, can::kValveCmdDataId, f.data, 1ull << 40, a.data));
+  CHECK(sign(wrong, can::kValveCmdDataId, f.data, f.dlc, 1ull << 40, a.data));
   CHECK(b.plant.on_frame(a.id, a.data, a.dlc, b.now) == runtime::RxResult::Unauthenticated);
   CHECK(b.plant.stats().secoc_refused == 1);
   // A command without its authentication frame is not in force either.

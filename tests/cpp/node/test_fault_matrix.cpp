@@ -237,7 +237,7 @@ Measured run(const Scenario& sc, PlantPreset preset) {
       const TxFrame r = tcu.reference(ref, enable);
       feed(ctrl, r, now);
       auth.id = can::secoc::kReferenceAuthId;
-      if (sc.secoc && tcu_auth.sign(mac, can::kReferenceDataId, r.data, auth.data)) feed(ctrl, auth, now);
+      if (sc.secoc && tcu_auth.sign(mac, can::kReferenceDataId, r.data, r.dlc, auth.data)) feed(ctrl, auth, now);
     }
     if (sc.node == NodeFault::BusOff && k == kOnset) ctrl.on_bus_event(BusEvent::BusOff);
     if (sc.node == NodeFault::BusOff && k == end) ctrl.on_bus_event(BusEvent::Restarted);
