@@ -76,9 +76,24 @@ std::string setup_secoc(const std::string& key_file, SecocSetup& out) {
   if (!e.empty()) return e;
   timespec ts{};
   clock_gettime(CLOCK_REALTIME, &ts);
-  const std::uint64_t ms = std::uint64_t(ts.tv_sec) * 1000u + std::uint64_t(ts.tv_nsec) / 1000000u;
-  out.freshness_start = ms > 0 ? ms : 1;
-  out.reference = ms > (std::uint64_t{1} << 31) ? ms - (std::uint64_t{1} << 31) : 0;
+  const std::uint64_t ms = ts.tv_sec < 0 ? 0 : std::uint64_t(ts.tv_sec) * 1000u + std::uint64_t(ts.tv_nsec) / 1000000u;
+  e = freshness_from_clock(ms, out);
+  if (!e.empty()) out.mac.reset();
+  return e;
+}
+
+std::string freshness_from_clock(std::uint64_t wall_ms, SecocSetup& out) {
+  if (wall_ms < kWallClockFloorMs) {
+    const std::time_t t = static_cast<std::time_t>(wall_ms / 1000u);
+    std::tm tm{};
+    char when[32] = "?";
+    if (gmtime_r(&t, &tm) != nullptr) std::strftime(when, sizeof when, "%Y-%m-%d %H:%M:%S UTC", &tm);
+    return std::string("SecOC: the wall clock reads ") + when +
+           ", before 2024-01-01: set it (RTC or NTP) before starting; the freshness values start "
+           "from it and would be refused as replays by every receiver that saw an earlier run";
+  }
+  out.freshness_start = wall_ms;
+  out.reference = wall_ms - (std::uint64_t{1} << 31);
   return {};
 }
 

@@ -27,8 +27,15 @@ struct SecocSetup {
   std::uint64_t reference = 0;
 };
 
-// "" (SecOC off for an empty key_file, or set up), else the key file's problem, one line
-// naming the file.
+// "" (SecOC off for an empty key_file, or set up), else the key file's or the clock's problem,
+// one line.
 std::string setup_secoc(const std::string& key_file, SecocSetup& out);
+
+// The freshness start and the receivers' reference from the wall clock in ms since 1970.
+// Refuses a clock before kWallClockFloorMs (2024-01-01 UTC): an ECU that booted without its
+// RTC or NTP reads 1970, and its frames would be numbered below every earlier run's, so each
+// receiver that saw an earlier run would refuse them all as replays; better to say so at start.
+constexpr std::uint64_t kWallClockFloorMs = 1704067200000ull;
+std::string freshness_from_clock(std::uint64_t wall_ms, SecocSetup& out);
 
 }  // namespace clutchctl::runtime

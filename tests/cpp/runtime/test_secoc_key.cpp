@@ -56,6 +56,16 @@ TEST_CASE("key file: 32 hex digits in a root-only regular file, else one line na
   rmdir(dir);
 }
 
+TEST_CASE("freshness from the wall clock: a clock before 2024 (an ECU without RTC or NTP) is refused") {
+  SecocSetup s;
+  const std::string e = freshness_from_clock(86400000ull, s);  // 1970-01-02
+  CHECK(e.find("1970-01-02 00:00:00 UTC") != std::string::npos && e.find("before 2024-01-01") != std::string::npos);
+  CHECK(e.find('\n') == std::string::npos && s.freshness_start == 1 && s.reference == 0);
+  CHECK(!freshness_from_clock(kWallClockFloorMs - 1, s).empty());
+  CHECK(freshness_from_clock(kWallClockFloorMs, s).empty());
+  CHECK(s.freshness_start == kWallClockFloorMs && s.reference == kWallClockFloorMs - (1ull << 31));
+}
+
 TEST_CASE("set-up: no key file, no SecOC; a good one keys the MAC and starts from the wall clock") {
   SecocSetup off;
   CHECK(setup_secoc("", off).empty() && off.mac == nullptr);
