@@ -480,31 +480,31 @@ def test_secoc_closed_loop_and_a_forged_sender_over_vcan(artifacts):
                 assert st == _core.can.DecodeStatus.OK
                 genuine.append((held[0] - t0, f.x1_m))
             held = None
-    # Below 11 mm throughout (the forged 0 mm would open the supply to the end stop), except
-    # where the emulated machine stalled in the 10 mm stroke before the forger started: a twin
-    # that stalled with the supply in force integrates the stalled periods with it, as a real
-    # piston would move on (seen: a 13 ms stall, 11.49 mm). There the stroke's peak must lie
-    # in the simulation's overshoot envelope for the stall measured on the bus, as in the loop
-    # test, and never below 11 mm; from the forger's start on, 11 mm whatever the stall.
-    refs = [(m.timestamp - t0, _core.can.decode_reference(bytes(m.data))[1].x1_ref_m)
-            for m in msgs if m.arbitration_id == sf.REFERENCE_ID]
-    t_step = next(t for t, x in refs if x > 9e-3)
-    forger_from = (tcu["wall_start"] - t0) / artifacts["scale"] + tcu["forge"][0]
-    stall = _stall(msgs, t0 + t_step, t0 + min(t_step + 0.15, forger_from))
-    stroke_bound = 11e-3
-    if stall > 0:
-        ref = np.repeat(np.asarray(tcu["reference"]), 10)  # the TCU's 10 ms samples at 1 ms
-        k = next(i for i, m in enumerate(metrics.step_metrics(clutchctl.simulate(ref, "III", 1)))
-                 if abs(m.ref_mm - 10.0) < 1e-6)
-        env, d_max = _OvershootEnvelope(ref)(k, stall)
-        stroke_bound = max(11e-3, 10e-3 + (env + 0.05) * 1e-3)
-        print(f"stall {stall * 1e3:.1f} ms in the 10 mm stroke: its peak within {stroke_bound * 1e3:.3f} mm "
-              f"(overshoot envelope {env:.3f} mm, 0-{d_max} ms)")
-    stroke = [x for t, x in genuine if t < forger_from]
-    later = [x for t, x in genuine if t >= forger_from]
-    assert stroke and later, (len(stroke), len(later))
-    assert max(stroke) < stroke_bound, (max(stroke), stroke_bound, stall)
-    assert max(later) < 11e-3, max(later)
+    # Below 11 mm throughout (the forged 0 mm would open the supply and take the piston to the
+    # end stop, 25 mm), except after a stall of the emulated machine: a twin that stalled with
+    # the supply in force integrates the stalled periods with it, as a real piston would move on
+    # (seen: a 13 ms stall in the 10 mm stroke, 11.49 mm; a 28 ms stall in the stroke back to
+    # 10 mm after a reference timeout's trip, 11.05 mm). A reading at or above 11 mm must then
+    # lie in the simulation's overshoot envelope of the 10 mm step for the stall measured on
+    # the bus in the 150 ms before it (the loop test's allowance: _stall, _OvershootEnvelope);
+    # with no stall there, the bound is 11 mm.
+    ref = np.repeat(np.asarray(tcu["reference"]), 10)  # the TCU's 10 ms samples at 1 ms
+    k10 = next(i for i, m in enumerate(metrics.step_metrics(clutchctl.simulate(ref, "III", 1)))
+               if abs(m.ref_mm - 10.0) < 1e-6)
+    envelope = _OvershootEnvelope(ref)
+    high = []
+    for t, x in genuine:
+        if x < 11e-3:
+            continue
+        stall = _stall(msgs, t0 + t - 0.15, t0 + t)
+        bound = 11e-3
+        if stall > 0:
+            env, d_max = envelope(k10, stall)
+            bound = max(11e-3, 10e-3 + (env + 0.05) * 1e-3)
+        high.append((round(t, 4), x, round(stall * 1e3, 1), bound))
+    if high:
+        print(f"at or above 11 mm after stalls (t [s], x1 [m], stall [ms], bound [m]): {high[:5]}")
+    assert all(x < bound for _, x, _, bound in high), high
     assert abs(genuine[-1][1] - 5e-3) < 0.4e-3, genuine[-1]
     # Refused frames count as E2E rejections; the loaded guest adds timeouts and overruns.
     assert set(ctl["faults_ever"]) <= {"SensorE2E", "ReferenceE2E", "SensorTimeout", "ReferenceTimeout", "Overrun"}, ctl
