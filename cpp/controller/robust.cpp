@@ -45,6 +45,8 @@ RobustCore::RobustCore(const ActuatorModel& m, const RobustParams& p, double per
   // Rest needs the true valves quiet: the longest configured lag whether or not IV predicts it.
   const double lag = v.dead_time + std::max(v.supply_close_delay, v.exhaust_close_delay);
   quiet_ticks_ = static_cast<std::int64_t>(std::ceil((lag + p.rest_quiet) / period - 1e-9));
+  const double open = v.dead_time + std::max(v.supply_open_delay, v.exhaust_open_delay);
+  event_ticks_ = static_cast<std::int64_t>(std::ceil(std::max(lag, open) / period - 1e-9));
   reset();
 }
 
@@ -57,6 +59,8 @@ void RobustCore::reset() noexcept {
   ref_prev_ = 0.0;
   dir_ = 1;
   move_dir_ = pulse_dir_ = pulse_left_ = pulse_valve_ = fine_count_ = 0;
+  dyn_wait_ = bias_dir_ = 0;
+  path_reset();
   pair_pending_ = false;
   pulse_pred_ = 0.0;
   have_rest_ = false;
@@ -78,8 +82,27 @@ double RobustCore::fl_hat(double x1) const noexcept {
   return th_(0) * (1.0 - std::exp(-th_(2) * x1)) - th_(1) * x1;
 }
 
+void RobustCore::path_shape(double x1, double& f0, double& f1) const noexcept {
+  const double e = std::exp(-th_(2) * x1);
+  f0 = 1.0 - e;            // d fl / d Kl
+  f1 = th_(0) * x1 * e;    // d fl / d Ll
+}
+
+void RobustCore::path_reset() noexcept {
+  bk_ = bl_ = 0.0;
+  pc_[0] = std::pow(0.3 * m_.Kl, 2);
+  pc_[1] = 0.0;
+  pc_[2] = std::pow(0.3 * m_.Ll, 2);
+}
+
 double RobustCore::x3_target(double x1, int d) const noexcept {
-  return m_.V(x1) / m_.A * (fl_hat(x1) + double(d) * th_(3) + m_.A * m_.P0);
+  double b = 0.0;
+  if (d == bias_dir_) {
+    double f0, f1;
+    path_shape(x1, f0, f1);
+    b = f0 * bk_ + f1 * bl_;
+  }
+  return m_.V(x1) / m_.A * (fl_hat(x1) + double(d) * th_(3) + b + m_.A * m_.P0);
 }
 
 double RobustCore::slope(double x1, int d) const noexcept {
@@ -161,6 +184,69 @@ void RobustCore::rls(double x1, double p, int d) noexcept {
   ++updates_;
 }
 
+void RobustCore::learn_moving() noexcept {
+  const int h = p_.dyn_half, K = RobustParams::kMaxWindow, n = 2 * h + 1;
+  if (nb_ < n) return;
+  if (dyn_wait_ > 0) {
+    --dyn_wait_;
+    return;
+  }
+  // At rest (most ticks): the window's ends tell it without the fit.
+  const int c = (ib_ - 1 - h + K) % K;
+  const double span = xb_[(ib_ - 1 + K) % K] - xb_[(ib_ - n + K) % K];
+  if (std::fabs(span) < p_.dyn_v_min * double(h) * T_) return;
+  // A valve event inside the window bends the pressure and the acceleration: no sample.
+  const std::int64_t last = std::max(std::max(last_open_[0], last_open_[1]), std::max(last_close_[0], last_close_[1]));
+  if (k_ - last <= n + event_ticks_) return;
+  // Cubic Savitzky-Golay fit centred h samples back (orthogonal basis 1, j, j^2 - m2,
+  // j^3 - r j): x1' and x1'' there without lag or jerk bias.
+  double S2 = 0.0, S4 = 0.0;
+  for (int j = 1; j <= h; ++j) {
+    S2 += 2.0 * j * j;
+    S4 += 2.0 * double(j * j) * (j * j);
+  }
+  const double m2 = S2 / n, r = S4 / S2;
+  const double xc = xb_[c];
+  double s1 = 0.0, s2 = 0.0, s3 = 0.0, n2 = 0.0, n3 = 0.0, xmin = xc, xmax = xc;
+  for (int j = -h; j <= h; ++j) {
+    const double x = xb_[(c + j + K) % K];
+    const double u = x - xc, jj = double(j), q = jj * jj - m2, t = jj * (jj * jj - r);
+    s1 += jj * u;
+    s2 += q * u;
+    s3 += t * u;
+    n2 += q * q;
+    n3 += t * t;
+    xmin = std::min(xmin, x);
+    xmax = std::max(xmax, x);
+  }
+  const double v = (s1 / S2 - r * s3 / n3) / T_;
+  // Off both stops (they carry the load) and sliding: past the Stribeck range only Fc is left.
+  if (std::fabs(v) < p_.dyn_v_min || xmin <= 2.0 * near_zero_ || xmax >= m_.x1_max - 2.0 * near_zero_) return;
+  const double a = 2.0 * s2 / (n2 * T_ * T_);
+  const double y = m_.A * (pb_[c] - m_.P0) - m_.M * a - m_.D * v;
+  // Not into the RLS: a one-way sweep cannot tell Kl, Ml, Ll and Fc apart, and the estimate
+  // drifts onto its bounds. What the move needs is the estimate's error along its own path,
+  // in the two shapes a wrong clutch gives it (a wrong Kl and a wrong Ll): a small RLS of
+  // those, from the preset's prior again at every rest and reversal.
+  const int d = v > 0.0 ? 1 : -1;
+  if (d != bias_dir_) {
+    bias_dir_ = d;
+    path_reset();
+  }
+  double f0, f1;
+  path_shape(xc, f0, f1);
+  const double err = y - fl_hat(xc) - double(d) * th_(3) - (f0 * bk_ + f1 * bl_);
+  const double q0 = pc_[0] * f0 + pc_[1] * f1, q1 = pc_[1] * f0 + pc_[2] * f1;
+  const double den = p_.dyn_noise * p_.dyn_noise + f0 * q0 + f1 * q1;
+  const double g0 = q0 / den, g1 = q1 / den;
+  bk_ = std::clamp(bk_ + g0 * err, -0.5 * m_.Kl, 0.5 * m_.Kl);
+  bl_ = std::clamp(bl_ + g1 * err, -0.5 * m_.Ll, 0.5 * m_.Ll);
+  pc_[0] -= g0 * q0;
+  pc_[1] -= g0 * q1;
+  pc_[2] -= g1 * q1;
+  dyn_wait_ = p_.dyn_every - 1;
+}
+
 double RobustCore::tol(double x1_ref) const noexcept {
   return (x1_ref >= p_.fine_min && x1_ref <= p_.fine_max) ? p_.fine_tol : p_.coarse_tol;
 }
@@ -202,6 +288,7 @@ void RobustCore::plan(double xa, double pa, double e) noexcept {
     for (int n1 = 1; n1 <= std::min(12, p_.max_pulse) && !pair; ++n1) {
       const double back = open_time(i, n1) * ri - need;
       if (back <= 0.0) continue;
+      if (back > S * p_.pair_reach) break;  // no long excursion past the target
       for (int n2 = 1; n2 <= p_.max_pulse; ++n2) {
         const double r = std::fabs(open_time(j, n2) * rj - back);
         if (r <= tolJ) { first = n1; pair = true; break; }
@@ -243,6 +330,9 @@ void RobustCore::on_rest(double xa, double pa) noexcept {
   rest_x3_ = x3a;
   rest_x_ = xa;
   have_rest_ = true;
+  // The rest corrected the estimate here; the next motion measures its own error.
+  bias_dir_ = 0;
+  path_reset();
 }
 
 int RobustCore::want(double x1, double p, double x1_ref) noexcept {
@@ -251,6 +341,7 @@ int RobustCore::want(double x1, double p, double x1_ref) noexcept {
   ib_ = (ib_ + 1) % RobustParams::kMaxWindow;
   if (nb_ < RobustParams::kMaxWindow) ++nb_;
   const double x3 = p * m_.V(x1);
+  if (p_.adapt_load && p_.learn_moving) learn_moving();
 
   if (!have_ref_ || x1_ref != ref_prev_) {
     have_ref_ = true;

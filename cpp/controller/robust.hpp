@@ -10,12 +10,19 @@
 //    a window, no valve event pending);
 //  * fine: from rest, one pulse of the length whose predicted air moves the piston onto the
 //    target (or, below the smallest pulse, the first pulse of a supply/exhaust pair whose net
-//    air does), then settle again and repeat while the error exceeds the tolerance;
+//    air does, going at most pair_reach past the target), then settle again and repeat while
+//    the error exceeds the tolerance;
 //  * adapt: every rest point is a measurement of the static balance A (p - P0) = fl(x1) +- Fc
 //    (eq 22 with Coulomb friction against the last motion); recursive least squares with
 //    forgetting estimates Kl, Ml, Ll and Fc, projected onto plausible ranges, once per rest
 //    (no new data, no update: no drift while parked). The air each fine pulse really moved
-//    (x3 rest to rest) scales the valve model's rated flow.
+//    (x3 rest to rest) scales the valve model's rated flow;
+//  * learn while moving: the first move of a sequence comes before any rest, so a wrong preset
+//    would put it 1-3 mm off. While the piston slides, the dynamic balance
+//    A (p - P0) - M x1'' - D x1' = fl(x1) + Fc sgn(x1') (x1' and x1'' from a centred
+//    Savitzky-Golay fit of the last samples) measures the estimate's error along the path (a
+//    small RLS of a Kl and an Ll correction); the air targets add it until the next rest, so
+//    the move's close decision already uses the load it is passing through.
 // Each part can be switched off for an ablation. Real-time safe: fixed-size state, no
 // allocation, no throw.
 #pragma once
@@ -37,6 +44,7 @@ struct RobustParams {
   bool predict_delays = true;
   bool fine = true;
   bool friction = true;
+  bool learn_moving = true;
   ValveBelief valves;  // valveset_controller: Table II
   double fine_tol = 0.05e-3;
   double coarse_tol = 0.3e-3;
@@ -56,10 +64,15 @@ struct RobustParams {
   // Of the order of a truck clutch's seal friction (150 N): with a prior std of 30 N the
   // estimate needed 5 or more rests to get there, and reversals meanwhile ignored the stick band.
   double friction_prior = 100.0;
+  int dyn_half = 4;
+  double dyn_noise = 100.0;
+  int dyn_every = 2;
+  double dyn_v_min = 40e-3;
+  double pair_reach = 0.8e-3;
 
   static constexpr int kMaxWindow = 32;
 
-  // The first five are ablation switches.
+  // The first six are ablation switches.
   template <class F> static void for_each_field(F&& fn) {
     using namespace field;
     using S = RobustParams;
@@ -69,6 +82,8 @@ struct RobustParams {
        &S::predict_delays);
     fn(plain("fine", "fine pulses from rest (else: move and settle only)"), &S::fine);
     fn(plain("friction", "Coulomb friction in the estimate and the air targets"), &S::friction);
+    fn(plain("learn_moving", "air targets corrected by the dynamic balance while the piston slides"),
+       &S::learn_moving);
     fn(plain("valves", "the datasheet's valves"), &S::valves);
     fn(positive("fine_tol", "m", "fine pulses while |x1 - x1_ref| exceeds this, in the fine area"),
        &S::fine_tol);
@@ -91,6 +106,16 @@ struct RobustParams {
     fn(range("max_fine_pulses", "", 0.0, 1000.0, "then only pulses that halve the error: no hunting"),
        &S::max_fine_pulses);
     fn(nonneg("friction_prior", "N", "prior std of the Coulomb friction estimate"), &S::friction_prior);
+    fn(range("dyn_half", "periods", 2.0, (kMaxWindow - 1) / 2, "moving: half width of the velocity fit"),
+       &S::dyn_half);
+    fn(positive("dyn_noise", "N", "moving: std of one dynamic balance sample in the path's correction"),
+       &S::dyn_noise);
+    fn(range("dyn_every", "periods", 1.0, 1000.0, "moving: one dynamic balance sample per this many periods"),
+       &S::dyn_every);
+    fn(positive("dyn_v_min", "m/s", "moving: samples only above this speed (sliding friction)"),
+       &S::dyn_v_min);
+    fn(positive("pair_reach", "m", "fine: the first pulse of a pair goes at most this far past the target"),
+       &S::pair_reach);
   }
 
   std::string validate() const;
@@ -151,6 +176,9 @@ class RobustCore {
   void on_rest(double xa, double pa) noexcept;
   void plan(double xa, double pa, double e) noexcept;
   void rls(double x1, double p, int d) noexcept;
+  void learn_moving() noexcept;     // a dynamic balance sample from the window, if sliding
+  void path_shape(double x1, double& f0, double& f1) const noexcept;
+  void path_reset() noexcept;
   // Sets the estimate to v (Kl, Ml, Ll, Fc) projected into load_range; non-finite entries keep
   // the current value.
   void project(const double (&v)[4]) noexcept;
@@ -161,7 +189,7 @@ class RobustCore {
   OrificeFlow orifice_;
   double T_ = 1e-3, near_zero_ = 0.2e-3, umax_[2] = {0.0, 0.0};
   double open_lag_[2] = {0.0, 0.0}, close_lag_[2] = {0.0, 0.0};  // command to action [s]
-  std::int64_t quiet_ticks_ = 0;
+  std::int64_t quiet_ticks_ = 0, event_ticks_ = 0;
 
   // State.
   RobustMode mode_ = RobustMode::Settle;
@@ -173,6 +201,12 @@ class RobustCore {
   int dir_ = 1;                       // direction of the last motion (friction)
   int move_dir_ = 0;
   int pulse_dir_ = 0, pulse_left_ = 0, pulse_valve_ = 0, fine_count_ = 0;
+  int dyn_wait_ = 0;
+  // The estimate's error along the current motion (direction bias_dir_, 0: none yet):
+  // fl + Fc is off by bk_ (1 - exp(-Ll x1)) + bl_ Kl x1 exp(-Ll x1); pc_: its covariance
+  // (00, 01, 11).
+  double bk_ = 0.0, bl_ = 0.0, pc_[3] = {0.0, 0.0, 0.0};
+  int bias_dir_ = 0;
   bool pair_pending_ = false;  // the last pulse was the first of a pair
   double pulse_pred_ = 0.0;           // air the last fine pulse was to move [J]; 0: none
   double rest_x3_ = 0.0, rest_x_ = 0.0;

@@ -181,10 +181,36 @@ TEST_CASE("ablations: each part matters where it should") {
     pp.model.Kl *= 0.8;
     const double full = worst_end(iv(vs), pp);
     CHECK(full <= 0.1e-3);
-    ControllerParams no_fine = iv(vs);
+    ControllerParams no_learn = iv(vs);
+    no_learn.robust.learn_moving = false;
+    const double rests_only = worst_end(no_learn, pp);
+    // Fine pulses against the rests' estimate alone: with learn_moving, valveset 2's moves on
+    // this clutch already end inside the fine tolerance and no fine pulse is ever planned (the
+    // runs with and without fine are the same), so fine is compared where it acts.
+    ControllerParams no_fine = no_learn;
     no_fine.robust.fine = false;
-    CHECK(worst_end(no_fine, pp) > full);
+    CHECK(worst_end(no_fine, pp) > rests_only);
   }
+}
+
+TEST_CASE("learning while moving: the first move onto a worn clutch lands near its target") {
+  // 0.1 s at rest on the stop, then 0 -> 6 mm: no rest has shown IV the load yet.
+  std::vector<double> ref(100, 0.0);
+  ref.insert(ref.end(), 400, 6e-3);
+  for (int vs : {1, 2})
+    for (double f : {0.8, 1.2}) {
+      PlantParams pp = noisy_realistic(vs);
+      pp.model.Kl *= f;
+      double miss[2];
+      for (int learn = 0; learn < 2; ++learn) {
+        ControllerParams cp = iv(vs);
+        cp.robust.learn_moving = learn == 1;
+        const RunLog log = run_closed_loop(cp, pp, ref.data(), ref.size());
+        miss[learn] = std::fabs(log.x1[200] - 6e-3);  // 0.1 s after the step
+      }
+      CHECK(miss[1] <= 0.3e-3);   // measured 0.005-0.22 mm
+      CHECK(miss[0] >= 1.0e-3);  // without: 1.5-3.7 mm, the preset's load alone
+    }
 }
 
 TEST_MAIN()

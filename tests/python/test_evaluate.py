@@ -190,7 +190,7 @@ def test_smooth_sequence_is_an_engagement_ramp():
 
 
 def test_matrix_definition():
-    assert len(evaluate.FULL) == len(evaluate.FULL.cases()) == 2 * 3 * 8 * 3 * 5 * 10
+    assert len(evaluate.FULL) == len(evaluate.FULL.cases()) == 2 * 3 * 8 * 3 * 5 * 11
     keys = {tuple(c.values()) for c in evaluate.FULL.cases()}
     assert len(keys) == len(evaluate.FULL)
     assert evaluate.CONTROLLERS[:3] == ("II", "III", "IV")

@@ -686,6 +686,38 @@ class RobustParams:
     def coarse_tol(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def dyn_every(self) -> int:
+        """
+        moving: one dynamic balance sample per this many periods [periods], in [1, 1000] periods
+        """
+    @dyn_every.setter
+    def dyn_every(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def dyn_half(self) -> int:
+        """
+        moving: half width of the velocity fit [periods], in [2, 15] periods
+        """
+    @dyn_half.setter
+    def dyn_half(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def dyn_noise(self) -> float:
+        """
+        moving: std of one dynamic balance sample in the path's correction [N], positive and finite
+        """
+    @dyn_noise.setter
+    def dyn_noise(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def dyn_v_min(self) -> float:
+        """
+        moving: samples only above this speed (sliding friction) [m/s], positive and finite
+        """
+    @dyn_v_min.setter
+    def dyn_v_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def fine(self) -> bool:
         """
         fine pulses from rest (else: move and settle only)
@@ -758,6 +790,14 @@ class RobustParams:
     def friction_prior(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def learn_moving(self) -> bool:
+        """
+        air targets corrected by the dynamic balance while the piston slides
+        """
+    @learn_moving.setter
+    def learn_moving(self, arg0: bool) -> None:
+        ...
+    @property
     def max_fine_pulses(self) -> int:
         """
         then only pulses that halve the error: no hunting, in [0, 1000]
@@ -772,6 +812,14 @@ class RobustParams:
         """
     @max_pulse.setter
     def max_pulse(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def pair_reach(self) -> float:
+        """
+        fine: the first pulse of a pair goes at most this far past the target [m], positive and finite
+        """
+    @pair_reach.setter
+    def pair_reach(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def predict_delays(self) -> bool:
