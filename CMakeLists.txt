@@ -46,7 +46,8 @@ add_library(clutchctl_core STATIC
   cpp/controller/baselines.cpp
   cpp/plant/plant.cpp
   cpp/plant/truck.cpp
-  cpp/sim/closed_loop.cpp)
+  cpp/sim/closed_loop.cpp
+  cpp/sim/table_metrics.cpp)
 # Installed as clutchctl::core (cmake/ClutchctlInstall.cmake), its headers under include/clutchctl.
 add_library(clutchctl::core ALIAS clutchctl_core)
 set_target_properties(clutchctl_core PROPERTIES EXPORT_NAME core)

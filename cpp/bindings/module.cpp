@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <initializer_list>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -21,6 +22,7 @@
 #include "controller/controller.hpp"
 #include "plant/plant.hpp"
 #include "sim/closed_loop.hpp"
+#include "sim/table_metrics.hpp"
 
 namespace py = pybind11;
 using namespace clutchctl;
@@ -146,6 +148,66 @@ LogOptions log_options(const std::optional<std::vector<std::string>>& signals, s
 std::vector<double> reference_copy(const py::array_t<double, py::array::c_style | py::array::forcecast>& ref) {
   if (ref.ndim() != 1) throw std::invalid_argument("reference must be one-dimensional");
   return std::vector<double>(ref.data(), ref.data() + ref.shape(0));
+}
+
+// The batch table's metrics (sim/table_metrics.hpp) as the dict clutchctl.batch.run_metrics gives.
+py::dict metrics_dict(const TableMetrics& t) {
+  py::dict d;
+  d["t_02_max"] = t.t_02_max; d["t_04_max"] = t.t_04_max; d["t_02_mean"] = t.t_02_mean;
+  d["unsettled"] = t.unsettled; d["end_error_mm_max"] = t.end_error_mm_max;
+  d["end_error_mm_mean"] = t.end_error_mm_mean; d["engage_steps"] = t.engage_steps;
+  d["engage_met"] = t.engage_met; d["engage_t_02_max"] = t.engage_t_02_max;
+  d["engage_end_error_mm_max"] = t.engage_end_error_mm_max; d["max_overshoot_mm"] = t.max_overshoot_mm;
+  d["openings_supply"] = t.openings_supply; d["openings_exhaust"] = t.openings_exhaust;
+  d["air_supplied_g"] = t.air_supplied_g; d["air_exhausted_g"] = t.air_exhausted_g;
+  return d;
+}
+
+void register_table_metrics(py::module_& m) {
+  py::class_<MetricBands>(m, "MetricBands",
+                          "The definitions the batch table's metrics use, SI (clutchctl.metrics holds the values).")
+      .def(py::init<>())
+      .def_readwrite("fine", &MetricBands::fine, "[m] the t_02 band")
+      .def_readwrite("coarse", &MetricBands::coarse, "[m] the t_04 band")
+      .def_readwrite("end_window", &MetricBands::end_window, "[s] window of the steady-state error")
+      .def_readwrite("reach_time", &MetricBands::reach_time, "[s] requirement: reach time after the ramp")
+      .def_readwrite("steady_error", &MetricBands::steady_error, "[m] requirement: steady-state error below")
+      .def_readwrite("engage_lo", &MetricBands::engage_lo, "[m] engage area, lower end (inclusive)")
+      .def_readwrite("engage_hi", &MetricBands::engage_hi, "[m] engage area, upper end (inclusive)")
+      .def_readwrite("period", &MetricBands::period, "[s] sample period");
+
+  using F64 = py::array_t<double, py::array::c_style | py::array::forcecast>;
+  using I8 = py::array_t<std::int8_t, py::array::c_style | py::array::forcecast>;
+  m.def("table_metrics",
+        [](F64 ref, F64 x1, I8 supply_cmd, I8 exhaust_cmd, F64 air_in, F64 air_out, const MetricBands& bands) {
+          const py::ssize_t n = ref.ndim() == 1 ? ref.shape(0) : -1;
+          for (const py::array* a : std::initializer_list<const py::array*>{&x1, &supply_cmd, &exhaust_cmd, &air_in, &air_out})
+            if (n < 1 || a->ndim() != 1 || a->shape(0) != n)
+              throw std::invalid_argument("table_metrics: six 1-D arrays of the same non-zero length");
+          return metrics_dict(table_metrics(ref.data(), x1.data(), supply_cmd.data(), exhaust_cmd.data(),
+                                            air_in.data(), air_out.data(), static_cast<std::size_t>(n), bands));
+        },
+        py::arg("ref"), py::arg("x1"), py::arg("supply_cmd"), py::arg("exhaust_cmd"), py::arg("air_in"),
+        py::arg("air_out"), py::arg("bands"),
+        "The batch table's metrics of a run's samples (clutchctl.batch.run_metrics, bit for bit); a dict.");
+  m.def("run_table_metrics",
+        [](const ControllerParams& cp, const PlantParams& pp, F64 ref, bool full_state, const MetricBands& bands) {
+          LogOptions lo;
+          lo.signals = {"x1", "supply_cmd", "exhaust_cmd", "air_in", "air_out"};
+          ClosedLoop loop(cp, pp, RunOptions{full_state}, lo);
+          const std::vector<double> r = reference_copy(ref);
+          if (r.empty()) throw std::invalid_argument("reference must not be empty");
+          TableMetrics t;
+          {
+            py::gil_scoped_release release;
+            const RunLog L = loop.run(r.data(), r.size());
+            t = table_metrics(r.data(), L.x1.data(), L.supply_cmd.data(), L.exhaust_cmd.data(), L.air_in.data(),
+                              L.air_out.data(), r.size(), bands);
+          }
+          return metrics_dict(t);
+        },
+        py::arg("controller"), py::arg("plant"), py::arg("reference"), py::arg("full_state"), py::arg("bands"),
+        "A closed-loop run logging only what the batch metrics read, and its metrics (table_metrics); a dict.");
 }
 
 // The lean path for loops stepped from Python (bindings/fast_calls.hpp says why): raw METH_FASTCALL
@@ -337,6 +399,8 @@ void register_runtime(py::module_& m) {
         py::arg("signals") = py::none(), py::arg("every") = 1,
         "Whole closed-loop run in C++; returns a dict of numpy arrays, one entry per 1 ms (per "
         "`every` periods), only the named `signals` if given. The arrays own the C++ buffers.");
+
+  register_table_metrics(m);
 }
 
 }  // namespace

@@ -188,6 +188,94 @@ def test_table_metrics_are_the_step_metrics_bit_for_bit(reference, kw):
         assert type(got) is type(want) or isinstance(want, float), key
 
 
+def _same_metrics(got, want, what):
+    assert list(got) == list(want), what
+    for key, v in want.items():
+        assert got[key] == v or (math.isnan(v) and math.isnan(got[key])), (what, key, got[key], v)
+        assert type(got[key]) is type(v), (what, key)
+
+
+def _random_references(rng, count):
+    """Step sequences of random dwells (5-400 ms: some shorter than the 50 ms end window, some
+    too short to settle) over 0-20 mm, every other one with smooth ramps."""
+    out = []
+    for i in range(count):
+        t, steps = 0.0, []
+        for _ in range(int(rng.integers(1, 9))):
+            t += float(rng.uniform(0.005, 0.4))
+            steps.append((t, float(rng.choice([0.0, rng.uniform(0.0, 20e-3), 5e-3]))))
+        ref = sequences.from_steps(steps)
+        shortest = min(np.diff([0.0] + [t for t, _ in steps]))
+        out.append(sequences.smooth(ref, float(rng.uniform(0.003, 0.9 * shortest))) if i % 2 else ref)
+    return out
+
+
+def test_cpp_table_metrics_are_the_python_reference_on_many_runs():
+    """run_case's metrics come from C++ (_core.run_table_metrics); batch.run_metrics (numpy) is
+    the reference, itself checked against metrics.step_metrics above. Bit for bit on the Monte
+    Carlo's own runs and on random references under every controller and plant."""
+    from clutchctl import _core, montecarlo
+
+    runs = []
+    for case in montecarlo.cases(40, seed=5):
+        c = dict(case)
+        ref = batch._reference(c.pop("reference"), c.pop("repeats"))
+        runs.append((case, ref, *batch._params(c)))
+    rng = np.random.default_rng(3)
+    kinds = [("I", "paper"), ("II", "realistic"), ("III", "truck"), ("IV", "realistic"), ("PID", "paper"),
+             ("SMC", "realistic")]
+    for i, ref in enumerate(_random_references(rng, 60)):
+        controller, plant = kinds[i % len(kinds)]
+        case = dict(reference=ref, controller=controller, plant=plant, x1_noise=float(rng.uniform(0, 1e-5)),
+                    seed=i + 1)
+        c = dict(case)
+        c.pop("reference")
+        runs.append((case, ref, *batch._params(c)))
+    for case, ref, cp, pp in runs:
+        run = clutchctl.simulate(ref, cp, plant=pp, signals=batch.METRIC_SIGNALS)
+        want = batch.run_metrics(run)
+        got = _core.table_metrics(run.ref, run.x1, run.supply_cmd, run.exhaust_cmd, run.air_in, run.air_out,
+                                  batch._BANDS)
+        _same_metrics(got, want, "table_metrics")
+        if isinstance(case["reference"], str):
+            whole = batch.run_case(case)
+        else:  # an array reference: the C++ run directly (a case takes steps)
+            whole = _core.run_table_metrics(cp, pp, ref, False, batch._BANDS)
+        whole.pop("wall_s", None)
+        _same_metrics(whole, want, "run_case")
+    # Both the constants and numpy's summation order matter: a sum whose order shows.
+    a = np.array([1e16, 1.0, -1e16, 1.0] * 40 + [3.0] * 7)
+    for n in (1, 7, 8, 50, 129, 167):
+        assert _core.table_metrics(np.zeros(n), a[:n], np.zeros(n, np.int8), np.zeros(n, np.int8), np.zeros(n),
+                                   np.zeros(n), batch._BANDS)["end_error_mm_mean"] == np.mean(np.abs(a[:n][-50:])) * 1e3
+
+
+def test_parameter_plan_makes_the_general_paths_objects():
+    """_params works out once per set of keys where each one goes; its objects equal the
+    general path's, and every case it does not cover, or that is invalid, takes the general path
+    (same objects, same messages)."""
+    from clutchctl import montecarlo
+
+    cases = [dict(c) for c in montecarlo.cases(5, seed=2)]
+    for c in cases:
+        del c["reference"], c["repeats"]
+    cases += [dict(valveset=2, controller="II", k=300.0, Kl=4500, shared_interval=True),
+              dict(controller="IV", plant="truck", seed=3), dict(controller="PID", kp=3e7),
+              dict(plant="realistic", **{"plant.Kl": 4100.0}, substeps=2),
+              dict(realistic=True, flow="ideal"), dict(controller="PID", type="III")]
+    for c in cases:
+        fast, general = batch._params(c), batch._params_general(dict(c))
+        assert [repr(p) for p in fast] == [repr(p) for p in general], c
+    for bad in (dict(Kl=-1.0), dict(seed=-1), dict(seed=1.5), dict(shared_interval=1), dict(valveset=None),
+                dict(valveset=3), dict(no_such=1.0), dict(Kl=4000.0, **{"plant.Kl": 4100.0}),
+                dict(plant="realistic", realistic=False), dict(x1_noise="5e-6")):
+        with pytest.raises((ValueError, TypeError)) as fast:
+            batch._params(bad)
+        with pytest.raises((ValueError, TypeError)) as general:
+            batch._params_general(dict(bad))
+        assert (fast.type, str(fast.value)) == (general.type, str(general.value)), bad
+
+
 def test_executor_names_and_the_plant_key():
     grid = {"Kl": [3900.0, 4300.0]}
     serial = batch.sweep(dict(SHORT, plant="realistic"), grid, executor="serial", progress=False)

@@ -56,11 +56,12 @@ from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Seque
 
 import numpy as np
 
-from . import metrics, sequences
+from . import _core, metrics, sequences
 from ._extras import require
-from .params import controller_params, plant_params, split_overrides
+from .params import (_CONTROLLER_PARTS, _check_valveset, _fields_of, _plant_choice, _typed, controller_params,
+                     controller_type, plant_params, split_overrides)
 from .progress import Progress
-from .sim import PERIOD, simulate
+from .sim import PERIOD, _check_period, check_reference
 
 __all__ = ["METRICS", "METRIC_SIGNALS", "METRIC_UNITS", "as_dicts", "draw_cases", "monte_carlo", "run_batch",
            "run_case", "sweep"]
@@ -100,9 +101,33 @@ def _reference(spec: Any, repeats: Any) -> np.ndarray:
     return sequences.from_steps(spec)
 
 
-def _params(c: Dict[str, Any]) -> Tuple[Any, Any]:
-    """(ControllerParams, PlantParams) of a case's keys (popped): valveset, controller, plant,
-    realistic, ``plant.<key>`` overrides for the plant only, and flat overrides for both."""
+@functools.lru_cache(maxsize=8)
+def _checked_benchmark(repeats: int, x1_max: float, period: float) -> np.ndarray:
+    return check_reference(_benchmark(repeats), x1_max, period)
+
+
+_CHOICES = {"valveset": 1, "controller": "III", "plant": None, "realistic": None}  # and their defaults
+
+
+def _params(c: Mapping[str, Any]) -> Tuple[Any, Any]:
+    """(ControllerParams, PlantParams) of a case's keys: valveset, controller, plant, realistic,
+    ``plant.<key>`` overrides for the plant only, and flat overrides for both. The cases of a
+    Monte Carlo share their keys, so where each key goes is worked out once per set of keys
+    (:func:`_plan`) and a case only sets its values on fresh presets: 0.14 -> ~0.02 ms per case.
+    Anything the plan does not cover, and every error, takes the general path, so the objects
+    and the messages are the same."""
+    try:
+        plan = _plan(*(c.get(k, v) for k, v in _CHOICES.items()), tuple(k for k in c if k not in _CHOICES))
+        made = plan(c)
+        if made is not None:
+            return made
+    except (ValueError, TypeError, AttributeError):
+        pass
+    return _params_general(dict(c))
+
+
+def _params_general(c: Dict[str, Any]) -> Tuple[Any, Any]:
+    """_params the long way (c's keys popped): the presets with keyword overrides, validated."""
     valveset, controller = c.pop("valveset", 1), c.pop("controller", "III")
     plant, realistic = c.pop("plant", None), c.pop("realistic", None)
     plant_only = {k[len("plant."):]: c.pop(k) for k in [k for k in c if k.startswith("plant.")]}
@@ -112,15 +137,82 @@ def _params(c: Dict[str, Any]) -> Tuple[Any, Any]:
                          **p_over, **plant_only))
 
 
+def _part_of(obj: Any, key: str, parts: tuple) -> Optional[str]:
+    """Where params._apply sets ``key`` on ``obj``: None (the object itself) or the part's name."""
+    for part in (None, *parts):
+        target = obj if part is None else getattr(obj, part)
+        if not key.startswith("_") and hasattr(target, key) and not callable(getattr(target, key)):
+            return part
+    raise TypeError(key)
+
+
+@functools.lru_cache(maxsize=32, typed=True)
+def _plan(valveset: Any, controller: Any, plant: Any, realistic: Any, keys: Tuple[str, ...]) -> Callable:
+    """case -> (ControllerParams, PlantParams) for cases of these choices and override keys, the
+    same objects params.controller_params / plant_params make (the presets, then each override,
+    typed as params._typed, in the case's order, then validated); None where the general path is
+    needed (a validation message to give). Raises for what it does not cover (enum- or
+    string-valued keys, unknown keys)."""
+    vs, kind = _check_valveset(valveset), controller_type(controller)
+    preset = _plant_choice(plant, None if realistic is None else bool(realistic))
+    plant_only = [k for k in keys if k.startswith("plant.")]
+    c_keys, p_keys = split_overrides(dict.fromkeys(k for k in keys if not k.startswith("plant.")))
+    if set(p_keys) & {k[len("plant."):] for k in plant_only}:
+        raise TypeError("a key given flat and with plant.")
+    cp0, pp0 = _core.valveset_controller(vs, kind), _core.valveset_plant(vs, preset)
+
+    def sets(obj: Any, parts: tuple, pairs: List[Tuple[str, str]]) -> List[Tuple[str, str, Optional[str], dict]]:
+        out = []
+        for source, key in pairs:
+            part = _part_of(obj, key, parts)
+            target = obj if part is None else getattr(obj, part)
+            info = _fields_of(type(target)).get(key) if hasattr(type(target), "fields") else None
+            if key in ("type", "flow") or info is None or info["kind"] not in ("float", "int", "bool"):
+                raise TypeError(key)  # converted or checked otherwise: the general path
+            out.append((source, key, part, info))
+        return out
+
+    c_sets = sets(cp0, _CONTROLLER_PARTS, [(k, k) for k in c_keys])
+    p_sets = sets(pp0, ("model",), [(k, k) for k in p_keys] + [(k, k[len("plant."):]) for k in plant_only])
+
+    def make(case: Mapping[str, Any]) -> Optional[Tuple[Any, Any]]:
+        cp, pp = _core.valveset_controller(vs, kind), _core.valveset_plant(vs, preset)
+        for obj, todo in ((cp, c_sets), (pp, p_sets)):
+            for source, key, part, info in todo:
+                setattr(obj if part is None else getattr(obj, part), key, _typed(key, info, case[source]))
+        if cp.validate() or pp.validate():
+            return None
+        return cp, pp
+
+    return make
+
+
+# The metric definitions for the C++ metrics (_core.table_metrics), from clutchctl.metrics.
+_BANDS = _core.MetricBands()
+for _name, _value in (("fine", metrics.BAND_FINE), ("coarse", metrics.BAND_COARSE),
+                      ("end_window", metrics.END_WINDOW), ("reach_time", metrics.REQ_REACH_TIME),
+                      ("steady_error", metrics.REQ_STEADY_ERROR), ("engage_lo", metrics.ENGAGE_AREA[0]),
+                      ("engage_hi", metrics.ENGAGE_AREA[1]), ("period", PERIOD)):
+    setattr(_BANDS, _name, _value)
+
+
 def run_case(case: Mapping[str, Any]) -> Dict[str, Any]:
-    """One run of ``case`` (see the module docstring) -> its metrics as a dict of numbers."""
+    """One run of ``case`` (see the module docstring) -> its metrics as a dict of numbers.
+    The run and its metrics are one C++ call (``_core.run_table_metrics``: the loop logs only
+    what the metrics read, the metrics are :func:`run_metrics`'s bit for bit, tested), the
+    checks those of :func:`clutchctl.simulate`."""
     c = dict(case)
     t = time.perf_counter()
-    ref = _reference(c.pop("reference", "benchmark"), c.pop("repeats", 2))
+    spec, repeats = c.pop("reference", "benchmark"), c.pop("repeats", 2)
     full_state = bool(c.pop("full_state", False))
     cp, pp = _params(c)
-    run = simulate(ref, cp, plant=pp, full_state=full_state, signals=METRIC_SIGNALS)
-    out = run_metrics(run)
+    _check_period(cp, "controller")
+    _check_period(pp, "plant")
+    if isinstance(spec, str) and spec == "benchmark":
+        ref = _checked_benchmark(int(repeats), pp.model.x1_max, cp.period)
+    else:
+        ref = check_reference(_reference(spec, repeats), pp.model.x1_max, cp.period)
+    out = _core.run_table_metrics(cp, pp, ref, full_state, _BANDS)
     out["wall_s"] = time.perf_counter() - t
     return out
 

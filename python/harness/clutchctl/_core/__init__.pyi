@@ -8,7 +8,7 @@ import numpy.typing
 import typing
 from . import can
 from . import node
-__all__: list[str] = ['ActuatorModel', 'BacksteppingZ', 'ClosedLoop', 'Controller', 'ControllerOutput', 'ControllerParams', 'ControllerType', 'EXHAUST_VALVE_FLOW_LPS', 'FILTER_POLE', 'FlowModel', 'FrictionParams', 'Gains', 'Law', 'LoadEstimate', 'Measurement', 'OffReason', 'PidParams', 'Plant', 'PlantParams', 'PlantPreset', 'RobustMode', 'RobustParams', 'SmcParams', 'SupplyTankParams', 'V1', 'V2', 'VALVESET2_MIN_OPEN_INTERVAL', 'VALVE_FLOW_LPS', 'ValveBelief', 'ValveCommand', 'ValveTimingParams', 'a_of_z', 'backstepping_z', 'can', 'derivative', 'load_range', 'loop_period', 'mass_flow_from_lps', 'mass_flow_rates', 'node', 'phi2_dot', 'plant_rates', 'rated_umax', 'run_closed_loop', 's_of', 'to_string', 'valve_flows', 'valveset_controller', 'valveset_model', 'valveset_plant']
+__all__: list[str] = ['ActuatorModel', 'BacksteppingZ', 'ClosedLoop', 'Controller', 'ControllerOutput', 'ControllerParams', 'ControllerType', 'EXHAUST_VALVE_FLOW_LPS', 'FILTER_POLE', 'FlowModel', 'FrictionParams', 'Gains', 'Law', 'LoadEstimate', 'Measurement', 'MetricBands', 'OffReason', 'PidParams', 'Plant', 'PlantParams', 'PlantPreset', 'RobustMode', 'RobustParams', 'SmcParams', 'SupplyTankParams', 'V1', 'V2', 'VALVESET2_MIN_OPEN_INTERVAL', 'VALVE_FLOW_LPS', 'ValveBelief', 'ValveCommand', 'ValveTimingParams', 'a_of_z', 'backstepping_z', 'can', 'derivative', 'load_range', 'loop_period', 'mass_flow_from_lps', 'mass_flow_rates', 'node', 'phi2_dot', 'plant_rates', 'rated_umax', 'run_closed_loop', 'run_table_metrics', 's_of', 'table_metrics', 'to_string', 'valve_flows', 'valveset_controller', 'valveset_model', 'valveset_plant']
 class ActuatorModel:
     """
     Parameters of model (1), SI units.
@@ -1597,6 +1597,76 @@ class ClosedLoop:
         """
         periods run so far
         """
+class MetricBands:
+    """
+    The definitions the batch table's metrics use, SI (clutchctl.metrics holds the values).
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def coarse(self) -> float:
+        """
+        [m] the t_04 band
+        """
+    @coarse.setter
+    def coarse(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def end_window(self) -> float:
+        """
+        [s] window of the steady-state error
+        """
+    @end_window.setter
+    def end_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def engage_hi(self) -> float:
+        """
+        [m] engage area, upper end (inclusive)
+        """
+    @engage_hi.setter
+    def engage_hi(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def engage_lo(self) -> float:
+        """
+        [m] engage area, lower end (inclusive)
+        """
+    @engage_lo.setter
+    def engage_lo(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def fine(self) -> float:
+        """
+        [m] the t_02 band
+        """
+    @fine.setter
+    def fine(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def period(self) -> float:
+        """
+        [s] sample period
+        """
+    @period.setter
+    def period(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def reach_time(self) -> float:
+        """
+        [s] requirement: reach time after the ramp
+        """
+    @reach_time.setter
+    def reach_time(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def steady_error(self) -> float:
+        """
+        [m] requirement: steady-state error below
+        """
+    @steady_error.setter
+    def steady_error(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class FrictionParams:
     """
     Piston friction (truck plant): Coulomb, static with Stribeck fall-off, viscous; exact stick/slip. SI units.
@@ -1845,9 +1915,17 @@ def run_closed_loop(controller: ControllerParams, plant: PlantParams, reference:
     """
     Whole closed-loop run in C++; returns a dict of numpy arrays, one entry per 1 ms (per `every` periods), only the named `signals` if given. The arrays own the C++ buffers.
     """
+def run_table_metrics(controller: ControllerParams, plant: PlantParams, reference: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], full_state: bool, bands: MetricBands) -> dict:
+    """
+    A closed-loop run logging only what the batch metrics read, and its metrics (table_metrics); a dict.
+    """
 def s_of(model: ActuatorModel, gains: Gains, x1: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], x3: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], x1_ref: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> typing.Any:
     """
     eq (17)
+    """
+def table_metrics(ref: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], x1: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], supply_cmd: typing.Annotated[numpy.typing.ArrayLike, numpy.int8], exhaust_cmd: typing.Annotated[numpy.typing.ArrayLike, numpy.int8], air_in: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], air_out: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], bands: MetricBands) -> dict:
+    """
+    The batch table's metrics of a run's samples (clutchctl.batch.run_metrics, bit for bit); a dict.
     """
 @typing.overload
 def to_string(law: Law) -> str:
