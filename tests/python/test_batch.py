@@ -142,6 +142,22 @@ def test_dask_takes_a_chunk_as_one_value_with_its_own_key():
     assert batch._run_chunk(a, True, lambda c: {"k": c["Kl"]}) == [{"k": c["Kl"]} for c in cases]
 
 
+def test_default_chunks_are_larger_on_dask():
+    """About 4 tasks per worker; at most 32 cases per task on a pool, 256 on dask (its cost per
+    task is ~10x a pool's)."""
+    import distributed
+
+    assert batch._default_chunksize(1000, 2, None) == 32
+    assert batch._default_chunksize(1000, 2, "dask") == 125
+    assert batch._default_chunksize(10**4, 2, "dask") == 256
+    assert batch._default_chunksize(5, 2, "dask") == 1
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        assert batch._default_chunksize(1000, 2, client.get_executor()) == 125
+    with ThreadPoolExecutor(1) as pool:
+        assert batch._default_chunksize(1000, 2, pool) == 32
+
+
 def metrics_the_slow_way(run):
     """The table's columns from metrics.step_metrics / run_metrics, step by step."""
     steps = metrics.step_metrics(run)

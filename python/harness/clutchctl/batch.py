@@ -341,7 +341,8 @@ def run_batch(cases: Iterable[Mapping[str, Any]], *, executor: Union[Executor, s
     "dask" -> a dask.distributed LocalCluster of max_workers single-threaded worker processes
     (extra ``dask``), made and closed here; "serial" -> in this process, one after the other; or
     any concurrent.futures.Executor (left running), e.g. ``Client(cluster).get_executor()``.
-    chunksize: cases per task (default: about 4 tasks per worker, at most 32 cases).
+    chunksize: cases per task (default: about 4 tasks per worker, at most 32 cases on a process
+    pool or another executor, at most 256 on dask; :func:`_default_chunksize`).
     progress: a bar on stderr with runs/s and the time left (clutchctl.progress: it draws on a
     terminal once the batch has taken 1 s; CLUTCHCTL_PROGRESS=1 forces it, e.g. in a notebook).
     on_error: "raise" (a run with bad parameters stops the batch) or "record" (its row gets
@@ -385,7 +386,7 @@ def run_batch(cases: Iterable[Mapping[str, Any]], *, executor: Union[Executor, s
         else:
             own = executor in (None, "process", "dask")
             workers = max_workers or (os.cpu_count() or 1)
-            size = chunksize or max(1, min(32, math.ceil(n / (4 * workers))))
+            size = chunksize or _default_chunksize(n, workers, executor)
             cluster = None
             if executor == "dask":
                 cluster, pool = _dask_pool(workers)
@@ -416,6 +417,17 @@ def run_batch(cases: Iterable[Mapping[str, Any]], *, executor: Union[Executor, s
                 if cluster is not None:
                     cluster.close()
     return _table(cases, results, record, None if worker is run_case else worker)
+
+
+def _default_chunksize(n: int, workers: int, executor: Any) -> int:
+    """About 4 tasks per worker (for the balance and the progress bar), at most 32 cases (~0.1 s
+    of work) per task on a process pool, whose cost per task is ~0.5 ms, and at most 256 on dask
+    (``"dask"`` or a distributed executor), whose scheduler, client and result transfer cost
+    ~2-4 ms of CPU per task: 32-case tasks cost it 0.11-0.22 ms of client and scheduler CPU per
+    run, 3-6 % of a run, 125-case ones 0.11-0.15 ms at load 4-5 (most of it then the cluster's
+    housekeeping over the batch's wall time; docs/PERFORMANCE.md section 3)."""
+    dask = executor == "dask" or type(executor).__module__.split(".")[0] == "distributed"
+    return max(1, min(256 if dask else 32, math.ceil(n / (4 * workers))))
 
 
 class _DaskPool(Executor):
