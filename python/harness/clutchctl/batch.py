@@ -38,8 +38,10 @@ and :func:`clutchctl.metrics.run_metrics`):
 * ``wall_s``: the run's own wall time; ``error``: '' or the message of a run that failed (with
   ``on_error="record"``; the default ``"raise"`` stops the batch with that message).
 
-:data:`METRIC_UNITS` gives each metric's unit. Workers keep only the signals the metrics read
-(:data:`METRIC_SIGNALS`) and send back the metrics, never the run.
+:data:`METRIC_UNITS` gives each metric's unit. A worker runs a case and computes its metrics in
+one C++ call (``_core.run_table_metrics``: the loop logs only what the metrics read, and the
+metrics equal :func:`run_metrics`'s, the numpy reference, bit for bit) and sends back the
+metrics, never the run.
 
 On a cluster, the same call takes the cluster's executor: a dask ``Client(...).get_executor()``
 of a dask-jobqueue (SLURM, PBS) or dask-kubernetes cluster (docs/PERFORMANCE.md, "Batch runs").
@@ -76,7 +78,7 @@ METRIC_UNITS = {
 METRICS = tuple(METRIC_UNITS)
 INT_METRICS = frozenset({"unsettled", "engage_steps", "engage_met", "openings_supply", "openings_exhaust"})
 _INT_METRICS = INT_METRICS
-# What the metrics read of a run: the rest of the log is not kept (simulate's signals=).
+# What run_metrics reads of a Run (for simulate's signals=; the C++ path keeps less still).
 METRIC_SIGNALS = ("ref", "x1", "w", "supply_cmd", "exhaust_cmd", "law", "air_in", "air_out")
 
 Distribution = Union[Sequence[Any], Callable[[np.random.Generator, int], Sequence[Any]]]
