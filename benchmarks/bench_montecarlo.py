@@ -21,6 +21,13 @@ Each round measures, side by side in this process (in an order rotated per round
   processes with ``batch.DASK_CONFIG`` (``--dask-defaults``: dask's own settings), started
   before the measurement (a cluster is long-lived; its start-up is printed apart).
 
+``--parts`` prints instead what a batch run is made of, each part timed alone (best of
+``--rounds`` passes over the first 200 cases, ``time.process_time``, in this process): the
+parameters of a case (the general path and the per-key-set plan ``batch._params`` uses), the
+bare run, the run logging the old metric signals, the C++ run with its metrics
+(``_core.run_table_metrics``), the metrics alone in Python (``batch.run_metrics``, the
+reference) and in C++ (``_core.table_metrics``), and ``batch.run_case`` whole.
+
 CPU is user + system time: this process and, for the pool, its reaped workers (``os.times``);
 for dask, each worker process's own ``os.times`` read through ``client.run`` before and after,
 plus this process (client and scheduler). The overhead of a batch is its CPU per run over the
@@ -112,6 +119,42 @@ def bare_parallel(built, workers: int) -> tuple:
     return cpu / len(built), wall / len(built)
 
 
+def parts(cs, rounds: int) -> None:
+    """Each part of a batch run alone, ms per run, best of ``rounds`` passes (see the docstring)."""
+    from clutchctl import _core
+    cs = cs[:200]
+    plain = []
+    for case in cs:
+        c = dict(case)
+        c.pop("reference"), c.pop("repeats"), c.pop("full_state", None)
+        plain.append(c)
+    built = _build(cs)
+    runs = [clutchctl.simulate(ref, cp, plant=pp, signals=batch.METRIC_SIGNALS) for ref, cp, pp in built]
+    what = {
+        "parameters, general path (params.controller_params / plant_params)":
+            lambda: [batch._params_general(dict(c)) for c in plain],
+        "parameters, batch._params (plan per key set)": lambda: [batch._params(c) for c in plain],
+        "bare simulate (every signal)": lambda: [clutchctl.simulate(r, cp, plant=pp) for r, cp, pp in built],
+        "simulate, batch.METRIC_SIGNALS (the run before)":
+            lambda: [clutchctl.simulate(r, cp, plant=pp, signals=batch.METRIC_SIGNALS) for r, cp, pp in built],
+        "_core.run_table_metrics (the run and its metrics)":
+            lambda: [_core.run_table_metrics(cp, pp, r, False, batch._BANDS) for r, cp, pp in built],
+        "metrics, batch.run_metrics (numpy, the reference)": lambda: [batch.run_metrics(r) for r in runs],
+        "metrics, _core.table_metrics (C++)": lambda: [_core.table_metrics(
+            r.ref, r.x1, r.supply_cmd, r.exhaust_cmd, r.air_in, r.air_out, batch._BANDS) for r in runs],
+        "batch.run_case (all of a serial batch run)": lambda: [batch.run_case(c) for c in cs],
+    }
+    print(f"each part alone, ms per run, best of {rounds} passes over {len(cs)} cases "
+          f"(load {os.getloadavg()[0]:.1f}):")
+    for name, fn in what.items():
+        best = float("inf")
+        for _ in range(rounds):
+            c0 = time.process_time()
+            fn()
+            best = min(best, time.process_time() - c0)
+        print(f"  {best / len(cs) * 1e3:7.4f}  {name}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=int, default=1000)
@@ -120,7 +163,11 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--no-dask", action="store_true")
     ap.add_argument("--dask-defaults", action="store_true", help="dask's own config, not batch.DASK_CONFIG")
+    ap.add_argument("--parts", action="store_true", help="each part of a batch run timed alone, nothing else")
     a = ap.parse_args(argv)
+    if a.parts:
+        parts(montecarlo.cases(a.runs, seed=a.seed), a.rounds)
+        return 0
     import distributed
 
     cs = montecarlo.cases(a.runs, seed=a.seed)

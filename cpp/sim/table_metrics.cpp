@@ -61,6 +61,14 @@ std::int64_t openings(const std::int8_t* c, std::size_t n) noexcept {
   return k;
 }
 
+// Time from sample a to the first one in [a, b) within band of target [s], nan if none.
+double first_within(const double* x1, std::size_t a, std::size_t b, double target, double band,
+                    double period) noexcept {
+  for (std::size_t i = a; i < b; ++i)
+    if (std::fabs(x1[i] - target) < band) return static_cast<double>(i - a) * period;
+  return kNaN;
+}
+
 double sign(double v) noexcept { return v > 0 ? 1.0 : v < 0 ? -1.0 : v == 0 ? 0.0 : kNaN; }
 
 }  // namespace
@@ -87,15 +95,20 @@ TableMetrics table_metrics(const double* ref, const double* x1, const std::int8_
     const std::size_t a = start[s], b = s + 1 < steps ? start[s + 1] : n;
     const double target = ref[b - 1];
     const double dir = sign(target - prev);
-    double first02 = kNaN, first04 = kNaN, over = dir * (x1[a] - target);
+    const double first02 = first_within(x1, a, b, target, bd.fine, bd.period);
+    const double first04 = first_within(x1, a, b, target, bd.coarse, bd.period);
+    // The largest excursion beyond the target (numpy's maximum: nan if one is nan) and the
+    // ramp, up to the last sample off the target; one branch-free pass.
+    double over = dir * (x1[a] - target);
+    bool nan = false;
     std::size_t const_start = a;
     for (std::size_t i = a; i < b; ++i) {
-      const double to = x1[i] - target;
-      if (std::isnan(first02) && std::fabs(to) < bd.fine) first02 = static_cast<double>(i - a) * bd.period;
-      if (std::isnan(first04) && std::fabs(to) < bd.coarse) first04 = static_cast<double>(i - a) * bd.period;
-      over = np_max(over, dir * to);
-      if (ref[i] != target) const_start = i + 1;  // the ramp: up to the last sample off the target
+      const double v = dir * (x1[i] - target);
+      nan |= std::isnan(v);
+      over = over < v ? v : over;
+      const_start = ref[i] != target ? i + 1 : const_start;
     }
+    if (nan) over = kNaN;
     // Steady state: mean |x1 - ref| over the last n_end samples (the whole of a shorter step).
     const std::size_t w0 = b - a >= n_end ? b - n_end : a;
     window.resize(b - w0);
