@@ -115,9 +115,9 @@ def _params(c: Mapping[str, Any]) -> Tuple[Any, Any]:
     """(ControllerParams, PlantParams) of a case's keys: valveset, controller, plant, realistic,
     ``plant.<key>`` overrides for the plant only, and flat overrides for both. The cases of a
     Monte Carlo share their keys, so where each key goes is worked out once per set of keys
-    (:func:`_plan`) and a case only sets its values on fresh presets: 0.14 -> ~0.02 ms per case.
-    Anything the plan does not cover, and every error, takes the general path, so the objects
-    and the messages are the same."""
+    (:func:`_plan`) and a case only sets its values on fresh presets: 0.08-0.14 -> 0.013-0.015 ms
+    per Monte Carlo case. Anything the plan does not cover, and every error, takes the general
+    path, so the objects and the messages are the same."""
     try:
         plan = _plan(*(c.get(k, v) for k, v in _CHOICES.items()), tuple(k for k in c if k not in _CHOICES))
         made = plan(c)
@@ -196,6 +196,7 @@ for _name, _value in (("fine", metrics.BAND_FINE), ("coarse", metrics.BAND_COARS
                       ("steady_error", metrics.REQ_STEADY_ERROR), ("engage_lo", metrics.ENGAGE_AREA[0]),
                       ("engage_hi", metrics.ENGAGE_AREA[1]), ("period", PERIOD)):
     setattr(_BANDS, _name, _value)
+del _name, _value
 
 
 def run_case(case: Mapping[str, Any]) -> Dict[str, Any]:
