@@ -13,8 +13,8 @@ Each round measures, side by side in this process (in an order rotated per round
   each timing only its own loop: the cost of a run when every core is busy (on a VM's vCPUs,
   which may share a physical core and its caches, a run costs more CPU when its neighbour is
   busy; that is not the batch's doing, so the pooled batches are also compared with this);
-* ``serial``: the batch in this process (``executor="serial"``: parameters, the simulation with
-  the metric signals only, the metrics);
+* ``serial``: the batch in this process (``executor="serial"``: the parameters, then the run
+  and its metrics in one C++ call, logging only what the metrics read);
 * ``process``: the batch on a process pool of ``--workers`` processes (started and stopped
   inside the measurement, so the pool's start-up is in it);
 * ``dask``: the batch on a dask.distributed LocalCluster of ``--workers`` single-threaded worker
