@@ -260,7 +260,7 @@ def register_cli(subparsers: Any) -> None:
                         "processes (extra 'dask'), or this process")
     s.add_argument("--workers", type=_positive_int, default=None, help="worker processes (default: CPU count)")
     s.add_argument("--chunksize", type=_positive_int, default=None, help="runs per task (default: about "
-                   "4 tasks per worker, at most 32 runs)")
+                   "4 tasks per worker, at most 32 runs on the pool, 256 on dask)")
     s.add_argument("--valveset", type=int, choices=(1, 2), default=1)
     s.add_argument("--controller", default="III", help="I, II, III (default), IV, PID, SMC")
     s.add_argument("--plant", choices=PLANTS, default="realistic", help="the preset the draws scatter (default realistic)")
