@@ -38,8 +38,10 @@ and :func:`clutchctl.metrics.run_metrics`):
 * ``wall_s``: the run's own wall time; ``error``: '' or the message of a run that failed (with
   ``on_error="record"``; the default ``"raise"`` stops the batch with that message).
 
-:data:`METRIC_UNITS` gives each metric's unit. Workers keep only the signals the metrics read
-(:data:`METRIC_SIGNALS`) and send back the metrics, never the run.
+:data:`METRIC_UNITS` gives each metric's unit. A worker runs a case and computes its metrics in
+one C++ call (``_core.run_table_metrics``: the loop logs only what the metrics read, and the
+metrics equal :func:`run_metrics`'s, the numpy reference, bit for bit) and sends back the
+metrics, never the run.
 
 On a cluster, the same call takes the cluster's executor: a dask ``Client(...).get_executor()``
 of a dask-jobqueue (SLURM, PBS) or dask-kubernetes cluster (docs/PERFORMANCE.md, "Batch runs").
@@ -56,11 +58,12 @@ from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Seque
 
 import numpy as np
 
-from . import metrics, sequences
+from . import _core, metrics, sequences
 from ._extras import require
-from .params import controller_params, plant_params, split_overrides
+from .params import (_CONTROLLER_PARTS, _check_valveset, _fields_of, _plant_choice, _typed, controller_params,
+                     controller_type, plant_params, split_overrides)
 from .progress import Progress
-from .sim import PERIOD, simulate
+from .sim import PERIOD, _check_period, check_reference
 
 __all__ = ["METRICS", "METRIC_SIGNALS", "METRIC_UNITS", "as_dicts", "draw_cases", "monte_carlo", "run_batch",
            "run_case", "sweep"]
@@ -75,7 +78,7 @@ METRIC_UNITS = {
 METRICS = tuple(METRIC_UNITS)
 INT_METRICS = frozenset({"unsettled", "engage_steps", "engage_met", "openings_supply", "openings_exhaust"})
 _INT_METRICS = INT_METRICS
-# What the metrics read of a run: the rest of the log is not kept (simulate's signals=).
+# What run_metrics reads of a Run (for simulate's signals=; the C++ path keeps less still).
 METRIC_SIGNALS = ("ref", "x1", "w", "supply_cmd", "exhaust_cmd", "law", "air_in", "air_out")
 
 Distribution = Union[Sequence[Any], Callable[[np.random.Generator, int], Sequence[Any]]]
@@ -100,9 +103,33 @@ def _reference(spec: Any, repeats: Any) -> np.ndarray:
     return sequences.from_steps(spec)
 
 
-def _params(c: Dict[str, Any]) -> Tuple[Any, Any]:
-    """(ControllerParams, PlantParams) of a case's keys (popped): valveset, controller, plant,
-    realistic, ``plant.<key>`` overrides for the plant only, and flat overrides for both."""
+@functools.lru_cache(maxsize=8)
+def _checked_benchmark(repeats: int, x1_max: float, period: float) -> np.ndarray:
+    return check_reference(_benchmark(repeats), x1_max, period)
+
+
+_CHOICES = {"valveset": 1, "controller": "III", "plant": None, "realistic": None}  # and their defaults
+
+
+def _params(c: Mapping[str, Any]) -> Tuple[Any, Any]:
+    """(ControllerParams, PlantParams) of a case's keys: valveset, controller, plant, realistic,
+    ``plant.<key>`` overrides for the plant only, and flat overrides for both. The cases of a
+    Monte Carlo share their keys, so where each key goes is worked out once per set of keys
+    (:func:`_plan`) and a case only sets its values on fresh presets: 0.08-0.14 -> 0.013-0.015 ms
+    per Monte Carlo case. Anything the plan does not cover, and every error, takes the general
+    path, so the objects and the messages are the same."""
+    try:
+        plan = _plan(*(c.get(k, v) for k, v in _CHOICES.items()), tuple(k for k in c if k not in _CHOICES))
+        made = plan(c)
+        if made is not None:
+            return made
+    except (ValueError, TypeError, AttributeError):
+        pass
+    return _params_general(dict(c))
+
+
+def _params_general(c: Dict[str, Any]) -> Tuple[Any, Any]:
+    """_params the long way (c's keys popped): the presets with keyword overrides, validated."""
     valveset, controller = c.pop("valveset", 1), c.pop("controller", "III")
     plant, realistic = c.pop("plant", None), c.pop("realistic", None)
     plant_only = {k[len("plant."):]: c.pop(k) for k in [k for k in c if k.startswith("plant.")]}
@@ -112,15 +139,83 @@ def _params(c: Dict[str, Any]) -> Tuple[Any, Any]:
                          **p_over, **plant_only))
 
 
+def _part_of(obj: Any, key: str, parts: tuple) -> Optional[str]:
+    """Where params._apply sets ``key`` on ``obj``: None (the object itself) or the part's name."""
+    for part in (None, *parts):
+        target = obj if part is None else getattr(obj, part)
+        if not key.startswith("_") and hasattr(target, key) and not callable(getattr(target, key)):
+            return part
+    raise TypeError(key)
+
+
+@functools.lru_cache(maxsize=32, typed=True)
+def _plan(valveset: Any, controller: Any, plant: Any, realistic: Any, keys: Tuple[str, ...]) -> Callable:
+    """case -> (ControllerParams, PlantParams) for cases of these choices and override keys, the
+    same objects params.controller_params / plant_params make (the presets, then each override,
+    typed as params._typed, in the case's order, then validated); None where the general path is
+    needed (a validation message to give). Raises for what it does not cover (enum- or
+    string-valued keys, unknown keys)."""
+    vs, kind = _check_valveset(valveset), controller_type(controller)
+    preset = _plant_choice(plant, None if realistic is None else bool(realistic))
+    plant_only = [k for k in keys if k.startswith("plant.")]
+    c_keys, p_keys = split_overrides(dict.fromkeys(k for k in keys if not k.startswith("plant.")))
+    if set(p_keys) & {k[len("plant."):] for k in plant_only}:
+        raise TypeError("a key given flat and with plant.")
+    cp0, pp0 = _core.valveset_controller(vs, kind), _core.valveset_plant(vs, preset)
+
+    def sets(obj: Any, parts: tuple, pairs: List[Tuple[str, str]]) -> List[Tuple[str, str, Optional[str], dict]]:
+        out = []
+        for source, key in pairs:
+            part = _part_of(obj, key, parts)
+            target = obj if part is None else getattr(obj, part)
+            info = _fields_of(type(target)).get(key) if hasattr(type(target), "fields") else None
+            if key in ("type", "flow") or info is None or info["kind"] not in ("float", "int", "bool"):
+                raise TypeError(key)  # converted or checked otherwise: the general path
+            out.append((source, key, part, info))
+        return out
+
+    c_sets = sets(cp0, _CONTROLLER_PARTS, [(k, k) for k in c_keys])
+    p_sets = sets(pp0, ("model",), [(k, k) for k in p_keys] + [(k, k[len("plant."):]) for k in plant_only])
+
+    def make(case: Mapping[str, Any]) -> Optional[Tuple[Any, Any]]:
+        cp, pp = _core.valveset_controller(vs, kind), _core.valveset_plant(vs, preset)
+        for obj, todo in ((cp, c_sets), (pp, p_sets)):
+            for source, key, part, info in todo:
+                setattr(obj if part is None else getattr(obj, part), key, _typed(key, info, case[source]))
+        if cp.validate() or pp.validate():
+            return None
+        return cp, pp
+
+    return make
+
+
+# The metric definitions for the C++ metrics (_core.table_metrics), from clutchctl.metrics.
+_BANDS = _core.MetricBands()
+for _name, _value in (("fine", metrics.BAND_FINE), ("coarse", metrics.BAND_COARSE),
+                      ("end_window", metrics.END_WINDOW), ("reach_time", metrics.REQ_REACH_TIME),
+                      ("steady_error", metrics.REQ_STEADY_ERROR), ("engage_lo", metrics.ENGAGE_AREA[0]),
+                      ("engage_hi", metrics.ENGAGE_AREA[1]), ("period", PERIOD)):
+    setattr(_BANDS, _name, _value)
+del _name, _value
+
+
 def run_case(case: Mapping[str, Any]) -> Dict[str, Any]:
-    """One run of ``case`` (see the module docstring) -> its metrics as a dict of numbers."""
+    """One run of ``case`` (see the module docstring) -> its metrics as a dict of numbers.
+    The run and its metrics are one C++ call (``_core.run_table_metrics``: the loop logs only
+    what the metrics read, the metrics are :func:`run_metrics`'s bit for bit, tested), the
+    checks those of :func:`clutchctl.simulate`."""
     c = dict(case)
     t = time.perf_counter()
-    ref = _reference(c.pop("reference", "benchmark"), c.pop("repeats", 2))
+    spec, repeats = c.pop("reference", "benchmark"), c.pop("repeats", 2)
     full_state = bool(c.pop("full_state", False))
     cp, pp = _params(c)
-    run = simulate(ref, cp, plant=pp, full_state=full_state, signals=METRIC_SIGNALS)
-    out = run_metrics(run)
+    _check_period(cp, "controller")
+    _check_period(pp, "plant")
+    if isinstance(spec, str) and spec == "benchmark":
+        ref = _checked_benchmark(int(repeats), pp.model.x1_max, cp.period)
+    else:
+        ref = check_reference(_reference(spec, repeats), pp.model.x1_max, cp.period)
+    out = _core.run_table_metrics(cp, pp, ref, full_state, _BANDS)
     out["wall_s"] = time.perf_counter() - t
     return out
 
@@ -249,7 +344,8 @@ def run_batch(cases: Iterable[Mapping[str, Any]], *, executor: Union[Executor, s
     "dask" -> a dask.distributed LocalCluster of max_workers single-threaded worker processes
     (extra ``dask``), made and closed here; "serial" -> in this process, one after the other; or
     any concurrent.futures.Executor (left running), e.g. ``Client(cluster).get_executor()``.
-    chunksize: cases per task (default: about 4 tasks per worker, at most 32 cases).
+    chunksize: cases per task (default: about 4 tasks per worker, at most 32 cases on a process
+    pool or another executor, at most 256 on dask; :func:`_default_chunksize`).
     progress: a bar on stderr with runs/s and the time left (clutchctl.progress: it draws on a
     terminal once the batch has taken 1 s; CLUTCHCTL_PROGRESS=1 forces it, e.g. in a notebook).
     on_error: "raise" (a run with bad parameters stops the batch) or "record" (its row gets
@@ -293,7 +389,7 @@ def run_batch(cases: Iterable[Mapping[str, Any]], *, executor: Union[Executor, s
         else:
             own = executor in (None, "process", "dask")
             workers = max_workers or (os.cpu_count() or 1)
-            size = chunksize or max(1, min(32, math.ceil(n / (4 * workers))))
+            size = chunksize or _default_chunksize(n, workers, executor)
             cluster = None
             if executor == "dask":
                 cluster, pool = _dask_pool(workers)
@@ -324,6 +420,17 @@ def run_batch(cases: Iterable[Mapping[str, Any]], *, executor: Union[Executor, s
                 if cluster is not None:
                     cluster.close()
     return _table(cases, results, record, None if worker is run_case else worker)
+
+
+def _default_chunksize(n: int, workers: int, executor: Any) -> int:
+    """About 4 tasks per worker (for the balance and the progress bar), at most 32 cases (~0.1 s
+    of work) per task on a process pool, whose cost per task is ~0.5 ms, and at most 256 on dask
+    (``"dask"`` or a distributed executor), whose scheduler, client and result transfer cost
+    ~2-4 ms of CPU per task: 32-case tasks cost it 0.11-0.22 ms of client and scheduler CPU per
+    run, 3-6 % of a run, 125-case ones 0.11-0.15 ms at load 4-5 (most of it then the cluster's
+    housekeeping over the batch's wall time; docs/PERFORMANCE.md section 3)."""
+    dask = executor == "dask" or type(executor).__module__.split(".")[0] == "distributed"
+    return max(1, min(256 if dask else 32, math.ceil(n / (4 * workers))))
 
 
 class _DaskPool(Executor):
