@@ -13,6 +13,9 @@ Each round measures, side by side in this process (in an order rotated per round
   each timing only its own loop: the cost of a run when every core is busy (on a VM's vCPUs,
   which may share a physical core and its caches, a run costs more CPU when its neighbour is
   busy; that is not the batch's doing, so the pooled batches are also compared with this);
+* ``lean``: the batch's own run call (``_core.run_table_metrics``: the loop logging only what
+  the metrics read, and the metrics) over the same pre-built cases, in this process: the work a
+  batch run does without the batch (the stricter reference, since it logs less than ``bare``);
 * ``serial``: the batch in this process (``executor="serial"``: the parameters, then the run
   and its metrics in one C++ call, logging only what the metrics read);
 * ``process``: the batch on a process pool of ``--workers`` processes (started and stopped
@@ -92,6 +95,17 @@ def bare(built) -> tuple:
     c0, t0 = _cpu_self(), time.perf_counter()
     for ref, cp, pp in built:
         clutchctl.simulate(ref, cp, plant=pp)
+    return (_cpu_self() - c0) / len(built), (time.perf_counter() - t0) / len(built)
+
+
+def lean(built) -> tuple:
+    """(CPU, wall) per run of the batch's own run call alone (``_core.run_table_metrics``: the
+    loop logging only what the metrics read, and the metrics), parameters built beforehand: the
+    same work a batch run does, without the batch."""
+    from clutchctl import _core
+    c0, t0 = _cpu_self(), time.perf_counter()
+    for ref, cp, pp in built:
+        _core.run_table_metrics(cp, pp, ref, False, batch._BANDS)
     return (_cpu_self() - c0) / len(built), (time.perf_counter() - t0) / len(built)
 
 
@@ -186,7 +200,7 @@ def main(argv=None) -> int:
         print(f"dask LocalCluster start-up and worker warm-up: {time.perf_counter() - t:.2f} s")
     built = _build(cs)
     bare_n = f"bare x{a.workers}"
-    rows = {k: [] for k in ("bare", bare_n, "serial", "process", "dask")}
+    rows = {k: [] for k in ("bare", bare_n, "lean", "serial", "process", "dask")}
     tables = {}
 
     def run_serial():
@@ -210,7 +224,7 @@ def main(argv=None) -> int:
         return (workers_cpu + here) / a.runs, wall / a.runs
 
     phases = [("bare", lambda: bare(built)), (bare_n, lambda: bare_parallel(built, a.workers)),
-              ("serial", run_serial), ("process", run_process)]
+              ("lean", lambda: lean(built)), ("serial", run_serial), ("process", run_process)]
     if client is not None:
         phases.append(("dask", run_dask))
     try:
@@ -234,18 +248,23 @@ def main(argv=None) -> int:
 
     ref_cpu = [c for c, _ in rows["bare"]]
     par_cpu = [c for c, _ in rows[bare_n]]
+    lean_cpu = [c for c, _ in rows["lean"]]
     print("\nper run [ms], min / median over the rounds; overhead = CPU per run / bare CPU per run - 1 "
-          f"(same round); 'over {bare_n}' the same against the bare loop on {a.workers} processes")
+          f"(same round); 'over {bare_n}' the same against the bare loop on {a.workers} processes; "
+          "'over lean' against the batch's run call alone in this process")
     for k, v in rows.items():
         if not v:
             continue
         cpu, wall = [c for c, _ in v], [w for _, w in v]
         over = [c / b - 1 for c, b in zip(cpu, ref_cpu)]
-        workers = 1 if k in ("bare", "serial") else a.workers
+        workers = 1 if k in ("bare", "lean", "serial") else a.workers
         extra = ""
         if k in ("process", "dask"):
             op = [c / b - 1 for c, b in zip(cpu, par_cpu)]
             extra = f"   over {bare_n} {100 * min(op):+5.1f} / {100 * statistics.median(op):+5.1f} %"
+        if k in ("serial", "process", "dask"):
+            ol = [c / b - 1 for c, b in zip(cpu, lean_cpu)]
+            extra += f"   over lean {100 * min(ol):+5.1f} / {100 * statistics.median(ol):+5.1f} %"
         print(f"  {k:8s} CPU {min(cpu) * 1e3:6.3f} / {statistics.median(cpu) * 1e3:6.3f}   wall "
               f"{min(wall) * 1e3:6.3f} / {statistics.median(wall) * 1e3:6.3f}   overhead "
               f"{100 * min(over):+5.1f} / {100 * statistics.median(over):+5.1f} %{extra}   runs/s per core: "
