@@ -16,6 +16,7 @@ Each round measures, side by side in this process (in an order rotated per round
 * ``lean``: the batch's own run call (``_core.run_table_metrics``: the loop logging only what
   the metrics read, and the metrics) over the same pre-built cases, in this process: the work a
   batch run does without the batch (the stricter reference, since it logs less than ``bare``);
+  ``lean xN`` the same on ``--workers`` forked processes at once (as ``bare xN``);
 * ``serial``: the batch in this process (``executor="serial"``: the parameters, then the run
   and its metrics in one C++ call, logging only what the metrics read);
 * ``process``: the batch on a process pool of ``--workers`` processes (started and stopped
@@ -112,23 +113,28 @@ def lean(built) -> tuple:
 _BUILT: list = []
 
 
-def _bare_slice(k: int, n: int) -> float:
-    """A forked worker's bare loop over every n-th case from k; its own CPU seconds."""
+def _bare_slice(k: int, n: int, lean_run: bool = False) -> float:
+    """A forked worker's bare (or lean) loop over every n-th case from k; its own CPU seconds."""
+    from clutchctl import _core
     c0 = _cpu_self()
     for ref, cp, pp in _BUILT[k::n]:
-        clutchctl.simulate(ref, cp, plant=pp)
+        if lean_run:
+            _core.run_table_metrics(cp, pp, ref, False, batch._BANDS)
+        else:
+            clutchctl.simulate(ref, cp, plant=pp)
     return _cpu_self() - c0
 
 
-def bare_parallel(built, workers: int) -> tuple:
-    """(CPU, wall) per run of the bare loop on ``workers`` forked processes at once (the cases
-    inherited through fork, so nothing is sent; the pool's start-up is outside the CPU count)."""
+def bare_parallel(built, workers: int, lean_run: bool = False) -> tuple:
+    """(CPU, wall) per run of the bare (or lean) loop on ``workers`` forked processes at once (the
+    cases inherited through fork, so nothing is sent; the pool's start-up is outside the CPU
+    count)."""
     import multiprocessing
     global _BUILT
     _BUILT = built
     with multiprocessing.get_context("fork").Pool(workers) as pool:
         t0 = time.perf_counter()
-        cpu = sum(pool.starmap(_bare_slice, [(k, workers) for k in range(workers)]))
+        cpu = sum(pool.starmap(_bare_slice, [(k, workers, lean_run) for k in range(workers)]))
         wall = time.perf_counter() - t0
     return cpu / len(built), wall / len(built)
 
@@ -200,7 +206,8 @@ def main(argv=None) -> int:
         print(f"dask LocalCluster start-up and worker warm-up: {time.perf_counter() - t:.2f} s")
     built = _build(cs)
     bare_n = f"bare x{a.workers}"
-    rows = {k: [] for k in ("bare", bare_n, "lean", "serial", "process", "dask")}
+    lean_n = f"lean x{a.workers}"
+    rows = {k: [] for k in ("bare", bare_n, "lean", lean_n, "serial", "process", "dask")}
     tables = {}
 
     def run_serial():
@@ -224,7 +231,8 @@ def main(argv=None) -> int:
         return (workers_cpu + here) / a.runs, wall / a.runs
 
     phases = [("bare", lambda: bare(built)), (bare_n, lambda: bare_parallel(built, a.workers)),
-              ("lean", lambda: lean(built)), ("serial", run_serial), ("process", run_process)]
+              ("lean", lambda: lean(built)), (lean_n, lambda: bare_parallel(built, a.workers, True)),
+              ("serial", run_serial), ("process", run_process)]
     if client is not None:
         phases.append(("dask", run_dask))
     try:
@@ -249,9 +257,10 @@ def main(argv=None) -> int:
     ref_cpu = [c for c, _ in rows["bare"]]
     par_cpu = [c for c, _ in rows[bare_n]]
     lean_cpu = [c for c, _ in rows["lean"]]
+    lean_par = [c for c, _ in rows[lean_n]]
     print("\nper run [ms], min / median over the rounds; overhead = CPU per run / bare CPU per run - 1 "
           f"(same round); 'over {bare_n}' the same against the bare loop on {a.workers} processes; "
-          "'over lean' against the batch's run call alone in this process")
+          f"'over lean' against the batch's run call alone in this process, 'over {lean_n}' on {a.workers}")
     for k, v in rows.items():
         if not v:
             continue
@@ -265,6 +274,9 @@ def main(argv=None) -> int:
         if k in ("serial", "process", "dask"):
             ol = [c / b - 1 for c, b in zip(cpu, lean_cpu)]
             extra += f"   over lean {100 * min(ol):+5.1f} / {100 * statistics.median(ol):+5.1f} %"
+        if k in ("process", "dask"):
+            olp = [c / b - 1 for c, b in zip(cpu, lean_par)]
+            extra += f"   over {lean_n} {100 * min(olp):+5.1f} / {100 * statistics.median(olp):+5.1f} %"
         print(f"  {k:8s} CPU {min(cpu) * 1e3:6.3f} / {statistics.median(cpu) * 1e3:6.3f}   wall "
               f"{min(wall) * 1e3:6.3f} / {statistics.median(wall) * 1e3:6.3f}   overhead "
               f"{100 * min(over):+5.1f} / {100 * statistics.median(over):+5.1f} %{extra}   runs/s per core: "
