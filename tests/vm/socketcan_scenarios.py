@@ -158,20 +158,26 @@ def kill_while_supply_open(iface, proc, after_s, timeout_s):
         sock.close()
 
 
+def log_frames(log, can_id):
+    """(wall time [s], data hex) of every frame of can_id (3 hex digits) in candump log `log`
+    (-L format), in order."""
+    head = f"{can_id:03X}#"
+    with open(log) as f:
+        for line in f:
+            parts = line.split()
+            if len(parts) >= 3 and parts[2].startswith(head):
+                yield float(parts[0].strip("()")), parts[2][len(head):]
+
+
 def supply_open_at(log, t_wall):
     """Whether the last valve frame in candump log `log` (-L format) at or before t_wall [s,
     wall clock] had the supply open (the kill scenarios' premise, checked again by the tests)."""
     from clutchctl import _core
     last = None
-    with open(log) as f:
-        for line in f:
-            parts = line.split()
-            if len(parts) < 3 or not parts[2].startswith("101#"):
-                continue
-            t = float(parts[0].strip("()"))
-            if t > t_wall:
-                break
-            last = parts[2][4:]
+    for t, data in log_frames(log, 0x101):
+        if t > t_wall:
+            break
+        last = data
     if last is None:
         return False
     st, f = _core.can.decode_valve_cmd(bytes.fromhex(last))
@@ -318,11 +324,8 @@ def kill_premise(name, args, info):
     if name == "restart":
         return supply_open_at(log, info["killed_wall"] + 1e-3 * args.time_scale)
     last_sensor = None
-    with open(log) as f:
-        for line in f:
-            parts = line.split()
-            if len(parts) >= 3 and parts[2].startswith("100#"):
-                last_sensor = float(parts[0].strip("()"))
+    for last_sensor, _ in log_frames(log, 0x100):
+        pass
     return last_sensor is not None and supply_open_at(log, last_sensor)
 
 
