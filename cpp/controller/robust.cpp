@@ -65,6 +65,8 @@ void RobustCore::reset() noexcept {
   pulse_pred_ = 0.0;
   have_rest_ = false;
   rest_x3_ = rest_x_ = 0.0;
+  sec_ = sec_x_ = 0.0;
+  stuck_seen_ = sec_on_ = false;
   nb_ = ib_ = 0;
   th_ << m_.Kl, m_.Ml, m_.Ll, 0.0;
   // Prior: a worn or replaced clutch is within a few tens of percent of the nominal one.
@@ -160,6 +162,18 @@ bool RobustCore::at_rest(double& x_avg, double& p_avg) const noexcept {
     sp += pp;
   }
   if (xmax - xmin >= p_.rest_band_x || pmax - pmin >= p_.rest_band_p) return false;
+  if (p_.rest_curve > 0.0) {
+    // A slow swing's turning point is still for a window too: its ends lie on the same side
+    // of its middle. Thirds of the window (oldest, middle, newest).
+    const int t = n / 3;
+    double a = 0.0, b = 0.0, c = 0.0;
+    for (int j = 0; j < t; ++j) {
+      c += xb_[(ib_ - 1 - j + 2 * RobustParams::kMaxWindow) % RobustParams::kMaxWindow];
+      a += xb_[(ib_ - n + j + 2 * RobustParams::kMaxWindow) % RobustParams::kMaxWindow];
+      b += xb_[(ib_ - n + (n - t) / 2 + j + 2 * RobustParams::kMaxWindow) % RobustParams::kMaxWindow];
+    }
+    if (std::fabs(a + c - 2.0 * b) / t >= p_.rest_curve) return false;
+  }
   x_avg = sx / n;
   p_avg = sp / n;
   return true;
@@ -254,7 +268,11 @@ double RobustCore::tol(double x1_ref) const noexcept {
 void RobustCore::plan(double xa, double pa, double e) noexcept {
   const int d = e > 0.0 ? 1 : -1;
   const int i = valve_of(d), j = 1 - i;
-  const double S = slope(xa, d);
+  double S = slope(xa, d);
+  // Near the last fine pulse, its measured air per position: two rests of the same plant a
+  // fraction of a millimetre apart say more about the slope there than the estimate does (its
+  // error is what made the pulse miss).
+  if (sec_on_ && sec_ > 0.0 && std::fabs(xa - sec_x_) < p_.sec_reach) S = std::max(sec_, 0.3 * m_.A * m_.P0);
   // Air to the target. On a reversal with friction, from the air measured at this rest to the
   // target's air approached in direction d: the piston also has to cross its stick band (2 Fc),
   // which the slope alone does not see.
@@ -323,6 +341,23 @@ void RobustCore::on_rest(double xa, double pa) noexcept {
       g = std::clamp(g * (1.0 + p_.valve_gain_rate * (r - 1.0)), p_.valve_gain_min, p_.valve_gain_max);
     }
   }
+  if (pulse_pred_ > 0.0 && have_rest_) {
+    // Only a pulse that moved the piston clearly, with the air, on a piston that does not
+    // stick: with friction the air between two rests is also the change of the friction's
+    // share (a stuck pulse's air comes out in the next one), not the slope's.
+    const double dx = xa - rest_x_, dx3 = x3a - rest_x3_;
+    // A pulse whose air went in but did not move the piston: it sticks (for good).
+    if (std::fabs(dx) <= 2.0 * p_.rest_band_x && std::fabs(dx3) > 0.5 * pulse_pred_) stuck_seen_ = true;
+    if (stuck_seen_ || (p_.friction && th_(3) > 20.0)) {
+      sec_ = 0.0;
+    } else if (std::fabs(dx) > 2.0 * p_.rest_band_x && dx * dx3 > 0.0) {
+      sec_ = dx3 / dx;
+      sec_x_ = 0.5 * (xa + rest_x_);
+      // The estimate's slope sized a pulse that made the error worse: from here on to this
+      // target the measured one sizes them (else the two rests about the target alternate).
+      if (std::fabs(ref_prev_ - xa) > std::fabs(ref_prev_ - rest_x_)) sec_on_ = true;
+    }
+  }
   pulse_pred_ = 0.0;
   if (have_rest_ && std::fabs(xa - rest_x_) > 20e-6) dir_ = xa > rest_x_ ? 1 : -1;
   // Off the rest stop only: there the stop carries the load.
@@ -349,6 +384,7 @@ int RobustCore::want(double x1, double p, double x1_ref) noexcept {
     pulse_pred_ = 0.0;  // a pulse interrupted by a new target teaches nothing
     fine_count_ = 0;
     pair_pending_ = false;
+    sec_on_ = false;
     if (x1_ref < near_zero_) {
       mode_ = RobustMode::Release;
     } else {

@@ -7,11 +7,12 @@
 //    committed (the valve stays open for the dead time and the closing delay after the close
 //    command, predicted with the valve model) reaches it: the last pulse lands on the target;
 //  * settle: wait, valves closed, until the piston is at rest (position and pressure still over
-//    a window, no valve event pending);
+//    a window and not at the turning point of a swing, no valve event pending);
 //  * fine: from rest, one pulse of the length whose predicted air moves the piston onto the
 //    target (or, below the smallest pulse, the first pulse of a supply/exhaust pair whose net
 //    air does, going at most pair_reach past the target), then settle again and repeat while
-//    the error exceeds the tolerance;
+//    the error exceeds the tolerance; once a pulse to this target made the error worse, the
+//    last pulse's measured air per position sizes the next (no hunting between two rests);
 //  * adapt: every rest point is a measurement of the static balance A (p - P0) = fl(x1) +- Fc
 //    (eq 22 with Coulomb friction against the last motion); recursive least squares with
 //    forgetting estimates Kl, Ml, Ll and Fc, projected onto plausible ranges, once per rest
@@ -53,6 +54,9 @@ struct RobustParams {
   int rest_window = 10;
   double rest_band_x = 30e-6;
   double rest_band_p = 3000.0;
+  // Without it 821 of 2127 rests on the tuning matrix were followed by a drift above 20 um
+  // (turning points of a swing pass the spread test); with 8 um 348.
+  double rest_curve = 8e-6;
   double rest_quiet = 2e-3;
   double forgetting = 0.98;
   double force_noise = 30.0;
@@ -69,6 +73,7 @@ struct RobustParams {
   int dyn_every = 2;
   double dyn_v_min = 40e-3;
   double pair_reach = 0.8e-3;
+  double sec_reach = 0.5e-3;
 
   static constexpr int kMaxWindow = 32;
 
@@ -93,6 +98,8 @@ struct RobustParams {
     fn(range("rest_window", "periods", 2.0, kMaxWindow, "rest: the last n samples"), &S::rest_window);
     fn(positive("rest_band_x", "m", "rest: spread in position below this"), &S::rest_band_x);
     fn(positive("rest_band_p", "Pa", "rest: spread in pressure below this"), &S::rest_band_p);
+    fn(nonneg("rest_curve", "m", "rest: ends minus middle of the window below this (no turning point); 0: off"),
+       &S::rest_curve);
     fn(nonneg("rest_quiet", "s", "rest: no valve action for this long"), &S::rest_quiet);
     fn(range("forgetting", "", 0.5, 1.0, "RLS forgetting factor per rest point", FieldInfo::kMinOpen),
        &S::forgetting);
@@ -116,6 +123,8 @@ struct RobustParams {
        &S::dyn_v_min);
     fn(positive("pair_reach", "m", "fine: the first pulse of a pair goes at most this far past the target"),
        &S::pair_reach);
+    fn(nonneg("sec_reach", "m", "fine: the last pulse's measured air per position sizes the next within this distance"),
+       &S::sec_reach);
   }
 
   std::string validate() const;
@@ -211,6 +220,13 @@ class RobustCore {
   double pulse_pred_ = 0.0;           // air the last fine pulse was to move [J]; 0: none
   double rest_x3_ = 0.0, rest_x_ = 0.0;
   bool have_rest_ = false;
+  // The last fine pulse's measured air per position, rest to rest [J/m] (0: none) and where
+  // (midpoint of its two rests): the next pulse nearby is sized on it, not on the estimate's
+  // slope; only on a piston that has not been seen to stick (stuck_seen_), as a stuck pulse's
+  // air comes out in the next one's move.
+  double sec_ = 0.0, sec_x_ = 0.0;
+  bool stuck_seen_ = false;
+  bool sec_on_ = false;  // a pulse to this target made the error worse: size by sec_
   std::array<double, RobustParams::kMaxWindow> xb_{}, pb_{};
   int nb_ = 0, ib_ = 0;
   Vec4 th_;                           // Kl, Ml, Ll, Fc

@@ -213,4 +213,30 @@ TEST_CASE("learning while moving: the first move onto a worn clutch lands near i
     }
 }
 
+TEST_CASE("rest: the turning point of a slow swing is not taken for a rest") {
+  // A piston swinging about 5 mm with a 44 ms period, decaying (the paper plant after a
+  // pulse), at constant pressure: RobustCore must not call the window at its first turning
+  // point a rest. Without the curvature test it did (rest_curve 0), at a turning point far
+  // from where the piston comes to rest.
+  const ControllerParams cp = iv(1);
+  const double x0 = 5e-3, A0 = 0.35e-3, tau = 0.03, per = 0.044, T = cp.period;
+  const double p = cp.model.P0 + (cp.model.Kl * (1.0 - std::exp(-cp.model.Ll * x0)) - cp.model.Ml * x0) / cp.model.A;
+  auto first_rest = [&](double curve) {
+    RobustParams rp = cp.robust;
+    rp.rest_curve = curve;
+    RobustCore core(cp.model, rp, T, cp.near_zero);
+    for (int k = 0; k < 2000; ++k) {
+      const double t = k * T, x = x0 + A0 * std::exp(-t / tau) * std::cos(2.0 * M_PI * t / per);
+      const int w = core.want(x, p, x0);
+      core.commit(0);
+      if (core.mode() != RobustMode::Settle || w != 0) return std::fabs(x - x0);
+    }
+    return 1.0;
+  };
+  const double with_test = first_rest(cp.robust.rest_curve), without = first_rest(0.0);
+  CHECK(cp.robust.rest_curve > 0.0);
+  CHECK(without >= 50e-6);     // a turning point: measured 72 um from x0
+  CHECK(with_test <= 20e-6);   // the swing has nearly died out: measured 17 um
+}
+
 TEST_MAIN()

@@ -75,3 +75,28 @@ def test_iv_estimate_and_mode_are_reported():
     assert out.cmd.supply
     assert out.Kl_hat == cc.controller_params(1).model.Kl  # the prior until a rest is seen
     assert out.p_eq_std > 0
+
+
+def _hunting_step(sec_reach):
+    """The 5.9 -> 6.6 mm step of tuning sequence 'random 1003' on the paper plant (valveset 2,
+    nominal load, noise seed 102): its two nearest rests, 6.48 and 6.72 mm, are each 0.12 mm
+    off, and a pulse sized on the estimate's slope looks like an improvement from either."""
+    from clutchctl import evaluate
+    cp = evaluate.controller_for("IV", 2, "paper")
+    cp.robust.sec_reach = sec_reach
+    run = cc.simulate(evaluate.reference("random 1003"), cp,
+                      plant=evaluate.plant_for("paper", 2, "nominal", 102))
+    step = metrics.step_metrics(run)[10]
+    assert (step.from_mm, step.ref_mm) == pytest.approx((5.9, 6.6), abs=0.01)
+    return step
+
+
+def test_iv_sizes_pulses_on_the_measured_slope_once_one_made_the_error_worse():
+    with_sec = _hunting_step(0.5e-3)
+    without = _hunting_step(0.0)
+    # Without the measured slope IV alternates between the two rests to the end of the dwell;
+    # with it, it stays at one. Measured: limit cycle 0.275 mm -> 0, 8 -> 2 openings, end error 0.096 mm either way.
+    assert without.limit_cycle_mm > 0.2
+    assert with_sec.limit_cycle_mm <= 0.1
+    assert with_sec.openings_supply + with_sec.openings_exhaust < without.openings_supply + without.openings_exhaust
+    assert with_sec.end_error_mm < 0.2

@@ -846,6 +846,14 @@ class RobustParams:
     def rest_band_x(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def rest_curve(self) -> float:
+        """
+        rest: ends minus middle of the window below this (no turning point); 0: off [m], non-negative and finite
+        """
+    @rest_curve.setter
+    def rest_curve(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def rest_quiet(self) -> float:
         """
         rest: no valve action for this long [s], non-negative and finite
@@ -860,6 +868,14 @@ class RobustParams:
         """
     @rest_window.setter
     def rest_window(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def sec_reach(self) -> float:
+        """
+        fine: the last pulse's measured air per position sizes the next within this distance [m], non-negative and finite
+        """
+    @sec_reach.setter
+    def sec_reach(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def valve_gain_max(self) -> float:
