@@ -67,6 +67,8 @@ void RobustCore::reset() noexcept {
   rest_x3_ = rest_x_ = 0.0;
   sec_ = sec_x_ = 0.0;
   stuck_seen_ = sec_on_ = false;
+  land_[0] = land_[1] = move_from_ = 0.0;
+  land_dir_ = 0;
   nb_ = ib_ = 0;
   th_ << m_.Kl, m_.Ml, m_.Ll, 0.0;
   // Prior: a worn or replaced clutch is within a few tens of percent of the nominal one.
@@ -261,6 +263,10 @@ void RobustCore::learn_moving() noexcept {
   dyn_wait_ = p_.dyn_every - 1;
 }
 
+bool RobustCore::land_on() const noexcept {
+  return p_.friction && p_.land_rate > 0.0 && stuck_seen_;
+}
+
 double RobustCore::tol(double x1_ref) const noexcept {
   return (x1_ref >= p_.fine_min && x1_ref <= p_.fine_max) ? p_.fine_tol : p_.coarse_tol;
 }
@@ -303,6 +309,8 @@ void RobustCore::plan(double xa, double pa, double e) noexcept {
     // one back whose net air fits, the shortest first pulse that allows it. The pulse back is
     // re-planned from the rest the first one reaches, and may not start another pair (no
     // ping-pong between two rests that each look like the first half of a pair).
+    int near_n1 = 0;
+    double near_r = need;
     for (int n1 = 1; n1 <= std::min(12, p_.max_pulse) && !pair; ++n1) {
       const double back = open_time(i, n1) * ri - need;
       if (back <= 0.0) continue;
@@ -310,8 +318,15 @@ void RobustCore::plan(double xa, double pa, double e) noexcept {
       for (int n2 = 1; n2 <= p_.max_pulse; ++n2) {
         const double r = std::fabs(open_time(j, n2) * rj - back);
         if (r <= tolJ) { first = n1; pair = true; break; }
+        if (r < near_r) { near_r = r; near_n1 = n1; }
         if (open_time(j, n2) * rj > back) break;
       }
+    }
+    // No pair fits the tolerance where the pulses are coarse: the nearest, if it more than
+    // halves the error (a single pulse could not).
+    if (!pair && near_n1 > 0 && near_r < p_.pair_gain * need && near_r < best_res) {
+      first = near_n1;
+      pair = true;
     }
   }
   if (first == 0) {
@@ -358,6 +373,12 @@ void RobustCore::on_rest(double xa, double pa) noexcept {
       if (std::fabs(ref_prev_ - xa) > std::fabs(ref_prev_ - rest_x_)) sec_on_ = true;
     }
   }
+  if (land_dir_ != 0 && land_on()) {
+    // The first rest after a move: how far past its target it froze (integral action on aim).
+    double& l = land_[valve_of(land_dir_)];
+    l = std::clamp(l + p_.land_rate * double(land_dir_) * (xa - ref_prev_), -p_.land_max, p_.land_max);
+  }
+  land_dir_ = 0;
   pulse_pred_ = 0.0;
   if (have_rest_ && std::fabs(xa - rest_x_) > 20e-6) dir_ = xa > rest_x_ ? 1 : -1;
   // Off the rest stop only: there the stop carries the load.
@@ -385,6 +406,7 @@ int RobustCore::want(double x1, double p, double x1_ref) noexcept {
     fine_count_ = 0;
     pair_pending_ = false;
     sec_on_ = false;
+    land_dir_ = 0;
     if (x1_ref < near_zero_) {
       mode_ = RobustMode::Release;
     } else {
@@ -393,6 +415,7 @@ int RobustCore::want(double x1, double p, double x1_ref) noexcept {
       const double need = x3_target(x1_ref, d) - pend;
       const int i = need > 0.0 ? 0 : 1;
       if (mode_ == RobustMode::Move || std::fabs(need) > 1.5 * open_time(i, 1) * rate(i, p)) {
+        if (mode_ != RobustMode::Move) move_from_ = x1;
         move_dir_ = sgn_int(need);
         mode_ = move_dir_ != 0 ? RobustMode::Move : RobustMode::Settle;
       } else if (mode_ == RobustMode::Hold) {
@@ -411,7 +434,9 @@ int RobustCore::want(double x1, double p, double x1_ref) noexcept {
       break;
     case RobustMode::Move: {
       const int d = move_dir_, i = valve_of(d);
-      const double tgt = x3_target(x1_ref, x1_ref > x1 ? 1 : -1);
+      // On a piston that sticks, aim short by the overshoot the last moves this way froze in.
+      const double aim = land_on() && std::fabs(x1_ref - move_from_) > p_.land_min ? land_[i] : 0.0;
+      const double tgt = x3_target(x1_ref - double(d) * aim, x1_ref > x1 ? 1 : -1);
       const double now_c = x3 + double(d) * in_flight(i, p);  // air at rest if closed now
       if (double(d) * (x1 - x1_ref) >= 0.0) {
         // Past the target already: the load is lighter than the estimate says, and more air
@@ -430,6 +455,7 @@ int RobustCore::want(double x1, double p, double x1_ref) noexcept {
         w = d;
       }
       dir_ = d;
+      if (mode_ == RobustMode::Settle) land_dir_ = std::fabs(x1_ref - move_from_) > p_.land_min ? d : 0;
       break;
     }
     case RobustMode::Pulse:

@@ -6,11 +6,13 @@
 //  * move: open the valve towards the target's air x3*(x1_ref) and close it when the air already
 //    committed (the valve stays open for the dead time and the closing delay after the close
 //    command, predicted with the valve model) reaches it: the last pulse lands on the target;
+//    on a piston seen to stick, short of it by the overshoot friction froze in the last moves;
 //  * settle: wait, valves closed, until the piston is at rest (position and pressure still over
 //    a window and not at the turning point of a swing, no valve event pending);
 //  * fine: from rest, one pulse of the length whose predicted air moves the piston onto the
 //    target (or, below the smallest pulse, the first pulse of a supply/exhaust pair whose net
-//    air does, going at most pair_reach past the target), then settle again and repeat while
+//    air does, going at most pair_reach past the target; the nearest pair if none fits the
+//    tolerance but it more than halves the error), then settle again and repeat while
 //    the error exceeds the tolerance; once a pulse to this target made the error worse, the
 //    last pulse's measured air per position sizes the next (no hunting between two rests);
 //  * adapt: every rest point is a measurement of the static balance A (p - P0) = fl(x1) +- Fc
@@ -74,6 +76,10 @@ struct RobustParams {
   double dyn_v_min = 40e-3;
   double pair_reach = 0.8e-3;
   double sec_reach = 0.5e-3;
+  double pair_gain = 0.5;
+  double land_rate = 0.3;
+  double land_min = 1e-3;
+  double land_max = 0.5e-3;
 
   static constexpr int kMaxWindow = 32;
 
@@ -123,6 +129,12 @@ struct RobustParams {
        &S::dyn_v_min);
     fn(positive("pair_reach", "m", "fine: the first pulse of a pair goes at most this far past the target"),
        &S::pair_reach);
+    fn(nonneg("pair_gain", "", "fine: no pair within the tolerance: the nearest if its residual is below this share of the error; 0: off"),
+       &S::pair_gain);
+    fn(nonneg("land_rate", "", "sticking piston: share of a move's overshoot its direction's aim learns per move; 0: off"),
+       &S::land_rate);
+    fn(nonneg("land_min", "m", "sticking piston: moves longer than this learn and use the aim"), &S::land_min);
+    fn(nonneg("land_max", "m", "sticking piston: largest aim short of the target"), &S::land_max);
     fn(nonneg("sec_reach", "m", "fine: the last pulse's measured air per position sizes the next within this distance"),
        &S::sec_reach);
   }
@@ -192,6 +204,7 @@ class RobustCore {
   // the current value.
   void project(const double (&v)[4]) noexcept;
   double tol(double x1_ref) const noexcept;
+  bool land_on() const noexcept;  // learn and use the moves' aim (a piston that sticks)
 
   ActuatorModel m_;
   RobustParams p_;
@@ -227,6 +240,11 @@ class RobustCore {
   double sec_ = 0.0, sec_x_ = 0.0;
   bool stuck_seen_ = false;
   bool sec_on_ = false;  // a pulse to this target made the error worse: size by sec_
+  // A piston that sticks freezes a move's overshoot (it stops where its swing turns, not at
+  // the balance): per direction (up, down) how far short of the target moves aim [m].
+  double land_[2] = {0.0, 0.0};
+  double move_from_ = 0.0;  // where the current move started
+  int land_dir_ = 0;        // direction of the move whose first rest is pending (0: none)
   std::array<double, RobustParams::kMaxWindow> xb_{}, pb_{};
   int nb_ = 0, ib_ = 0;
   Vec4 th_;                           // Kl, Ml, Ll, Fc

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "check.hpp"
+#include "plant/truck.hpp"
 #include "sim/closed_loop.hpp"
 
 #include "alloc_counter.hpp"
@@ -237,6 +238,48 @@ TEST_CASE("rest: the turning point of a slow swing is not taken for a rest") {
   CHECK(cp.robust.rest_curve > 0.0);
   CHECK(without >= 50e-6);     // a turning point: measured 72 um from x0
   CHECK(with_test <= 20e-6);   // the swing has nearly died out: measured 17 um
+}
+
+TEST_CASE("sticking piston: moves learn to aim short of the overshoot friction freezes") {
+  // On the truck a move stops where its swing first turns (static friction holds it there), past
+  // the balance IV aims at: the down moves of the tuning matrix froze 0.14-0.24 mm past their
+  // targets on average. Ten 9 -> 5 mm moves with a dwell between; the mean overshoot of the
+  // last five first rests, with and without the learned aim.
+  for (int vs : {1, 2}) {
+    PlantParams pp = valveset_plant(vs, PlantPreset::Truck);
+    pp.x1_noise = 5e-6;
+    pp.seed = 3;
+    std::vector<double> ref(300, 0.0);
+    for (int n = 0; n < 10; ++n) {
+      ref.insert(ref.end(), 400, 9e-3);
+      ref.insert(ref.end(), 400, 5e-3);
+    }
+    auto overshoot = [&](double rate) {
+      ControllerParams cp = iv(vs);
+      cp.robust.land_rate = rate;
+      const RunLog log = run_closed_loop(cp, pp, ref.data(), ref.size());
+      double sum = 0.0;
+      int n = 0;
+      for (int k = 300 + 400; k < int(ref.size()); k += 800) {
+        // The first rest of the 5 mm dwell: the first period out of settle after the move.
+        int j = k;
+        while (j < k + 400 && log.iv_mode[j] != int(RobustMode::Settle)) ++j;
+        while (j < k + 400 && log.iv_mode[j] == int(RobustMode::Settle)) ++j;
+        if ((k - 700) / 800 >= 5 && j < k + 400) {
+          sum += 5e-3 - log.x1[j];  // past the target: below it
+          ++n;
+        }
+      }
+      CHECK(n == 5);
+      return sum / std::max(n, 1);
+    };
+    const double learned = overshoot(iv(vs).robust.land_rate), fixed = overshoot(0.0);
+    std::printf("VS%d: mean overshoot of the last five first rests %.3f mm learned, %.3f mm without\n", vs,
+                learned * 1e3, fixed * 1e3);
+    CHECK(iv(vs).robust.land_rate > 0.0);
+    CHECK(fixed >= 0.08e-3);
+    CHECK(std::fabs(learned) <= 0.5 * fixed);
+  }
 }
 
 TEST_MAIN()

@@ -78,25 +78,49 @@ def test_iv_estimate_and_mode_are_reported():
 
 
 def _hunting_step(sec_reach):
-    """The 5.9 -> 6.6 mm step of tuning sequence 'random 1003' on the paper plant (valveset 2,
-    nominal load, noise seed 102): its two nearest rests, 6.48 and 6.72 mm, are each 0.12 mm
-    off, and a pulse sized on the estimate's slope looks like an improvement from either."""
+    """The 5.0 -> 6.8 mm step of tuning sequence 'random 1005' on the paper plant (valveset 2,
+    Kl x0.8, noise seed 101): its two nearest rests, 6.66 and 6.95 mm, are each 0.14 mm off (the
+    ideal valves' air lattice), and a pulse sized on the estimate's slope looks like an
+    improvement from either."""
     from clutchctl import evaluate
     cp = evaluate.controller_for("IV", 2, "paper")
     cp.robust.sec_reach = sec_reach
-    run = cc.simulate(evaluate.reference("random 1003"), cp,
-                      plant=evaluate.plant_for("paper", 2, "nominal", 102))
-    step = metrics.step_metrics(run)[10]
-    assert (step.from_mm, step.ref_mm) == pytest.approx((5.9, 6.6), abs=0.01)
+    run = cc.simulate(evaluate.reference("random 1005"), cp,
+                      plant=evaluate.plant_for("paper", 2, "Kl x0.8", 101))
+    step = metrics.step_metrics(run)[4]
+    assert (step.from_mm, step.ref_mm) == pytest.approx((5.0, 6.8), abs=0.01)
     return step
 
 
 def test_iv_sizes_pulses_on_the_measured_slope_once_one_made_the_error_worse():
-    with_sec = _hunting_step(0.5e-3)
+    with_sec = _hunting_step(cc.controller_params(2, "IV").robust.sec_reach)
     without = _hunting_step(0.0)
     # Without the measured slope IV alternates between the two rests to the end of the dwell;
-    # with it, it stays at one. Measured: limit cycle 0.275 mm -> 0, 8 -> 2 openings, end error 0.096 mm either way.
+    # with it, it stays at one. Measured: limit cycle 0.313 mm -> 0, end error 0.14 mm either way.
     assert without.limit_cycle_mm > 0.2
     assert with_sec.limit_cycle_mm <= 0.1
     assert with_sec.openings_supply + with_sec.openings_exhaust < without.openings_supply + without.openings_exhaust
     assert with_sec.end_error_mm < 0.2
+
+
+def _soft_clutch_first_step(pair_gain):
+    """The first step (0 -> 6.7 mm) of tuning sequence 'random 1005' on the realistic plant,
+    valveset 2 with the other valveset's clutch (noise seed 102): the move ends 0.27 mm short,
+    and on that soft clutch one supply pulse moves the piston far past the target while no
+    supply/exhaust pair lands within the 0.05 mm tolerance."""
+    from clutchctl import evaluate
+    cp = evaluate.controller_for("IV", 2, "realistic")
+    cp.robust.pair_gain = pair_gain
+    run = cc.simulate(evaluate.reference("random 1005"), cp,
+                      plant=evaluate.plant_for("realistic", 2, "other clutch", 102))
+    step = metrics.step_metrics(run)[1]
+    assert (step.from_mm, step.ref_mm) == pytest.approx((0.0, 6.7), abs=0.01)
+    return step
+
+
+def test_iv_takes_the_nearest_pair_where_none_fits_the_tolerance():
+    nearest = _soft_clutch_first_step(cc.controller_params(2, "IV").robust.pair_gain)
+    strict = _soft_clutch_first_step(0.0)
+    # Measured: 0.27 mm (fails the requirement) -> 0.013 mm with two more openings.
+    assert strict.end_error_mm > 0.2 and not strict.meets_requirement
+    assert nearest.end_error_mm < 0.1 and nearest.meets_requirement

@@ -206,6 +206,22 @@ def test_fill_time(valveset):
     assert math.isnan(evaluate.fill_time(valveset, "paper", target=24e-3, t_max=0.05))
 
 
+def test_smallest_moves_reproduce_the_issue_and_show_the_stick():
+    # The issue's numbers for one 1 ms command from rest at 5 mm on the realistic plant:
+    # +0.60 / -0.27 mm (valveset 1), +0.44 / -0.26 mm (valveset 2); paper about +-0.19 mm.
+    for vs, up, down in ((1, 0.60e-3, -0.27e-3), (2, 0.44e-3, -0.26e-3)):
+        r = evaluate.smallest_moves(vs, "realistic", 5e-3)
+        assert r["up"] == pytest.approx(up, abs=0.01e-3) and r["down"] == pytest.approx(down, abs=0.01e-3)
+        assert r["up_pulses"] == r["down_pulses"] == 1
+    paper = evaluate.smallest_moves(1, "paper", 5e-3)
+    assert paper["up"] == pytest.approx(0.19e-3, abs=0.02e-3) and paper["down"] == pytest.approx(-0.19e-3, abs=0.02e-3)
+    # The truck's static friction: a reversal takes several pulses before the piston moves, and
+    # the slip then is above 0.1 mm either way.
+    truck = evaluate.smallest_moves(1, "truck", 5e-3)
+    assert truck["down_pulses"] >= 2
+    assert truck["down"] < -0.1e-3 and truck["up"] > 0.1e-3
+
+
 # ---------------------------------------------------------------------------------------------
 # The reduced matrix: the CI gate of controller IV
 

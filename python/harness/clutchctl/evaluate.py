@@ -304,6 +304,35 @@ def fill_time(valveset: int, plant: str, target: float = FILL_TARGET, t_max: flo
     return math.nan
 
 
+def smallest_moves(valveset: int, plant: str, x1: float, load: str = "nominal", gap: float = 0.05,
+                   max_pulses: int = 20) -> Dict[str, float]:
+    """The smallest position change a controller of 1 ms on/off pulses can make from rest at
+    ``x1`` [m] (no noise): the plant at rest there after a slow move up (static friction at its
+    Coulomb value against it, where there is friction), then single 1 ms commands of one valve,
+    ``gap`` [s] apart, until the piston moves. Returns the move [m] for 'up' (supply, the same
+    direction) and 'down' (exhaust, a reversal), and the number of pulses each took (a stuck
+    piston takes several). Where one such move exceeds twice a tolerance, no single pulse can
+    bring the piston within that tolerance from a rest beside the target."""
+    pp = plant_params(valveset, plant=plant, **load_overrides(load, valveset))
+    m = pp.model
+    fc = pp.friction.Fc if pp.friction.enabled else 0.0
+    out: Dict[str, float] = {}
+    for name, up in (("up", True), ("down", False)):
+        p = _core.Plant(pp)
+        p.set_state(x1, 0.0, m.V(x1) / m.A * (m.fl(x1) + fc + m.A * m.P0))
+        for _ in range(int(round(gap / pp.period))):
+            p.step(_core.ValveCommand(False, False))
+        start, n = float(p.state[0]), 0
+        while n < max_pulses and abs(float(p.state[0]) - start) < 1e-6:
+            n += 1
+            p.step(_core.ValveCommand(up, not up))
+            for _ in range(int(round(gap / pp.period)) - 1):
+                p.step(_core.ValveCommand(False, False))
+        out[name] = float(p.state[0]) - start
+        out[name + "_pulses"] = n
+    return out
+
+
 # ---------------------------------------------------------------------------------------------
 # Aggregation
 

@@ -790,6 +790,30 @@ class RobustParams:
     def friction_prior(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def land_max(self) -> float:
+        """
+        sticking piston: largest aim short of the target [m], non-negative and finite
+        """
+    @land_max.setter
+    def land_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def land_min(self) -> float:
+        """
+        sticking piston: moves longer than this learn and use the aim [m], non-negative and finite
+        """
+    @land_min.setter
+    def land_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def land_rate(self) -> float:
+        """
+        sticking piston: share of a move's overshoot its direction's aim learns per move; 0: off, non-negative and finite
+        """
+    @land_rate.setter
+    def land_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def learn_moving(self) -> bool:
         """
         air targets corrected by the dynamic balance while the piston slides
@@ -812,6 +836,14 @@ class RobustParams:
         """
     @max_pulse.setter
     def max_pulse(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def pair_gain(self) -> float:
+        """
+        fine: no pair within the tolerance: the nearest if its residual is below this share of the error; 0: off, non-negative and finite
+        """
+    @pair_gain.setter
+    def pair_gain(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def pair_reach(self) -> float:
