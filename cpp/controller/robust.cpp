@@ -284,7 +284,8 @@ void RobustCore::plan(double xa, double pa, double e) noexcept {
   // which the slope alone does not see.
   double need = S * std::fabs(e);
   // Only for a friction the estimate is sure of (above twice its own std and 20 N).
-  const bool sticky = p_.friction && th_(3) > std::max(20.0, 2.0 * std::sqrt(std::max(0.0, P_(3, 3))));
+  const bool sticky = p_.friction && th_(3) > std::max(20.0, 2.0 * std::sqrt(std::max(0.0, P_(3, 3)))) &&
+                      (stuck_seen_ || !p_.stick_seen);
   if (sticky && d != dir_) {
     const double across = double(d) * (x3_target(ref_prev_, d) - pa * m_.V(xa));
     if (across > 0.0) need = std::max(need, across);

@@ -77,6 +77,7 @@ struct RobustParams {
   double pair_reach = 0.8e-3;
   double sec_reach = 0.5e-3;
   double pair_gain = 0.5;
+  bool stick_seen = true;
   double land_rate = 0.3;
   double land_min = 1e-3;
   double land_max = 0.5e-3;
@@ -129,6 +130,7 @@ struct RobustParams {
        &S::dyn_v_min);
     fn(positive("pair_reach", "m", "fine: the first pulse of a pair goes at most this far past the target"),
        &S::pair_reach);
+    fn(plain("stick_seen", "a reversal crosses the friction band only once a pulse was seen to stick"), &S::stick_seen);
     fn(nonneg("pair_gain", "", "fine: no pair within the tolerance: the nearest if its residual is below this share of the error; 0: off"),
        &S::pair_gain);
     fn(nonneg("land_rate", "", "sticking piston: share of a move's overshoot its direction's aim learns per move; 0: off"),

@@ -124,3 +124,27 @@ def test_iv_takes_the_nearest_pair_where_none_fits_the_tolerance():
     # Measured: 0.27 mm (fails the requirement) -> 0.013 mm with two more openings.
     assert strict.end_error_mm > 0.2 and not strict.meets_requirement
     assert nearest.end_error_mm < 0.1 and nearest.meets_requirement
+
+
+def _phantom_friction_step(stick_seen):
+    """The smooth sequence's 16 -> 7 mm ramp on the paper plant (valveset 2, Ml x0.8, noise seed
+    2): by its end the rest estimate carries 181 N of Coulomb friction that the frictionless
+    plant does not have (the load's shape error, fitted as a direction-dependent offset)."""
+    from clutchctl import evaluate
+    cp = evaluate.controller_for("IV", 2, "paper")
+    cp.robust.stick_seen = stick_seen
+    run = cc.simulate(evaluate.reference("smooth"), cp, plant=evaluate.plant_for("paper", 2, "Ml x0.8", 2))
+    step = metrics.step_metrics(run)[7]
+    assert (step.from_mm, step.ref_mm) == pytest.approx((16.0, 7.0), abs=0.01)
+    assert run.Fc_hat[int(step.t_end / 1e-3) - 1] > 100.0
+    return step
+
+
+def test_iv_crosses_a_friction_band_only_on_a_piston_seen_to_stick():
+    gated = _phantom_friction_step(True)
+    trusting = _phantom_friction_step(False)
+    # Trusting the estimate, every reversal pulse crossed 2 x 181 N of band that is not there and
+    # the piston jumped 1.2 mm about the target to the end of the dwell (measured: end error
+    # 0.933 mm, limit cycle 1.43 mm); gated: 0.058 mm, no limit cycle.
+    assert trusting.end_error_mm > 0.5 and trusting.limit_cycle_mm > 1.0
+    assert gated.end_error_mm < 0.1 and gated.limit_cycle_mm <= 0.1

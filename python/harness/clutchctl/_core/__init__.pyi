@@ -910,6 +910,14 @@ class RobustParams:
     def sec_reach(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def stick_seen(self) -> bool:
+        """
+        a reversal crosses the friction band only once a pulse was seen to stick
+        """
+    @stick_seen.setter
+    def stick_seen(self, arg0: bool) -> None:
+        ...
+    @property
     def valve_gain_max(self) -> float:
         """
         rated-flow correction, upper bound, at least 1
