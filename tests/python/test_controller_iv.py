@@ -77,19 +77,25 @@ def test_iv_estimate_and_mode_are_reported():
     assert out.p_eq_std > 0
 
 
+def _cell_step(valveset, plant, load, seed, sequence, index, span, **robust):
+    """Step ``index`` of a matrix cell's IV run with ``robust`` parameters overridden (its from ->
+    to span [mm] checked, so a changed sequence cannot silently move the test) and the run."""
+    from clutchctl import evaluate
+    cp = evaluate.controller_for("IV", valveset, plant)
+    for k, v in robust.items():
+        setattr(cp.robust, k, v)
+    run = cc.simulate(evaluate.reference(sequence), cp, plant=evaluate.plant_for(plant, valveset, load, seed))
+    step = metrics.step_metrics(run)[index]
+    assert (step.from_mm, step.ref_mm) == pytest.approx(span, abs=0.01)
+    return step, run
+
+
 def _hunting_step(sec_reach):
     """The 5.0 -> 6.8 mm step of tuning sequence 'random 1005' on the paper plant (valveset 2,
     Kl x0.8, noise seed 101): its two nearest rests, 6.66 and 6.95 mm, are each 0.14 mm off (the
     ideal valves' air lattice), and a pulse sized on the estimate's slope looks like an
     improvement from either."""
-    from clutchctl import evaluate
-    cp = evaluate.controller_for("IV", 2, "paper")
-    cp.robust.sec_reach = sec_reach
-    run = cc.simulate(evaluate.reference("random 1005"), cp,
-                      plant=evaluate.plant_for("paper", 2, "Kl x0.8", 101))
-    step = metrics.step_metrics(run)[4]
-    assert (step.from_mm, step.ref_mm) == pytest.approx((5.0, 6.8), abs=0.01)
-    return step
+    return _cell_step(2, "paper", "Kl x0.8", 101, "random 1005", 4, (5.0, 6.8), sec_reach=sec_reach)[0]
 
 
 def test_iv_sizes_pulses_on_the_measured_slope_once_one_made_the_error_worse():
@@ -108,14 +114,7 @@ def _soft_clutch_first_step(pair_gain):
     valveset 2 with the other valveset's clutch (noise seed 102): the move ends 0.27 mm short,
     and on that soft clutch one supply pulse moves the piston far past the target while no
     supply/exhaust pair lands within the 0.05 mm tolerance."""
-    from clutchctl import evaluate
-    cp = evaluate.controller_for("IV", 2, "realistic")
-    cp.robust.pair_gain = pair_gain
-    run = cc.simulate(evaluate.reference("random 1005"), cp,
-                      plant=evaluate.plant_for("realistic", 2, "other clutch", 102))
-    step = metrics.step_metrics(run)[1]
-    assert (step.from_mm, step.ref_mm) == pytest.approx((0.0, 6.7), abs=0.01)
-    return step
+    return _cell_step(2, "realistic", "other clutch", 102, "random 1005", 1, (0.0, 6.7), pair_gain=pair_gain)[0]
 
 
 def test_iv_takes_the_nearest_pair_where_none_fits_the_tolerance():
@@ -130,12 +129,7 @@ def _phantom_friction_step(stick_seen):
     """The smooth sequence's 16 -> 7 mm ramp on the paper plant (valveset 2, Ml x0.8, noise seed
     2): by its end the rest estimate carries 181 N of Coulomb friction that the frictionless
     plant does not have (the load's shape error, fitted as a direction-dependent offset)."""
-    from clutchctl import evaluate
-    cp = evaluate.controller_for("IV", 2, "paper")
-    cp.robust.stick_seen = stick_seen
-    run = cc.simulate(evaluate.reference("smooth"), cp, plant=evaluate.plant_for("paper", 2, "Ml x0.8", 2))
-    step = metrics.step_metrics(run)[7]
-    assert (step.from_mm, step.ref_mm) == pytest.approx((16.0, 7.0), abs=0.01)
+    step, run = _cell_step(2, "paper", "Ml x0.8", 2, "smooth", 7, (16.0, 7.0), stick_seen=stick_seen)
     assert run.Fc_hat[int(step.t_end / 1e-3) - 1] > 100.0
     return step
 
