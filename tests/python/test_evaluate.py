@@ -240,9 +240,11 @@ def test_reduced_matrix_runs_quickly(reduced):
 
 
 def test_targets_of_controller_iv_are_measured_and_iv_beats_ii(reduced):
-    # IV does not yet meet every target of issue 9 (docs/CONTROL.md lists which, with numbers),
-    # so the targets are measured and reported here, not gated; what must hold is that each is
-    # measured and that IV passes more engage-area steps than II on the same cells.
+    # IV does not yet meet every target of issue 9 (docs/CONTROL.md lists which, with numbers).
+    # The three it meets on the reduced matrix are gated: every reachable engage-area step
+    # passes, at most 30 openings per 4.5 s on the benchmark, no cell with more air than II's.
+    # The other three (pass rate of all steps, worst end error, limit cycle) are measured and
+    # reported, and IV must pass more engage-area steps than II on the same cells.
     table, _ = reduced
     targets = {t.name: t for t in evaluate.check_targets(table)}
     assert set(targets) == {"pass rate", "pass rate, reachable steps", "worst end error (engage)",
@@ -250,6 +252,8 @@ def test_targets_of_controller_iv_are_measured_and_iv_beats_ii(reduced):
                             "openings / 4.5 s (benchmark)", "air vs II (same cell)"}
     for t in targets.values():
         assert t.measured is not None and str(t.measured) != "nan"
+    for name in ("pass rate, reachable steps", "openings / 4.5 s (benchmark)", "air vs II (same cell)"):
+        assert targets[name].met, (name, targets[name].measured, targets[name].cells)
     rate = {c: table["engage_met"][table["controller"] == c].sum() /
                table["engage_steps"][table["controller"] == c].sum() for c in ("II", "IV")}
     assert rate["IV"] > rate["II"]
