@@ -101,7 +101,8 @@ TEST_CASE("--duration ends the loop too, with the shutdown frame") {
   // the test for several periods: how many it ticks is the machine's, not the loop's doing).
   CHECK(st.ticks >= 1);
   CHECK(st.ticks + st.overruns >= 28);
-  CHECK(st.ticks + st.overruns <= 31);  // and none counted that did not pass
+  // ...and none counted that did not pass (the last wait may wake late: the time it really ran).
+  CHECK(st.ticks + st.overruns <= std::uint64_t(st.duration_ns / kMs) + 1);
   CHECK(st.shutdown_sent);
   CHECK(st.lateness.count() == st.ticks);
 }

@@ -186,7 +186,9 @@ TEST_CASE("sim: run_controller on the real clock ends with both valves closed at
   CHECK(st.shutdown_sent);
   CHECK(st.ticks >= 1);
   CHECK(st.ticks + st.overruns >= 195);  // every period ticked or counted missed (see test_loop)
-  CHECK(st.ticks + st.overruns <= 201);
+  // ...and none counted that did not pass: the loop's last wait may wake late on a loaded
+  // machine (ASan under load: past 201 periods), so the bound is the time the loop really ran.
+  CHECK(st.ticks + st.overruns <= std::uint64_t(st.duration_ns / kMs) + 1);
   CHECK(port.stats().valve_frames == st.ticks + 1);  // + the shutdown frame
   CHECK(!node.safe());
   // The shutdown frame reached the plant like every other command, and it is in force.
