@@ -26,6 +26,8 @@ std::string RobustParams::validate() const {
   const std::string e = validate_fields(*this);
   if (!e.empty()) return e;
   if (!(fine_max >= fine_min)) return must_be("fine_max", "at least fine_min", fine_max);
+  // An aim longer than the shortest move that uses it would end that move before it starts.
+  if (!(land_max <= land_min)) return must_be("land_max", "at most land_min", land_max);
   return {};
 }
 
@@ -164,15 +166,18 @@ bool RobustCore::at_rest(double& x_avg, double& p_avg) const noexcept {
     sp += pp;
   }
   if (xmax - xmin >= p_.rest_band_x || pmax - pmin >= p_.rest_band_p) return false;
-  if (p_.rest_curve > 0.0) {
+  const int t = n / 3;
+  if (p_.rest_curve > 0.0 && t > 0) {
     // A slow swing's turning point is still for a window too: its ends lie on the same side
-    // of its middle. Thirds of the window (oldest, middle, newest).
-    const int t = n / 3;
+    // of its middle. Thirds of the window (oldest, middle, newest); the middle one centred
+    // exactly (two offsets averaged where n - t is odd), so a steady drift scores zero.
+    constexpr int K = RobustParams::kMaxWindow;
+    const int m0 = (n - t) / 2, m1 = (n - t + 1) / 2;
     double a = 0.0, b = 0.0, c = 0.0;
     for (int j = 0; j < t; ++j) {
-      c += xb_[(ib_ - 1 - j + 2 * RobustParams::kMaxWindow) % RobustParams::kMaxWindow];
-      a += xb_[(ib_ - n + j + 2 * RobustParams::kMaxWindow) % RobustParams::kMaxWindow];
-      b += xb_[(ib_ - n + (n - t) / 2 + j + 2 * RobustParams::kMaxWindow) % RobustParams::kMaxWindow];
+      c += xb_[(ib_ - 1 - j + 2 * K) % K];
+      a += xb_[(ib_ - n + j + 2 * K) % K];
+      b += 0.5 * (xb_[(ib_ - n + m0 + j + 2 * K) % K] + xb_[(ib_ - n + m1 + j + 2 * K) % K]);
     }
     if (std::fabs(a + c - 2.0 * b) / t >= p_.rest_curve) return false;
   }
@@ -278,7 +283,8 @@ void RobustCore::plan(double xa, double pa, double e) noexcept {
   // Near the last fine pulse, its measured air per position: two rests of the same plant a
   // fraction of a millimetre apart say more about the slope there than the estimate does (its
   // error is what made the pulse miss).
-  if (sec_on_ && sec_ > 0.0 && std::fabs(xa - sec_x_) < p_.sec_reach) S = std::max(sec_, 0.3 * m_.A * m_.P0);
+  if (sec_on_ && sec_ > 0.0 && std::fabs(xa - sec_x_) < p_.sec_reach)
+    S = std::clamp(sec_, 0.3 * m_.A * m_.P0, 3.0 * S);  // within 3x of the estimate's
   // Air to the target. On a reversal with friction, from the air measured at this rest to the
   // target's air approached in direction d: the piston also has to cross its stick band (2 Fc),
   // which the slope alone does not see.
@@ -325,7 +331,8 @@ void RobustCore::plan(double xa, double pa, double e) noexcept {
     }
     // No pair fits the tolerance where the pulses are coarse: the nearest, if it more than
     // halves the error (a single pulse could not).
-    if (!pair && near_n1 > 0 && near_r < p_.pair_gain * need && near_r < best_res) {
+    if (!pair && near_n1 > 0 && near_r < p_.pair_gain * need && near_r < best_res &&
+        fine_count_ + 2 <= p_.max_fine_pulses) {
       first = near_n1;
       pair = true;
     }
@@ -362,8 +369,12 @@ void RobustCore::on_rest(double xa, double pa) noexcept {
     // stick: with friction the air between two rests is also the change of the friction's
     // share (a stuck pulse's air comes out in the next one), not the slope's.
     const double dx = xa - rest_x_, dx3 = x3a - rest_x3_;
-    // A pulse whose air went in but did not move the piston: it sticks (for good).
-    if (std::fabs(dx) <= 2.0 * p_.rest_band_x && std::fabs(dx3) > 0.5 * pulse_pred_) stuck_seen_ = true;
+    // A pulse whose air went in but moved the piston by less than a quarter of what that air
+    // moves it on the estimate's slope, off both stops: it sticks (for good).
+    const bool off_stops = xa > 2.0 * near_zero_ && xa < m_.x1_max - 2.0 * near_zero_;
+    if (off_stops && std::fabs(dx3) > 0.5 * pulse_pred_ &&
+        std::fabs(dx) < 0.25 * std::fabs(dx3) / slope(xa, pulse_dir_))
+      stuck_seen_ = true;
     if (stuck_seen_ || (p_.friction && th_(3) > 20.0)) {
       sec_ = 0.0;
     } else if (std::fabs(dx) > 2.0 * p_.rest_band_x && dx * dx3 > 0.0) {
@@ -371,7 +382,8 @@ void RobustCore::on_rest(double xa, double pa) noexcept {
       sec_x_ = 0.5 * (xa + rest_x_);
       // The estimate's slope sized a pulse that made the error worse: from here on to this
       // target the measured one sizes them (else the two rests about the target alternate).
-      if (std::fabs(ref_prev_ - xa) > std::fabs(ref_prev_ - rest_x_)) sec_on_ = true;
+      // Not the first pulse of a pair: that one goes past the target on purpose.
+      if (!pair_pending_ && std::fabs(ref_prev_ - xa) > std::fabs(ref_prev_ - rest_x_)) sec_on_ = true;
     }
   }
   if (land_dir_ != 0 && land_on()) {
@@ -408,6 +420,7 @@ int RobustCore::want(double x1, double p, double x1_ref) noexcept {
     pair_pending_ = false;
     sec_on_ = false;
     land_dir_ = 0;
+    move_from_ = x1;  // a move's length counts from where its target was set
     if (x1_ref < near_zero_) {
       mode_ = RobustMode::Release;
     } else {
@@ -416,7 +429,6 @@ int RobustCore::want(double x1, double p, double x1_ref) noexcept {
       const double need = x3_target(x1_ref, d) - pend;
       const int i = need > 0.0 ? 0 : 1;
       if (mode_ == RobustMode::Move || std::fabs(need) > 1.5 * open_time(i, 1) * rate(i, p)) {
-        if (mode_ != RobustMode::Move) move_from_ = x1;
         move_dir_ = sgn_int(need);
         mode_ = move_dir_ != 0 ? RobustMode::Move : RobustMode::Settle;
       } else if (mode_ == RobustMode::Hold) {

@@ -56,8 +56,10 @@ struct RobustParams {
   int rest_window = 10;
   double rest_band_x = 30e-6;
   double rest_band_p = 3000.0;
-  // Without it 821 of 2127 rests on the tuning matrix were followed by a drift above 20 um
-  // (turning points of a swing pass the spread test); with 8 um 348.
+  // Without it 814 of 2128 rests on the tuning matrix were followed by a drift above 20 um
+  // (turning points of a swing pass the spread test), with it 363. Its statistic's noise is about 1.4x the
+  // position noise: at 5 um about a quarter of a still piston's windows fail it (the rest is
+  // found a tick later); raise it for a noisier sensor.
   double rest_curve = 8e-6;
   double rest_quiet = 2e-3;
   double forgetting = 0.98;
@@ -131,12 +133,13 @@ struct RobustParams {
     fn(positive("pair_reach", "m", "fine: the first pulse of a pair goes at most this far past the target"),
        &S::pair_reach);
     fn(plain("stick_seen", "a reversal crosses the friction band only once a pulse was seen to stick"), &S::stick_seen);
-    fn(nonneg("pair_gain", "", "fine: no pair within the tolerance: the nearest if its residual is below this share of the error; 0: off"),
+    fn(range("pair_gain", "", 0.0, 1.0, "fine: no pair within the tolerance: the nearest if its residual is below this share of the error; 0: off"),
        &S::pair_gain);
-    fn(nonneg("land_rate", "", "sticking piston: share of a move's overshoot its direction's aim learns per move; 0: off"),
+    fn(range("land_rate", "", 0.0, 1.0, "sticking piston: share of a move's overshoot its direction's aim learns per move; 0: off"),
        &S::land_rate);
     fn(nonneg("land_min", "m", "sticking piston: moves longer than this learn and use the aim"), &S::land_min);
-    fn(nonneg("land_max", "m", "sticking piston: largest aim short of the target"), &S::land_max);
+    fn(range("land_max", "m", 0.0, kNoLimit, "sticking piston: largest aim short of (or past) the target", 0,
+             "at most land_min"), &S::land_max);
     fn(nonneg("sec_reach", "m", "fine: the last pulse's measured air per position sizes the next within this distance"),
        &S::sec_reach);
   }

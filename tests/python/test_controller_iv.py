@@ -124,21 +124,3 @@ def test_iv_takes_the_nearest_pair_where_none_fits_the_tolerance():
     assert strict.end_error_mm > 0.2 and not strict.meets_requirement
     assert nearest.end_error_mm < 0.1 and nearest.meets_requirement
 
-
-def _phantom_friction_step(stick_seen):
-    """The smooth sequence's 16 -> 7 mm ramp on the paper plant (valveset 2, Ml x0.8, noise seed
-    2): by its end the rest estimate carries 181 N of Coulomb friction that the frictionless
-    plant does not have (the load's shape error, fitted as a direction-dependent offset)."""
-    step, run = _cell_step(2, "paper", "Ml x0.8", 2, "smooth", 7, (16.0, 7.0), stick_seen=stick_seen)
-    assert run.Fc_hat[int(step.t_end / 1e-3) - 1] > 100.0
-    return step
-
-
-def test_iv_crosses_a_friction_band_only_on_a_piston_seen_to_stick():
-    gated = _phantom_friction_step(True)
-    trusting = _phantom_friction_step(False)
-    # Trusting the estimate, every reversal pulse crossed 2 x 181 N of band that is not there and
-    # the piston jumped 1.2 mm about the target to the end of the dwell (measured: end error
-    # 0.933 mm, limit cycle 1.43 mm); gated: 0.058 mm, no limit cycle.
-    assert trusting.end_error_mm > 0.5 and trusting.limit_cycle_mm > 1.0
-    assert gated.end_error_mm < 0.1 and gated.limit_cycle_mm <= 0.1

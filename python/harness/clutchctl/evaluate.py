@@ -305,7 +305,7 @@ def fill_time(valveset: int, plant: str, target: float = FILL_TARGET, t_max: flo
 
 
 def smallest_moves(valveset: int, plant: str, x1: float, load: str = "nominal", gap: float = 0.05,
-                   max_pulses: int = 20) -> Dict[str, float]:
+                   max_pulses: int = 20) -> Dict[str, Any]:
     """The smallest position change a controller of 1 ms on/off pulses can make from rest at
     ``x1`` [m] (no noise): the plant at rest there after a slow move up (static friction at its
     Coulomb value against it, where there is friction), then single 1 ms commands of one valve,
@@ -316,7 +316,7 @@ def smallest_moves(valveset: int, plant: str, x1: float, load: str = "nominal", 
     pp = plant_params(valveset, plant=plant, **load_overrides(load, valveset))
     m = pp.model
     fc = pp.friction.Fc if pp.friction.enabled else 0.0
-    out: Dict[str, float] = {}
+    out: Dict[str, Any] = {}
     for name, up in (("up", True), ("down", False)):
         p = _core.Plant(pp)
         p.set_state(x1, 0.0, m.V(x1) / m.A * (m.fl(x1) + fc + m.A * m.P0))

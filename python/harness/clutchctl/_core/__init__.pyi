@@ -792,7 +792,7 @@ class RobustParams:
     @property
     def land_max(self) -> float:
         """
-        sticking piston: largest aim short of the target [m], non-negative and finite
+        sticking piston: largest aim short of (or past) the target [m], at most land_min
         """
     @land_max.setter
     def land_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -808,7 +808,7 @@ class RobustParams:
     @property
     def land_rate(self) -> float:
         """
-        sticking piston: share of a move's overshoot its direction's aim learns per move; 0: off, non-negative and finite
+        sticking piston: share of a move's overshoot its direction's aim learns per move; 0: off, in [0, 1]
         """
     @land_rate.setter
     def land_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -840,7 +840,7 @@ class RobustParams:
     @property
     def pair_gain(self) -> float:
         """
-        fine: no pair within the tolerance: the nearest if its residual is below this share of the error; 0: off, non-negative and finite
+        fine: no pair within the tolerance: the nearest if its residual is below this share of the error; 0: off, in [0, 1]
         """
     @pair_gain.setter
     def pair_gain(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
