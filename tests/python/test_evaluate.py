@@ -249,11 +249,26 @@ def test_targets_of_controller_iv_are_measured_and_iv_beats_ii(reduced):
     targets = {t.name: t for t in evaluate.check_targets(table)}
     assert set(targets) == {"pass rate", "pass rate, reachable steps", "worst end error (engage)",
                             "limit cycle (engage steps)",
-                            "openings / 4.5 s (benchmark)", "air vs II (same cell)"}
+                            "openings / 4.5 s (benchmark)", "air vs II (same cell)",
+                            "nominal paper plant vs II"}
     for t in targets.values():
         assert t.measured is not None and str(t.measured) != "nan"
     for name in ("pass rate, reachable steps", "openings / 4.5 s (benchmark)", "air vs II (same cell)"):
         assert targets[name].met, (name, targets[name].measured, targets[name].cells)
+
+
+def test_no_worse_than_the_baseline_names_each_worse_metric(reduced):
+    table, _ = reduced
+    nominal = table[(table["plant"] == "paper") & (table["load"] == "nominal")]
+    iv, ii = nominal[nominal["controller"] == "IV"], nominal[nominal["controller"] == "II"]
+    assert evaluate._no_worse(ii, ii, "II").met  # nothing is worse than itself
+    # A copy of IV's cells with more air and fewer passed steps is worse in exactly those two.
+    worse = iv.copy()
+    worse["air_per_4s5_g"] *= 2.0
+    worse["engage_met"] = 0
+    t = evaluate._no_worse(worse, iv, "IV")
+    assert not t.met and t.measured.startswith("worse in: pass rate 0.0% vs")
+    assert "air / 4.5 s" in t.measured and t.measured.count(";") == 1
     rate = {c: table["engage_met"][table["controller"] == c].sum() /
                table["engage_steps"][table["controller"] == c].sum() for c in ("II", "IV")}
     assert rate["IV"] > rate["II"]

@@ -473,7 +473,25 @@ def check_targets(table: np.ndarray, controller: str = TARGET_CONTROLLER,
         out.append(Target(f"air vs {baseline} (same cell)", f"<= {baseline}'s",
                           f"worst {ratio.max():.2f}x {baseline}'s; above in {int(bad.sum())}/{rows.size} cells",
                           not bad.any(), _misses(rows, bad)))
+    nominal = {c: table[(table["controller"] == c) & (table["plant"] == "paper") & (table["load"] == "nominal")]
+               for c in (controller, baseline)}
+    if nominal[controller].size and nominal[baseline].size:
+        out.append(_no_worse(nominal[controller], nominal[baseline], baseline))
     return out
+
+
+def _no_worse(rows: np.ndarray, base: np.ndarray, baseline: str) -> Target:
+    """'On the nominal paper plant no worse than the baseline in any metric': every column of
+    the tables, reduced over the group the same way for both (the openings by their mean)."""
+    worse = []
+    for col, heading, how, fmt in COLUMNS:
+        how = "mean" if how == "meanmax" else how
+        a, b = _reduce(rows, col, how), _reduce(base, col, how)
+        if (a < b) if how == "pass" else (a > b):
+            name = heading.replace(" (mean / max)", "").replace(" (mean)", "")
+            worse.append(f"{name} {_fmt(a, fmt)} vs {_fmt(b, fmt)}")
+    return Target(f"nominal paper plant vs {baseline}", f"no metric worse than {baseline}'s",
+                  "worse in: " + "; ".join(worse) if worse else f"none of {len(COLUMNS)} worse", not worse)
 
 
 _CELL_KEYS = ("valveset", "plant", "load", "seed", "sequence")
