@@ -9,6 +9,8 @@ namespace {
 constexpr std::int64_t kNever = -(std::int64_t(1) << 40);
 inline int valve_of(int w) noexcept { return w > 0 ? 0 : 1; }  // supply 0, exhaust 1
 inline int sgn_int(double v) noexcept { return (v > 0.0) - (v < 0.0); }
+// A friction estimate below this [N] is not taken for friction (noise, a fitted offset).
+constexpr double kFrictionSure = 20.0;
 }  // namespace
 
 const char* to_string(RobustMode m) noexcept {
@@ -49,6 +51,26 @@ RobustCore::RobustCore(const ActuatorModel& m, const RobustParams& p, double per
   quiet_ticks_ = static_cast<std::int64_t>(std::ceil((lag + p.rest_quiet) / period - 1e-9));
   const double open = v.dead_time + std::max(v.supply_open_delay, v.exhaust_open_delay);
   event_ticks_ = static_cast<std::int64_t>(std::ceil(std::max(lag, open) / period - 1e-9));
+  // The velocity fit's weights depend on dyn_half only. Cubic Savitzky-Golay fit centred h
+  // samples back, orthogonal basis 1, j, j^2 - m2, j^3 - r j: x1' and x1'' without lag or jerk
+  // bias.
+  const int h = p.dyn_half;
+  double S2 = 0.0, S4 = 0.0;
+  for (int j = 1; j <= h; ++j) {
+    S2 += 2.0 * j * j;
+    S4 += 2.0 * double(j * j) * (j * j);
+  }
+  const double m2 = S2 / (2 * h + 1), r = S4 / S2;
+  sg_n2_ = sg_n3_ = 0.0;
+  for (int j = -h; j <= h; ++j) {
+    const double jj = double(j), q = jj * jj - m2, t = jj * (jj * jj - r);
+    sg_q_[j + h] = q;
+    sg_t_[j + h] = t;
+    sg_n2_ += q * q;
+    sg_n3_ += t * t;
+  }
+  sg_S2_ = S2;
+  sg_r_ = r;
   reset();
 }
 
@@ -69,8 +91,9 @@ void RobustCore::reset() noexcept {
   rest_x3_ = rest_x_ = 0.0;
   sec_ = sec_x_ = 0.0;
   stuck_seen_ = sec_on_ = false;
-  land_[0] = land_[1] = move_from_ = 0.0;
+  land_[0] = land_[1] = 0.0;
   land_dir_ = 0;
+  long_move_ = false;
   nb_ = ib_ = 0;
   th_ << m_.Kl, m_.Ml, m_.Ll, 0.0;
   // Prior: a worn or replaced clutch is within a few tens of percent of the nominal one.
@@ -219,31 +242,22 @@ void RobustCore::learn_moving() noexcept {
   // A valve event inside the window bends the pressure and the acceleration: no sample.
   const std::int64_t last = std::max(std::max(last_open_[0], last_open_[1]), std::max(last_close_[0], last_close_[1]));
   if (k_ - last <= n + event_ticks_) return;
-  // Cubic Savitzky-Golay fit centred h samples back (orthogonal basis 1, j, j^2 - m2,
-  // j^3 - r j): x1' and x1'' there without lag or jerk bias.
-  double S2 = 0.0, S4 = 0.0;
-  for (int j = 1; j <= h; ++j) {
-    S2 += 2.0 * j * j;
-    S4 += 2.0 * double(j * j) * (j * j);
-  }
-  const double m2 = S2 / n, r = S4 / S2;
+  // The Savitzky-Golay fit (weights from the constructor) centred h samples back.
   const double xc = xb_[c];
-  double s1 = 0.0, s2 = 0.0, s3 = 0.0, n2 = 0.0, n3 = 0.0, xmin = xc, xmax = xc;
+  double s1 = 0.0, s2 = 0.0, s3 = 0.0, xmin = xc, xmax = xc;
   for (int j = -h; j <= h; ++j) {
     const double x = xb_[(c + j + K) % K];
-    const double u = x - xc, jj = double(j), q = jj * jj - m2, t = jj * (jj * jj - r);
-    s1 += jj * u;
-    s2 += q * u;
-    s3 += t * u;
-    n2 += q * q;
-    n3 += t * t;
+    const double u = x - xc;
+    s1 += double(j) * u;
+    s2 += sg_q_[j + h] * u;
+    s3 += sg_t_[j + h] * u;
     xmin = std::min(xmin, x);
     xmax = std::max(xmax, x);
   }
-  const double v = (s1 / S2 - r * s3 / n3) / T_;
+  const double v = (s1 / sg_S2_ - sg_r_ * s3 / sg_n3_) / T_;
   // Off both stops (they carry the load) and sliding: past the Stribeck range only Fc is left.
   if (std::fabs(v) < p_.dyn_v_min || xmin <= 2.0 * near_zero_ || xmax >= m_.x1_max - 2.0 * near_zero_) return;
-  const double a = 2.0 * s2 / (n2 * T_ * T_);
+  const double a = 2.0 * s2 / (sg_n2_ * T_ * T_);
   const double y = m_.A * (pb_[c] - m_.P0) - m_.M * a - m_.D * v;
   // Not into the RLS: a one-way sweep cannot tell Kl, Ml, Ll and Fc apart, and the estimate
   // drifts onto its bounds. What the move needs is the estimate's error along its own path,
@@ -290,7 +304,7 @@ void RobustCore::plan(double xa, double pa, double e) noexcept {
   // which the slope alone does not see.
   double need = S * std::fabs(e);
   // Only for a friction the estimate is sure of (above twice its own std and 20 N).
-  const bool sticky = p_.friction && th_(3) > std::max(20.0, 2.0 * std::sqrt(std::max(0.0, P_(3, 3)))) &&
+  const bool sticky = p_.friction && th_(3) > std::max(kFrictionSure, 2.0 * std::sqrt(std::max(0.0, P_(3, 3)))) &&
                       (stuck_seen_ || !p_.stick_seen);
   if (sticky && d != dir_) {
     const double across = double(d) * (x3_target(ref_prev_, d) - pa * m_.V(xa));
@@ -357,25 +371,26 @@ void RobustCore::plan(double xa, double pa, double e) noexcept {
 
 void RobustCore::on_rest(double xa, double pa) noexcept {
   const double x3a = pa * m_.V(xa);
-  if (pulse_pred_ > 0.0 && have_rest_ && p_.adapt_valves && pulse_pred_ > 0.5) {
-    const double r = std::fabs(x3a - rest_x3_) / pulse_pred_;
-    if (r > 0.5 && r < 2.0) {
-      double& g = gain_[pulse_valve_];
-      g = std::clamp(g * (1.0 + p_.valve_gain_rate * (r - 1.0)), p_.valve_gain_min, p_.valve_gain_max);
-    }
-  }
   if (pulse_pred_ > 0.0 && have_rest_) {
-    // Only a pulse that moved the piston clearly, with the air, on a piston that does not
-    // stick: with friction the air between two rests is also the change of the friction's
-    // share (a stuck pulse's air comes out in the next one), not the slope's.
+    // What a fine pulse's two rests tell: the air it moved and how far.
     const double dx = xa - rest_x_, dx3 = x3a - rest_x3_;
-    // A pulse whose air went in but moved the piston by less than a quarter of what that air
-    // moves it on the estimate's slope, off both stops: it sticks (for good).
+    if (p_.adapt_valves && pulse_pred_ > 0.5) {
+      const double r = std::fabs(dx3) / pulse_pred_;
+      if (r > 0.5 && r < 2.0) {
+        double& g = gain_[pulse_valve_];
+        g = std::clamp(g * (1.0 + p_.valve_gain_rate * (r - 1.0)), p_.valve_gain_min, p_.valve_gain_max);
+      }
+    }
+    // Its air went in but moved the piston by less than a quarter of what that air moves it on
+    // the estimate's slope, off both stops: the piston sticks (for good).
     const bool off_stops = xa > 2.0 * near_zero_ && xa < m_.x1_max - 2.0 * near_zero_;
     if (off_stops && std::fabs(dx3) > 0.5 * pulse_pred_ &&
         std::fabs(dx) < 0.25 * std::fabs(dx3) / slope(xa, pulse_dir_))
       stuck_seen_ = true;
-    if (stuck_seen_ || (p_.friction && th_(3) > 20.0)) {
+    // The measured slope only from a pulse that moved the piston clearly, with the air, on a
+    // piston that does not stick: with friction the air between two rests is also the change
+    // of the friction's share (a stuck pulse's air comes out in the next one).
+    if (stuck_seen_ || (p_.friction && th_(3) > kFrictionSure)) {
       sec_ = 0.0;
     } else if (std::fabs(dx) > 2.0 * p_.rest_band_x && dx * dx3 > 0.0) {
       sec_ = dx3 / dx;
@@ -420,7 +435,7 @@ int RobustCore::want(double x1, double p, double x1_ref) noexcept {
     pair_pending_ = false;
     sec_on_ = false;
     land_dir_ = 0;
-    move_from_ = x1;  // a move's length counts from where its target was set
+    long_move_ = std::fabs(x1_ref - x1) > p_.land_min;  // counted from where the target was set
     if (x1_ref < near_zero_) {
       mode_ = RobustMode::Release;
     } else {
@@ -448,7 +463,7 @@ int RobustCore::want(double x1, double p, double x1_ref) noexcept {
     case RobustMode::Move: {
       const int d = move_dir_, i = valve_of(d);
       // On a piston that sticks, aim short by the overshoot the last moves this way froze in.
-      const double aim = land_on() && std::fabs(x1_ref - move_from_) > p_.land_min ? land_[i] : 0.0;
+      const double aim = land_on() && long_move_ ? land_[i] : 0.0;
       const double tgt = x3_target(x1_ref - double(d) * aim, x1_ref > x1 ? 1 : -1);
       const double now_c = x3 + double(d) * in_flight(i, p);  // air at rest if closed now
       if (double(d) * (x1 - x1_ref) >= 0.0) {
@@ -468,7 +483,7 @@ int RobustCore::want(double x1, double p, double x1_ref) noexcept {
         w = d;
       }
       dir_ = d;
-      if (mode_ == RobustMode::Settle) land_dir_ = std::fabs(x1_ref - move_from_) > p_.land_min ? d : 0;
+      if (mode_ == RobustMode::Settle) land_dir_ = long_move_ ? d : 0;
       break;
     }
     case RobustMode::Pulse:

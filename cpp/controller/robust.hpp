@@ -57,9 +57,9 @@ struct RobustParams {
   double rest_band_x = 30e-6;
   double rest_band_p = 3000.0;
   // Without it 814 of 2128 rests on the tuning matrix were followed by a drift above 20 um
-  // (turning points of a swing pass the spread test), with it 363. Its statistic's noise is about 1.4x the
-  // position noise: at 5 um about a quarter of a still piston's windows fail it (the rest is
-  // found a tick later); raise it for a noisier sensor.
+  // (turning points of a swing pass the spread test), with it 363. Its statistic's noise is
+  // about 1.4x the position noise: at 5 um about a quarter of a still piston's windows fail it
+  // (the rest is found a tick later); raise it for a noisier sensor.
   double rest_curve = 8e-6;
   double rest_quiet = 2e-3;
   double forgetting = 0.98;
@@ -217,6 +217,10 @@ class RobustCore {
   double T_ = 1e-3, near_zero_ = 0.2e-3, umax_[2] = {0.0, 0.0};
   double open_lag_[2] = {0.0, 0.0}, close_lag_[2] = {0.0, 0.0};  // command to action [s]
   std::int64_t quiet_ticks_ = 0, event_ticks_ = 0;
+  // The velocity fit's Savitzky-Golay weights (j^2 - m2, j^3 - r j for j = -dyn_half..dyn_half)
+  // and norms, from dyn_half at construction.
+  std::array<double, RobustParams::kMaxWindow> sg_q_{}, sg_t_{};
+  double sg_S2_ = 1.0, sg_r_ = 0.0, sg_n2_ = 1.0, sg_n3_ = 1.0;
 
   // State.
   RobustMode mode_ = RobustMode::Settle;
@@ -248,7 +252,7 @@ class RobustCore {
   // A piston that sticks freezes a move's overshoot (it stops where its swing turns, not at
   // the balance): per direction (up, down) how far short of the target moves aim [m].
   double land_[2] = {0.0, 0.0};
-  double move_from_ = 0.0;  // where the current move started
+  bool long_move_ = false;  // the current target is more than land_min from where it was set
   int land_dir_ = 0;        // direction of the move whose first rest is pending (0: none)
   std::array<double, RobustParams::kMaxWindow> xb_{}, pb_{};
   int nb_ = 0, ib_ = 0;

@@ -31,6 +31,35 @@ double p_eq(const ActuatorModel& m, double Kl, double Ml, double Ll, double x1) 
   return m.P0 + (Kl * (1.0 - std::exp(-Ll * x1)) - Ml * x1) / m.A;
 }
 
+// n loop periods of c on plant, reference ref(k) in period k; returns the last output and adds
+// the valve openings (either valve) to *openings.
+template <class Ref>
+ControllerOutput run_periods(Controller& c, Plant& plant, int n, Ref ref, int* openings = nullptr) {
+  Measurement y;
+  ControllerOutput o;
+  bool prev_open = false;
+  for (int k = 0; k < n; ++k) {
+    o = loop_period(c, plant, ref(k), false, y);
+    plant.step(o.cmd);
+    const bool open = o.cmd.supply || o.cmd.exhaust;
+    if (openings) *openings += open && !prev_open;
+    prev_open = open;
+  }
+  return o;
+}
+
+// The first period at which core, fed positions x(k) at pressure p and reference x1_ref with
+// the valves kept closed, leaves Settle (it found a rest); -1 if not within n_max periods.
+template <class X>
+int first_rest(RobustCore& core, X x, double p, double x1_ref, int n_max) {
+  for (int k = 0; k < n_max; ++k) {
+    const int w = core.want(x(k), p, x1_ref);
+    core.commit(0);
+    if (core.mode() != RobustMode::Settle || w != 0) return k;
+  }
+  return -1;
+}
+
 // Engage-area dwells of 0.5 s: 7, 5, 4, 3, 6 mm, repeated.
 std::vector<double> engage_dwells(int n_dwells) {
   const double targets[] = {7e-3, 5e-3, 4e-3, 3e-3, 6e-3};
@@ -85,22 +114,10 @@ TEST_CASE("parked 60 s with noise: no drift of the estimate, no valve opening") 
     pp.model.Kl *= 0.8;
     Controller c(iv(vs));
     Plant plant(pp);
-    Measurement y;
-    ControllerOutput o;
-    for (int k = 0; k < 3000; ++k) {  // get there and settle
-      o = loop_period(c, plant, 5e-3, false, y);
-      plant.step(o.cmd);
-    }
-    const ControllerOutput at_park = o;
+    const auto park = [](int) { return 5e-3; };
+    const ControllerOutput at_park = run_periods(c, plant, 3000, park);  // get there and settle
     int openings = 0;
-    bool prev_open = false;
-    for (int k = 0; k < 60000; ++k) {
-      o = loop_period(c, plant, 5e-3, false, y);
-      plant.step(o.cmd);
-      const bool open = o.cmd.supply || o.cmd.exhaust;
-      openings += open && !prev_open;
-      prev_open = open;
-    }
+    const ControllerOutput o = run_periods(c, plant, 60000, park, &openings);
     CHECK(openings == 0);
     CHECK(o.Kl_hat == at_park.Kl_hat);
     CHECK(o.Ml_hat == at_park.Ml_hat);
@@ -221,20 +238,19 @@ TEST_CASE("rest: the turning point of a slow swing is not taken for a rest") {
   // from where the piston comes to rest.
   const ControllerParams cp = iv(1);
   const double x0 = 5e-3, A0 = 0.35e-3, tau = 0.03, per = 0.044, T = cp.period;
-  const double p = cp.model.P0 + (cp.model.Kl * (1.0 - std::exp(-cp.model.Ll * x0)) - cp.model.Ml * x0) / cp.model.A;
-  auto first_rest = [&](double curve) {
+  const double p = p_eq(cp.model, cp.model.Kl, cp.model.Ml, cp.model.Ll, x0);
+  const auto swing = [&](int k) {
+    const double t = k * T;
+    return x0 + A0 * std::exp(-t / tau) * std::cos(2.0 * M_PI * t / per);
+  };
+  auto rest_offset = [&](double curve) {  // how far from x0 the first rest is found
     RobustParams rp = cp.robust;
     rp.rest_curve = curve;
     RobustCore core(cp.model, rp, T, cp.near_zero);
-    for (int k = 0; k < 2000; ++k) {
-      const double t = k * T, x = x0 + A0 * std::exp(-t / tau) * std::cos(2.0 * M_PI * t / per);
-      const int w = core.want(x, p, x0);
-      core.commit(0);
-      if (core.mode() != RobustMode::Settle || w != 0) return std::fabs(x - x0);
-    }
-    return 1.0;
+    const int k = first_rest(core, swing, p, x0, 2000);
+    return k < 0 ? 1.0 : std::fabs(swing(k) - x0);
   };
-  const double with_test = first_rest(cp.robust.rest_curve), without = first_rest(0.0);
+  const double with_test = rest_offset(cp.robust.rest_curve), without = rest_offset(0.0);
   CHECK(cp.robust.rest_curve > 0.0);
   CHECK(without >= 50e-6);     // a turning point: measured 72 um from x0
   // The swing has nearly died out: within the rest band of where it ends (measured 21 um).
@@ -247,12 +263,7 @@ TEST_CASE("rest: the turning point of a slow swing is not taken for a rest") {
     rp.rest_window = n;
     RobustCore core(cp.model, rp, T, cp.near_zero);
     const double v = 0.9 * rp.rest_band_x / (n - 1);  // per period: spread 0.9 band
-    int found = -1;
-    for (int k = 0; k < 200 && found < 0; ++k) {
-      const int w = core.want(x0 + v * k, p, x0);
-      core.commit(0);
-      if (core.mode() != RobustMode::Settle || w != 0) found = k;
-    }
+    const int found = first_rest(core, [&](int k) { return x0 + v * k; }, p, x0, 200);
     CHECK(found >= n - 1);
     CHECK(found <= n + 5);  // as soon as the window and the quiet time allow
   }
@@ -326,16 +337,8 @@ TEST_CASE("a reversal crosses the friction band only once a pulse was seen to st
     L.Fc = 300.0;
     c.set_load_estimate(L);
     Plant plant(pp);
-    Measurement y;
     openings = 0;
-    bool was_open = false;
-    for (int k = 0; k < 2000; ++k) {
-      const ControllerOutput o = loop_period(c, plant, k < 100 ? 0.0 : 5e-3, false, y);
-      const bool open = o.cmd.supply || o.cmd.exhaust;
-      openings += open && !was_open;
-      was_open = open;
-      plant.step(o.cmd);
-    }
+    run_periods(c, plant, 2000, [](int k) { return k < 100 ? 0.0 : 5e-3; }, &openings);
     return std::fabs(plant.state()(0) - 5e-3);
   };
   int n_gated = 0, n_trusting = 0;

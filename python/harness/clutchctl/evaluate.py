@@ -316,18 +316,19 @@ def smallest_moves(valveset: int, plant: str, x1: float, load: str = "nominal", 
     pp = plant_params(valveset, plant=plant, **load_overrides(load, valveset))
     m = pp.model
     fc = pp.friction.Fc if pp.friction.enabled else 0.0
+    closed, wait = _core.ValveCommand(False, False), int(round(gap / pp.period))
     out: Dict[str, Any] = {}
     for name, up in (("up", True), ("down", False)):
         p = _core.Plant(pp)
         p.set_state(x1, 0.0, m.V(x1) / m.A * (m.fl(x1) + fc + m.A * m.P0))
-        for _ in range(int(round(gap / pp.period))):
-            p.step(_core.ValveCommand(False, False))
+        for _ in range(wait):
+            p.step(closed)
         start, n = float(p.state[0]), 0
         while n < max_pulses and abs(float(p.state[0]) - start) < 1e-6:
             n += 1
             p.step(_core.ValveCommand(up, not up))
-            for _ in range(int(round(gap / pp.period)) - 1):
-                p.step(_core.ValveCommand(False, False))
+            for _ in range(wait - 1):
+                p.step(closed)
         out[name] = float(p.state[0]) - start
         out[name + "_pulses"] = n
     return out
