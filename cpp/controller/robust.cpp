@@ -11,6 +11,8 @@ inline int valve_of(int w) noexcept { return w > 0 ? 0 : 1; }  // supply 0, exha
 inline int sgn_int(double v) noexcept { return (v > 0.0) - (v < 0.0); }
 // A friction estimate below this [N] is not taken for friction (noise, a fitted offset).
 constexpr double kFrictionSure = 20.0;
+// Rest to rest, a piston that moved less than this [m] did not move (position noise).
+constexpr double kMoved = 20e-6;
 }  // namespace
 
 const char* to_string(RobustMode m) noexcept {
@@ -209,7 +211,7 @@ bool RobustCore::at_rest(double& x_avg, double& p_avg) const noexcept {
   return true;
 }
 
-void RobustCore::rls(double x1, double p, int d) noexcept {
+void RobustCore::rls(double x1, double p, int d, double noise) noexcept {
   const double y = m_.A * (p - m_.P0);
   const double e = std::exp(-th_(2) * x1);
   const double fc = p_.friction ? double(d) : 0.0;
@@ -218,7 +220,7 @@ void RobustCore::rls(double x1, double p, int d) noexcept {
   phi << 1.0 - e, -x1, th_(0) * x1 * e, fc;  // d yhat / d theta (Ll enters non-linearly)
   const Vec4 Pphi = P_ * phi;
   const double lam = p_.forgetting;
-  const Vec4 g = Pphi / (lam * p_.force_noise * p_.force_noise + phi.dot(Pphi));
+  const Vec4 g = Pphi / (lam * noise * noise + phi.dot(Pphi));
   th_ += g * (y - yhat);
   P_ = (P_ - g * Pphi.transpose()) / lam;
   P_ = 0.5 * (P_ + P_.transpose());  // stays symmetric in floating point
@@ -407,10 +409,12 @@ void RobustCore::on_rest(double xa, double pa) noexcept {
     l = std::clamp(l + p_.land_rate * double(land_dir_) * (xa - ref_prev_), -p_.land_max, p_.land_max);
   }
   land_dir_ = 0;
+  const bool moved = have_rest_ && std::fabs(xa - rest_x_) > kMoved;
+  const bool stuck = pulse_pred_ > 0.0 && have_rest_ && !moved;  // after a pulse that did not move it
   pulse_pred_ = 0.0;
-  if (have_rest_ && std::fabs(xa - rest_x_) > 20e-6) dir_ = xa > rest_x_ ? 1 : -1;
+  if (moved) dir_ = xa > rest_x_ ? 1 : -1;
   // Off the rest stop only: there the stop carries the load.
-  if (p_.adapt_load && xa > 2.0 * near_zero_) rls(xa, pa, dir_);
+  if (p_.adapt_load && xa > 2.0 * near_zero_) rls(xa, pa, dir_, stuck ? p_.stuck_noise : p_.force_noise);
   rest_x3_ = x3a;
   rest_x_ = xa;
   have_rest_ = true;

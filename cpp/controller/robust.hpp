@@ -58,12 +58,16 @@ struct RobustParams {
   double rest_band_p = 3000.0;
   // Without it 814 of 2128 rests on the tuning matrix were followed by a drift above 20 um
   // (turning points of a swing pass the spread test), with it 363. Its statistic's noise is
-  // about 1.4x the position noise: at 5 um about a quarter of a still piston's windows fail it
-  // (the rest is found a tick later); raise it for a noisier sensor.
+  // about 1.3x the position noise (4/3 for 10 samples): at 5 um about a quarter of a still
+  // piston's windows fail it (the rest is found a tick later); raise it for a noisier sensor.
   double rest_curve = 8e-6;
   double rest_quiet = 2e-3;
   double forgetting = 0.98;
   double force_noise = 30.0;
+  // A rest after a pulse that did not move the piston lies anywhere inside the stick band, not
+  // at its edge as the balance assumes. Weighted like the others, such rests drove Ml onto its
+  // bound and Fc to 400 N in truck cells of a validation matrix (up to 4.8 mm end errors).
+  double stuck_noise = 75.0;
   double friction_max = 400.0;
   double valve_gain_rate = 0.5;
   double valve_gain_min = 0.6, valve_gain_max = 1.5;
@@ -113,6 +117,8 @@ struct RobustParams {
     fn(range("forgetting", "", 0.5, 1.0, "RLS forgetting factor per rest point", FieldInfo::kMinOpen),
        &S::forgetting);
     fn(positive("force_noise", "N", "RLS: std of the static force balance at rest"), &S::force_noise);
+    fn(positive("stuck_noise", "N", "RLS: the same at a rest after a pulse that did not move the piston"),
+       &S::stuck_noise);
     fn(nonneg("friction_max", "N", "projection bound of the Coulomb friction estimate"), &S::friction_max);
     fn(nonneg("valve_gain_rate", "", "step of the rated-flow correction per pulse"), &S::valve_gain_rate);
     fn(range("valve_gain_min", "", 0.0, 1.0, "rated-flow correction, lower bound", FieldInfo::kMinOpen),
@@ -201,7 +207,7 @@ class RobustCore {
   bool at_rest(double& x_avg, double& p_avg) const noexcept;
   void on_rest(double xa, double pa) noexcept;
   void plan(double xa, double pa, double e) noexcept;
-  void rls(double x1, double p, int d) noexcept;
+  void rls(double x1, double p, int d, double noise) noexcept;  // noise: std [N]
   void learn_moving() noexcept;     // a dynamic balance sample from the window, if sliding
   void path_shape(double x1, double& f0, double& f1) const noexcept;
   void path_reset() noexcept;

@@ -124,3 +124,32 @@ def test_iv_takes_the_nearest_pair_where_none_fits_the_tolerance():
     assert strict.end_error_mm > 0.2 and not strict.meets_requirement
     assert nearest.end_error_mm < 0.1 and nearest.meets_requirement
 
+
+
+def _stuck_rest_run(stuck_noise):
+    """Validation cell VS2 truck, nominal clutch, noise seed 103, sequence 'random 1011' (not a
+    tuning or evaluation sequence): in its first dwells several pulses do not move the piston,
+    and the rests after them lie inside the stick band."""
+    step, run = _cell_step(2, "truck", "nominal", 103, "random 1011", 3, (3.4, 6.9), stuck_noise=stuck_noise)
+    return step, run, [s for s in metrics.step_metrics(run) if s.in_engage_area]
+
+
+def test_iv_weights_rests_after_a_stuck_pulse_less():
+    default = cc.controller_params(2, "IV").robust
+    assert default.stuck_noise > default.force_noise
+    step, run, engage = _stuck_rest_run(default.stuck_noise)
+    bad_step, bad_run, bad_engage = _stuck_rest_run(default.force_noise)
+    hi = _core.load_range(cc.controller_params(2, "IV").model, default)[1]
+    # Weighted like a rest after sliding, those rests drive Ml onto its bound and Fc onto
+    # friction_max, and IV hunts over millimetres (measured: 4.8 mm end error, 5 of 11 steps
+    # pass, 125 openings); weighted as the band allows: 0.04 mm, 11 of 11, 37 openings (Ml still
+    # wanders to 81 000 N/m against 20 000: rests at one position cannot separate it from Kl, Ll).
+    assert bad_step.end_error_mm > 1.0 and sum(s.meets_requirement for s in bad_engage) < len(bad_engage)
+    assert np.max(bad_run.Ml_hat) >= hi.Ml and np.max(bad_run.Fc_hat) >= hi.Fc
+    assert step.end_error_mm < 0.1 and all(s.meets_requirement for s in engage)
+    assert np.max(run.Ml_hat) < hi.Ml and np.max(run.Fc_hat) < 0.5 * hi.Fc
+    assert _openings(run) < 0.5 * _openings(bad_run)
+
+
+def _openings(run):
+    return sum(int(np.sum(np.diff(np.asarray(c, dtype=int)) == 1)) for c in (run.supply_cmd, run.exhaust_cmd))

@@ -241,10 +241,25 @@ def _table(cls: Any, presets: dict) -> list:
     return lines
 
 
+class _ControllerPreset:
+    """A valveset's controller preset as the table shows it: the Appendix A one, except the
+    option groups of IV and the baselines, which come from the preset of the controller that
+    uses them (IV's sets its valve belief to Table II, the baselines their tuned gains)."""
+
+    _OWNER = {"robust": "ROBUST", "pid": "PID", "smc": "SMC"}
+
+    def __init__(self, valveset: int) -> None:
+        self._v = valveset
+
+    def __getattr__(self, name: str) -> Any:
+        kind = getattr(_core.ControllerType, self._OWNER.get(name, "COMBINED"))
+        return getattr(_core.valveset_controller(self._v, kind), name)
+
+
 def parameter_markdown() -> str:
     """docs/PARAMETERS.md: every parameter field with its unit, limits, preset values and
     meaning, generated from the C++ field descriptions (``make params-doc`` writes it)."""
-    ctl = {f"{'I' * v}": _core.valveset_controller(v) for v in (1, 2)}
+    ctl = {f"{'I' * v}": _ControllerPreset(v) for v in (1, 2)}
     plant = {}
     for v in (1, 2):
         for preset in ("paper", "realistic", "truck"):
@@ -265,7 +280,10 @@ def parameter_markdown() -> str:
         "## ControllerParams",
         "",
         "The controller's configuration; columns I and II: the Appendix A presets",
-        "(`valveset_controller`). clutchd key: `controller.` + the field (`controller.model.Kl`).",
+        "(`valveset_controller`), and for the `robust.*`, `pid.*` and `smc.*` rows the preset of the",
+        "controller that uses them (`valveset_controller(v, ControllerType.ROBUST / PID / SMC)`: IV's",
+        "valve belief is Table II, the baselines' gains are their tuned ones). clutchd key:",
+        "`controller.` + the field (`controller.model.Kl`).",
         "",
         *_table(_core.ControllerParams, ctl),
         "",

@@ -918,6 +918,14 @@ class RobustParams:
     def stick_seen(self, arg0: bool) -> None:
         ...
     @property
+    def stuck_noise(self) -> float:
+        """
+        RLS: the same at a rest after a pulse that did not move the piston [N], positive and finite
+        """
+    @stuck_noise.setter
+    def stuck_noise(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def valve_gain_max(self) -> float:
         """
         rated-flow correction, upper bound, at least 1
