@@ -7,7 +7,7 @@ BUILD  := build/cpp
 SOURCES := $(shell find cpp python -name '*.cpp' -o -name '*.hpp' -o -name '*.py' -o -name '*.pyi') \
            CMakeLists.txt pyproject.toml $(wildcard cpp/*/CMakeLists.txt) $(wildcard can/*.dbc)
 
-.PHONY: demo test install cpp cpp-test py-test vm-setup wheel-check golden figures params-doc clean \
+.PHONY: demo test install cpp cpp-test py-test vm-setup wheel-check golden figures params-doc control-doc clean \
         sanitize fuzz fuzz-smoke fuzz-build fuzz-corpus consumer-check ecu ecu-test
 
 $(VENV)/.created:
@@ -135,6 +135,12 @@ golden: install
 # Regenerates every figure of docs/REPRODUCTION.md and docs/STABILITY.md.
 figures: install
 	CLUTCHCTL=$(VENV)/bin/clutchctl PYTHON=$(PY) tools/make_repro_figures.sh docs/figures
+
+# Runs the evaluation matrix (docs/CONTROL.md) and copies its report into CONTROL.md (a test
+# fails while the copy is stale). About a minute on 2 cores.
+control-doc: install
+	$(VENV)/bin/clutchctl evaluate --plot-dir docs/figures/control --markdown docs/figures/control/evaluation.md
+	$(PY) tools/control_doc.py
 
 # Regenerates docs/PARAMETERS.md from the C++ field descriptions (a test fails while it is stale).
 params-doc: install

@@ -243,8 +243,8 @@ def test_targets_of_controller_iv_are_measured_and_iv_beats_ii(reduced):
     # IV does not yet meet every target of issue 9 (docs/CONTROL.md lists which, with numbers).
     # The three it meets on the reduced matrix are gated: every reachable engage-area step
     # passes, at most 30 openings per 4.5 s on the benchmark, no cell with more air than II's.
-    # The other three (pass rate of all steps, worst end error, limit cycle) are measured and
-    # reported, and IV must pass more engage-area steps than II on the same cells.
+    # The other four (pass rate of all steps, worst end error, limit cycle, the nominal paper
+    # plant against II) are measured and reported; IV must pass more engage-area steps than II.
     table, _ = reduced
     targets = {t.name: t for t in evaluate.check_targets(table)}
     assert set(targets) == {"pass rate", "pass rate, reachable steps", "worst end error (engage)",
