@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -352,3 +353,63 @@ TEST_CASE("a reversal crosses the friction band only once a pulse was seen to st
 }
 
 TEST_MAIN()
+
+TEST_CASE("a rest after a pulse that did not move the piston weighs stuck_noise in the RLS") {
+  // RobustCore on a synthetic piston at 5 mm: at rest on target, then a target 0.2 mm up; the
+  // fine pulse IV gives raises the pressure but the piston stays (stuck) or moves 0.25 mm. The
+  // estimate after the pulse's rest: a stuck rest moves it less with a larger stuck_noise; a rest
+  // the piston moved to does not depend on stuck_noise at all.
+  const ControllerParams cp = iv(1);
+  const double x0 = 5e-3, T = cp.period;
+  const double p0 = p_eq(cp.model, cp.model.Kl, cp.model.Ml, cp.model.Ll, x0) + 300.0;
+  struct After {
+    LoadEstimate before, after;
+    bool pulsed = false;
+  };
+  auto run = [&](double stuck_noise, double move) {
+    RobustParams rp = cp.robust;
+    rp.stuck_noise = stuck_noise;
+    RobustCore core(cp.model, rp, T, cp.near_zero);
+    After r;
+    double x = x0, p = p0, ref = x0;
+    bool pulse_done = false;
+    for (int k = 0; k < 3000; ++k) {
+      if (k == 300) {
+        ref = x0 + 0.2e-3;
+        r.before = core.load(ref);
+      }
+      const RobustMode m0 = core.mode();
+      const int w = core.want(x, p, ref);
+      core.commit(w);
+      if (w != 0) {
+        r.pulsed = true;
+        p += 3000.0 * w;  // the pulse's air; where it goes depends on the piston
+      } else if (r.pulsed && !pulse_done) {
+        pulse_done = true;
+        x += move;
+      }
+      // The first rest after the pulse: the core leaves Settle there.
+      if (pulse_done && m0 == RobustMode::Settle && core.mode() != RobustMode::Settle) {
+        r.after = core.load(ref);
+        return r;
+      }
+    }
+    r.after = core.load(ref);
+    r.pulsed = false;  // no rest after a pulse: the scenario did not happen
+    return r;
+  };
+  const After s30 = run(30.0, 0.0), s300 = run(300.0, 0.0);
+  CHECK(s30.pulsed);
+  CHECK(s300.pulsed);
+  const double d30 = std::fabs(s30.after.Kl - s30.before.Kl) + std::fabs(s30.after.Fc - s30.before.Fc);
+  const double d300 = std::fabs(s300.after.Kl - s300.before.Kl) + std::fabs(s300.after.Fc - s300.before.Fc);
+  CHECK(d30 > 0.0);
+  CHECK(d300 < 0.5 * d30);
+  const After m30 = run(30.0, 0.25e-3), m300 = run(300.0, 0.25e-3);
+  CHECK(m30.pulsed);
+  CHECK(m30.after.Kl != m30.before.Kl);  // the moved rest is an update
+  CHECK(m30.after.Kl == m300.after.Kl);  // and stuck_noise has no part in it
+  CHECK(m30.after.Ml == m300.after.Ml);
+  CHECK(m30.after.Fc == m300.after.Fc);
+  std::printf("stuck rest: estimate moved %.1f (stuck_noise 30 N) vs %.1f (300 N)\n", d30, d300);
+}

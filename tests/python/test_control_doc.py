@@ -9,6 +9,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 _spec = importlib.util.spec_from_file_location("control_doc", ROOT / "tools" / "control_doc.py")
 control_doc = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(control_doc)
+B, E = control_doc.BEGIN, control_doc.END
 
 
 def test_control_md_holds_the_current_report():
@@ -18,27 +19,39 @@ def test_control_md_holds_the_current_report():
 
 
 def test_splice_demotes_headings_rewrites_links_and_keeps_the_rest():
-    doc = f"intro\n{control_doc.BEGIN}\nold\n{control_doc.END}\n## Notes\n"
-    report = "### Figures\n\n![heat](pass_rate_heatmap.png)\n![abs](https://x/y.png)\n"
+    doc = f"intro\n{B}\nold\n{E}\n## Notes\n"
+    report = ("### Figures\n\n![heat](pass_rate_heatmap.png)\n![sub](runs/a.png) ![up](../b.png)\n"
+              "![abs](https://x/y.png)\n```\n# a comment\n![code](c.png)\n```\n###### six\n")
     out = control_doc.splice(doc, report)
-    assert out.startswith("intro\n" + control_doc.BEGIN) and out.endswith(control_doc.END + "\n## Notes\n")
+    assert out.startswith("intro\n" + B) and out.endswith(E + "\n## Notes\n")
     assert "#### Figures" in out and "old" not in out
     assert "![heat](figures/control/pass_rate_heatmap.png)" in out
-    assert "![abs](https://x/y.png)" in out  # only bare file names are relative to the report
+    assert "![sub](figures/control/runs/a.png) ![up](figures/b.png)" in out
+    assert "![abs](https://x/y.png)" in out
+    assert "\n# a comment\n![code](c.png)\n" in out  # fenced code is copied as it is
+    assert "\n###### six\n" in out  # no seventh level
+    assert control_doc.splice(out, report) == out  # idempotent
 
 
-def test_splice_refuses_a_doc_without_markers():
-    with pytest.raises(SystemExit, match="markers"):
-        control_doc.splice("no markers here", "### x\n")
+@pytest.mark.parametrize("doc, report", [
+    ("no markers here", "### x\n"),
+    (f"{B}\n{B}\nx\n{E}\n", "### x\n"),
+    (f"{E}\nx\n{B}\n", "### x\n"),
+    (f"{B}\nx\n{E}\n", f"### x\n{E}\n"),
+])
+def test_splice_refuses_bad_markers(doc, report):
+    with pytest.raises(SystemExit, match="marker"):
+        control_doc.splice(doc, report)
 
 
 def test_check_reports_a_stale_copy(tmp_path, capsys):
     control = tmp_path / "CONTROL.md"
-    report = tmp_path / "evaluation.md"
-    control.write_text(f"a\n{control_doc.BEGIN}\n\nold\n\n{control_doc.END}\nb\n")
-    report.write_text("new\n")
+    report = tmp_path / "figures" / "evaluation.md"
+    report.parent.mkdir()
+    control.write_text(f"a\n{B}\n\nold\n\n{E}\nb\n", encoding="utf-8")
+    report.write_text("new ![p](p.png)\n", encoding="utf-8")
     assert control_doc.main(["--check", str(report), str(control)]) == 1
     assert "stale" in capsys.readouterr().err
     assert control_doc.main([str(report), str(control)]) == 0
     assert control_doc.main(["--check", str(report), str(control)]) == 0
-    assert "new" in control.read_text()
+    assert "new ![p](figures/p.png)" in control.read_text(encoding="utf-8")

@@ -144,6 +144,8 @@ def test_iv_weights_rests_after_a_stuck_pulse_less():
     # friction_max, and IV hunts over millimetres (measured: 4.8 mm end error, 5 of 11 steps
     # pass, 125 openings); weighted as the band allows: 0.04 mm, 11 of 11, 37 openings (Ml still
     # wanders to 81 000 N/m against 20 000: rests at one position cannot separate it from Kl, Ll).
+    # A closed-loop effect only: every rest at 75 N passes here too (0.09 mm); that the weight
+    # applies to stuck rests alone is test_robust's case and the next test.
     assert bad_step.end_error_mm > 1.0 and sum(s.meets_requirement for s in bad_engage) < len(bad_engage)
     assert np.max(bad_run.Ml_hat) >= hi.Ml and np.max(bad_run.Fc_hat) >= hi.Fc
     assert step.end_error_mm < 0.1 and all(s.meets_requirement for s in engage)
@@ -153,3 +155,19 @@ def test_iv_weights_rests_after_a_stuck_pulse_less():
 
 def _openings(run):
     return sum(int(np.sum(np.diff(np.asarray(c, dtype=int)) == 1)) for c in (run.supply_cmd, run.exhaust_cmd))
+
+
+def test_stuck_noise_has_no_part_where_no_pulse_sticks():
+    # On the frictionless realistic plant every fine pulse moves the piston, so no rest is a
+    # stuck one and stuck_noise must change nothing (the C++ test_robust case checks the
+    # weighting itself on a synthetic stuck pulse).
+    from clutchctl import evaluate
+    runs = []
+    for stuck_noise in (cc.controller_params(1, "IV").robust.stuck_noise, 1000.0):
+        cp = evaluate.controller_for("IV", 1, "realistic")
+        cp.robust.stuck_noise = stuck_noise
+        runs.append(cc.simulate(evaluate.reference("random 1001"), cp,
+                                plant=evaluate.plant_for("realistic", 1, "Kl x0.8", 101)))
+    np.testing.assert_array_equal(runs[0].x1, runs[1].x1)
+    np.testing.assert_array_equal(runs[0].Kl_hat, runs[1].Kl_hat)
+    assert np.count_nonzero(np.diff(runs[0].Kl_hat)) > 5  # the estimate did learn there

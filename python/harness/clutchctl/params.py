@@ -252,6 +252,8 @@ class _ControllerPreset:
         self._v = valveset
 
     def __getattr__(self, name: str) -> Any:
+        if name.startswith("_"):  # not a field (copy and pickle probe such names before _v exists)
+            raise AttributeError(name)
         kind = getattr(_core.ControllerType, self._OWNER.get(name, "COMBINED"))
         return getattr(_core.valveset_controller(self._v, kind), name)
 
