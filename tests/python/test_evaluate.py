@@ -287,6 +287,20 @@ def test_report_and_json(reduced, tmp_path):
     assert iv["pass"] == pytest.approx(met / n)
 
 
+def test_extreme_cell_is_the_largest_value_and_never_reached_counts_as_largest(reduced):
+    table, _ = reduced
+    iv = table[(table["controller"] == "IV") & (table["engage_steps"] > 0)]
+    row = evaluate.extreme_cell(table, "IV", "end_error_max_mm")
+    assert float(row["end_error_max_mm"]) == float(np.nanmax(iv["end_error_max_mm"]))
+    never = table.copy()
+    k = int(np.flatnonzero((never["controller"] == "IV") & (never["engage_steps"] > 0))[-1])
+    never["t02_max_s"][k] = math.nan
+    keys = evaluate._CELL_KEYS + ("controller",)
+    got = evaluate.extreme_cell(never, "IV", "t02_max_s")
+    assert tuple(got[c].item() for c in keys) == tuple(never[k][c].item() for c in keys)
+    assert evaluate.extreme_cell(table, "nobody", "end_error_max_mm") is None
+
+
 def test_cli_evaluate(capsys, tmp_path):
     md, js, figs = tmp_path / "eval.md", tmp_path / "eval.json", tmp_path / "figs"
     rc, out, err = _cli(capsys, "evaluate", "--reduced", "--controller", "IV", "--executor", "serial",
@@ -295,6 +309,15 @@ def test_cli_evaluate(capsys, tmp_path):
     text = md.read_text()
     assert "![pass-rate heat map](figs/pass_rate_heatmap.png)" in text
     assert (figs / "pass_rate_heatmap.png").stat().st_size > 0 and (figs / "worst_IV.png").exists()
+    # The worst columns' own cells: the largest end error, and the largest limit cycle where
+    # that is another cell.
+    cells = [c for c in json.loads(js.read_text())["cells"] if c["engage_steps"] > 0]
+    def top(col):
+        c = max(cells, key=lambda c: math.inf if c[col] is None or c[col] != c[col] else c[col])
+        return tuple(c[k] for k in ("valveset", "plant", "load", "seed", "sequence"))
+    assert (figs / "worst_IV_end.png").stat().st_size > 0 and "(figs/worst_IV_end.png)" in text
+    other = top("end_error_max_mm") != top("limit_cycle_engage_mm")
+    assert (figs / "worst_IV_cycle.png").exists() == other == ("(figs/worst_IV_cycle.png)" in text)
     assert len(json.loads(js.read_text())["cells"]) == len(evaluate.REDUCED) // 2
     rc, _, err = _cli(capsys, "evaluate", "--reduced", "--controller", "IV-warp")
     assert rc == 2 and "ablation" in err

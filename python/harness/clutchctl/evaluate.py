@@ -562,19 +562,43 @@ def worst_cells(table: np.ndarray, controller: str, n: int = 1) -> List[Any]:
     return sorted(rows, key=key)[:n]
 
 
+def extreme_cell(table: np.ndarray, controller: str, column: str) -> Optional[Any]:
+    """The cell of ``controller`` with the largest ``column`` over its engage-area cells (a nan,
+    never reached, counts as the largest); None if it has none."""
+    rows = table[(table["controller"] == controller) & (table["engage_steps"] > 0)]
+    if rows.size == 0:
+        return None
+    v = np.asarray(rows[column], dtype=float)
+    return rows[int(np.argmax(np.where(np.isnan(v), np.inf, v)))]
+
+
 def plot_worst(table: np.ndarray, plot_dir: str, worst_n: int = 3) -> List[Tuple[str, str]]:
-    """Trajectories of each controller's worst cell (``worst_n`` for the target controller),
-    re-simulated (runs are deterministic). Returns (label, path) pairs."""
+    """Trajectories of each controller's worst cell (``worst_n`` for the target controller, and
+    its cells of the largest end error and the largest limit cycle: the tables' worst columns are
+    single cells), re-simulated (runs are deterministic). Returns (label, path) pairs."""
     from . import plots
     out = []
+
+    def plot(row: Any, name: str, what: str) -> None:
+        case = {key: row[key].item() for key in _CELL_KEYS + ("controller",)}
+        path = os.path.join(plot_dir, f"{name}.png")
+        label = (f"{_cell_label(row)}: {int(row['engage_met'])}/{int(row['engage_steps'])} engage-area "
+                 f"steps pass, worst end error {_fmt(float(row['end_error_max_mm']), '{:.3f}')} mm, "
+                 f"limit cycle {_fmt(float(row['limit_cycle_engage_mm']), '{:.3f}')} mm")
+        plots.plot_run(simulate_cell(case), path, f"{what} of {row['controller']}: {label}")
+        out.append((label, path))
+
     for ctrl in dict.fromkeys(table["controller"].tolist()):
         for k, row in enumerate(worst_cells(table, ctrl, worst_n if ctrl == TARGET_CONTROLLER else 1)):
-            case = {key: row[key].item() for key in _CELL_KEYS + ("controller",)}
-            path = os.path.join(plot_dir, f"worst_{ctrl}{'' if k == 0 else f'_{k + 1}'}.png")
-            label = (f"{_cell_label(row)}: {int(row['engage_met'])}/{int(row['engage_steps'])} engage-area "
-                     f"steps pass, worst end error {_fmt(float(row['end_error_max_mm']), '{:.3f}')} mm")
-            plots.plot_run(simulate_cell(case), path, f"worst cell of {ctrl}: {label}")
-            out.append((label, path))
+            plot(row, f"worst_{ctrl}{'' if k == 0 else f'_{k + 1}'}", "worst cell")
+        if ctrl == TARGET_CONTROLLER:
+            end = extreme_cell(table, ctrl, "end_error_max_mm")
+            cycle = extreme_cell(table, ctrl, "limit_cycle_engage_mm")
+            if end is not None:
+                same = _cell_label(cycle) == _cell_label(end)
+                plot(end, f"worst_{ctrl}_end", "cell with the largest end error" + (" and limit cycle" if same else ""))
+                if not same:
+                    plot(cycle, f"worst_{ctrl}_cycle", "cell with the largest limit cycle")
     return out
 
 

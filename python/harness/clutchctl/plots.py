@@ -12,6 +12,7 @@ and no global backend state is involved.
 from __future__ import annotations
 
 import os
+import textwrap
 from typing import Any, List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -163,7 +164,7 @@ def plot_run(run: Any, path: "Optional[os.PathLike[str] | str]" = None, title: O
         _time_axis(ax, t)
         if ax is not ax_l:
             ax.tick_params(labelbottom=False)
-    fig.suptitle(title or "clutchctl run")
+    fig.suptitle(textwrap.fill(title or "clutchctl run", 120))  # a long title wraps, not cut off
     if path is not None:
         save(fig, path)
     return fig
