@@ -220,7 +220,27 @@ def test_closed_loop_over_vcan_tracks_like_the_simulation(artifacts):
             assert abs(b.t_02 - s.t_02) <= 5e-3 + stall, rows
         assert b.end_error_mm < 0.4, rows
         assert b.overshoot_mm <= env + 0.05, rows
-    _assert_trips_explained(msgs, t0, len(ref) * PERIOD, js["clutchd"])
+    _assert_trips_explained(msgs, t0, len(ref) * PERIOD, js["clutchd"], artifacts["scale"])
+
+
+# A recovery needs recovery_frames (10) good samples and a fresh reference (every 10 ms); the
+# status frame that shows it comes every 10 ms [node s].
+RECOVERY_S = 10 * PERIOD + 10e-3 + 10e-3
+
+
+def _last_trip(msgs):
+    """The node time of the status frame (0x180) where the daemon last went from enabled to not
+    enabled with no enabled frame after it (a trip the run ended in), or None."""
+    st = []
+    for m in msgs:
+        if m.arbitration_id == 0x180:
+            status, f = _core.can.decode_status(bytes(m.data))
+            if status == _core.can.DecodeStatus.OK:
+                st.append((m.timestamp, f.enabled))
+    last_on = max((i for i, (_, on) in enumerate(st) if on), default=None)
+    if last_on is None or last_on + 1 >= len(st):
+        return None
+    return st[last_on + 1][0]
 
 
 def _stalled(clutchd):
@@ -229,7 +249,7 @@ def _stalled(clutchd):
     return clutchd["max_sensor_age_us"] * 1e-6 > SENSOR_TIMEOUT
 
 
-def _assert_trips_explained(msgs, t0, duration, clutchd):
+def _assert_trips_explained(msgs, t0, duration, clutchd, scale=1):
     """No trip, unless the emulated machine stalled the data for longer than the sensor
     timeout: clutchd's newest sample was then really older than the timeout at a tick (the
     candump log alone does not show every such delay: once a trip came with no sensor gap over
@@ -247,7 +267,43 @@ def _assert_trips_explained(msgs, t0, duration, clutchd):
           f"{silence * 1e3:.1f} ms): {clutchd['trips']} trip(s), {clutchd['recoveries']} recoveries")
     assert 1 <= clutchd["trips"] <= 2, clutchd
     assert set(clutchd["faults_ever"]) <= {"SensorTimeout", "ReferenceTimeout", "Overrun"}, clutchd
-    assert clutchd["recoveries"] == clutchd["trips"] + 1, clutchd
+    if clutchd["recoveries"] == clutchd["trips"]:
+        # One recovery short: the run may have ended in its last trip before a recovery could
+        # complete (seen once). Then no status frame says enabled after it, and it began within
+        # a recovery's time (and the daemon's lateness) of the TCU's last reference frame.
+        t_trip = _last_trip(msgs)
+        t_ref = max(m.timestamp for m in msgs if m.arbitration_id == 0x110)
+        late = clutchd["lateness_us"]["max"] * 1e-6 / scale
+        assert t_trip is not None and t_ref - t_trip <= RECOVERY_S + late, (t_trip, t_ref, late, clutchd)
+    else:
+        assert clutchd["recoveries"] == clutchd["trips"] + 1, clutchd
+
+
+def _status_log(enabled_until, end=2.6, ref_until=2.6):
+    """Synthetic candump messages: status frames every 10 ms, enabled until `enabled_until`
+    (None: never), and references every 10 ms until `ref_until` [node s]."""
+    out = []
+    for k in range(int(round(end / 10e-3)) + 1):
+        t = k * 10e-3
+        f = _core.can.StatusFrame()
+        f.enabled = enabled_until is not None and t <= enabled_until + 1e-9
+        out.append(can.Message(timestamp=t, arbitration_id=0x180, data=_core.can.encode(f), is_extended_id=False))
+        if t <= ref_until + 1e-9:
+            out.append(can.Message(timestamp=t, arbitration_id=0x110, data=bytes(8), is_extended_id=False))
+    return out
+
+
+def test_a_trip_the_run_ended_in_is_told_from_one_that_never_recovered():
+    assert _last_trip(_status_log(2.58)) == pytest.approx(2.59)
+    assert _last_trip(_status_log(None)) is None   # never enabled: no trip to tell
+    assert _last_trip(_status_log(2.6)) is None    # enabled to the end
+    stats = {"recoveries": 1, "trips": 1, "lateness_us": {"max": 500.0}, "max_sensor_age_us": 25e3,
+             "faults_ever": ["SensorTimeout"]}
+    _assert_trips_explained(_status_log(2.58), 0.0, 2.6, stats)   # too late to recover: explained
+    with pytest.raises(AssertionError):
+        _assert_trips_explained(_status_log(1.5), 0.0, 2.6, stats)  # stayed tripped for 1.1 s
+    with pytest.raises(AssertionError):
+        _assert_trips_explained(_status_log(2.58), 0.0, 2.6, dict(stats, recoveries=0))
 
 
 def test_python_can_talks_to_clutchd(artifacts):
@@ -362,7 +418,7 @@ def test_sigkill_and_restart_of_clutchd(artifacts):
     assert t_act - t_new <= rec_bound
     assert abs(f.x1_m - 16e-3) < 0.4e-3
     assert js["tcu"]["clutchd_rc"] == 0, js["tcu"]["clutchd_stderr"]
-    _assert_trips_explained(msgs, t_new, 2.5 - (t_new - t0), second)
+    _assert_trips_explained(msgs, t_new, 2.5 - (t_new - t0), second, artifacts["scale"])
 
 
 def test_replay_of_the_vcan_log(artifacts):
@@ -415,7 +471,7 @@ def test_controller_iv_over_vcan_with_its_saved_load_estimate(artifacts):
     print(f"\nIV over vcan: {len(loads)} load estimate frames, end position {f.x1_m * 1e3:.3f} mm (target 5 mm), "
           f"estimate Kl {loads[-1].Kl_n:g} N, {loads[-1].updates} rest points")
     assert abs(f.x1_m - 5e-3) < 0.4e-3
-    _assert_trips_explained(msgs, t0, 2.6, js["clutchd"])
+    _assert_trips_explained(msgs, t0, 2.6, js["clutchd"], artifacts["scale"])
 
 
 def test_secoc_closed_loop_and_a_forged_sender_over_vcan(artifacts):
