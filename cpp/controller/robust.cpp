@@ -373,9 +373,13 @@ void RobustCore::plan(double xa, double pa, double e) noexcept {
 
 void RobustCore::on_rest(double xa, double pa) noexcept {
   const double x3a = pa * m_.V(xa);
-  if (pulse_pred_ > 0.0 && have_rest_) {
+  // Since the last rest: how far the piston went (rest_x_ is the previous rest once there is one).
+  const double dx = xa - rest_x_;
+  const bool after_pulse = pulse_pred_ > 0.0 && have_rest_;
+  const bool moved = have_rest_ && std::fabs(dx) > kMoved;
+  if (after_pulse) {
     // What a fine pulse's two rests tell: the air it moved and how far.
-    const double dx = xa - rest_x_, dx3 = x3a - rest_x3_;
+    const double dx3 = x3a - rest_x3_;
     if (p_.adapt_valves && pulse_pred_ > 0.5) {
       const double r = std::fabs(dx3) / pulse_pred_;
       if (r > 0.5 && r < 2.0) {
@@ -409,11 +413,11 @@ void RobustCore::on_rest(double xa, double pa) noexcept {
     l = std::clamp(l + p_.land_rate * double(land_dir_) * (xa - ref_prev_), -p_.land_max, p_.land_max);
   }
   land_dir_ = 0;
-  const bool moved = have_rest_ && std::fabs(xa - rest_x_) > kMoved;
-  const bool stuck = pulse_pred_ > 0.0 && have_rest_ && !moved;  // after a pulse that did not move it
   pulse_pred_ = 0.0;
-  if (moved) dir_ = xa > rest_x_ ? 1 : -1;
-  // Off the rest stop only: there the stop carries the load.
+  if (moved) dir_ = dx > 0.0 ? 1 : -1;
+  // Off the rest stop only: there the stop carries the load. A rest after a pulse that did not
+  // move the piston lies inside the stick band: the weaker measurement.
+  const bool stuck = after_pulse && !moved;
   if (p_.adapt_load && xa > 2.0 * near_zero_) rls(xa, pa, dir_, stuck ? p_.stuck_noise : p_.force_noise);
   rest_x3_ = x3a;
   rest_x_ = xa;

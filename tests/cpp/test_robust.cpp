@@ -401,8 +401,10 @@ TEST_CASE("a rest after a pulse that did not move the piston weighs stuck_noise 
   const After s30 = run(30.0, 0.0), s300 = run(300.0, 0.0);
   CHECK(s30.pulsed);
   CHECK(s300.pulsed);
-  const double d30 = std::fabs(s30.after.Kl - s30.before.Kl) + std::fabs(s30.after.Fc - s30.before.Fc);
-  const double d300 = std::fabs(s300.after.Kl - s300.before.Kl) + std::fabs(s300.after.Fc - s300.before.Fc);
+  const auto moved_by = [](const After& r) {
+    return std::fabs(r.after.Kl - r.before.Kl) + std::fabs(r.after.Fc - r.before.Fc);
+  };
+  const double d30 = moved_by(s30), d300 = moved_by(s300);
   CHECK(d30 > 0.0);
   CHECK(d300 < 0.5 * d30);
   const After m30 = run(30.0, 0.25e-3), m300 = run(300.0, 0.25e-3);

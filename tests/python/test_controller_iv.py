@@ -77,14 +77,19 @@ def test_iv_estimate_and_mode_are_reported():
     assert out.p_eq_std > 0
 
 
-def _cell_step(valveset, plant, load, seed, sequence, index, span, **robust):
-    """Step ``index`` of a matrix cell's IV run with ``robust`` parameters overridden (its from ->
-    to span [mm] checked, so a changed sequence cannot silently move the test) and the run."""
+def _cell_run(valveset, plant, load, seed, sequence, **robust):
+    """A matrix cell's IV run with ``robust`` parameters overridden."""
     from clutchctl import evaluate
     cp = evaluate.controller_for("IV", valveset, plant)
     for k, v in robust.items():
         setattr(cp.robust, k, v)
-    run = cc.simulate(evaluate.reference(sequence), cp, plant=evaluate.plant_for(plant, valveset, load, seed))
+    return cc.simulate(evaluate.reference(sequence), cp, plant=evaluate.plant_for(plant, valveset, load, seed))
+
+
+def _cell_step(valveset, plant, load, seed, sequence, index, span, **robust):
+    """Step ``index`` of a matrix cell's IV run with ``robust`` parameters overridden (its from ->
+    to span [mm] checked, so a changed sequence cannot silently move the test) and the run."""
+    run = _cell_run(valveset, plant, load, seed, sequence, **robust)
     step = metrics.step_metrics(run)[index]
     assert (step.from_mm, step.ref_mm) == pytest.approx(span, abs=0.01)
     return step, run
@@ -125,7 +130,6 @@ def test_iv_takes_the_nearest_pair_where_none_fits_the_tolerance():
     assert nearest.end_error_mm < 0.1 and nearest.meets_requirement
 
 
-
 def _stuck_rest_run(stuck_noise):
     """Validation cell VS2 truck, nominal clutch, noise seed 103, sequence 'random 1011' (not a
     tuning or evaluation sequence): in its first dwells several pulses do not move the piston,
@@ -150,24 +154,16 @@ def test_iv_weights_rests_after_a_stuck_pulse_less():
     assert np.max(bad_run.Ml_hat) >= hi.Ml and np.max(bad_run.Fc_hat) >= hi.Fc
     assert step.end_error_mm < 0.1 and all(s.meets_requirement for s in engage)
     assert np.max(run.Ml_hat) < hi.Ml and np.max(run.Fc_hat) < 0.5 * hi.Fc
-    assert _openings(run) < 0.5 * _openings(bad_run)
-
-
-def _openings(run):
-    return sum(int(np.sum(np.diff(np.asarray(c, dtype=int)) == 1)) for c in (run.supply_cmd, run.exhaust_cmd))
+    openings = [(t["openings_supply"] + t["openings_exhaust"]) for t in map(metrics.run_metrics, (run, bad_run))]
+    assert openings[0] < 0.5 * openings[1]
 
 
 def test_stuck_noise_has_no_part_where_no_pulse_sticks():
     # On the frictionless realistic plant every fine pulse moves the piston, so no rest is a
     # stuck one and stuck_noise must change nothing (the C++ test_robust case checks the
     # weighting itself on a synthetic stuck pulse).
-    from clutchctl import evaluate
-    runs = []
-    for stuck_noise in (cc.controller_params(1, "IV").robust.stuck_noise, 1000.0):
-        cp = evaluate.controller_for("IV", 1, "realistic")
-        cp.robust.stuck_noise = stuck_noise
-        runs.append(cc.simulate(evaluate.reference("random 1001"), cp,
-                                plant=evaluate.plant_for("realistic", 1, "Kl x0.8", 101)))
+    runs = [_cell_run(1, "realistic", "Kl x0.8", 101, "random 1001", stuck_noise=n)
+            for n in (cc.controller_params(1, "IV").robust.stuck_noise, 1000.0)]
     np.testing.assert_array_equal(runs[0].x1, runs[1].x1)
     np.testing.assert_array_equal(runs[0].Kl_hat, runs[1].Kl_hat)
     assert np.count_nonzero(np.diff(runs[0].Kl_hat)) > 5  # the estimate did learn there

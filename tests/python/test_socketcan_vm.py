@@ -279,17 +279,16 @@ def _assert_trips_explained(msgs, t0, duration, clutchd, scale=1):
         assert clutchd["recoveries"] == clutchd["trips"] + 1, clutchd
 
 
-def _status_log(enabled_until, end=2.6, ref_until=2.6):
-    """Synthetic candump messages: status frames every 10 ms, enabled until `enabled_until`
-    (None: never), and references every 10 ms until `ref_until` [node s]."""
+def _status_log(enabled_until, end=2.6):
+    """Synthetic candump messages to `end` [node s]: status frames and references every 10 ms,
+    the status enabled until `enabled_until` (None: never)."""
     out = []
     for k in range(int(round(end / 10e-3)) + 1):
         t = k * 10e-3
         f = _core.can.StatusFrame()
         f.enabled = enabled_until is not None and t <= enabled_until + 1e-9
         out.append(can.Message(timestamp=t, arbitration_id=0x180, data=_core.can.encode(f), is_extended_id=False))
-        if t <= ref_until + 1e-9:
-            out.append(can.Message(timestamp=t, arbitration_id=0x110, data=bytes(8), is_extended_id=False))
+        out.append(can.Message(timestamp=t, arbitration_id=0x110, data=bytes(8), is_extended_id=False))
     return out
 
 

@@ -549,10 +549,15 @@ def plot_heatmap(table: np.ndarray, path: str) -> str:
     return plots.save(fig, path)
 
 
+def _engage_cells(table: np.ndarray, controller: str) -> np.ndarray:
+    """The cells of ``controller`` that have engage-area steps."""
+    return table[(table["controller"] == controller) & (table["engage_steps"] > 0)]
+
+
 def worst_cells(table: np.ndarray, controller: str, n: int = 1) -> List[Any]:
     """The ``n`` worst cells of ``controller``: fewest engage-area steps passed, then the largest
     end error, then the largest engage-area limit cycle."""
-    rows = table[(table["controller"] == controller) & (table["engage_steps"] > 0)]
+    rows = _engage_cells(table, controller)
 
     def key(r: Any) -> tuple:
         def big(v: float) -> float:
@@ -565,7 +570,7 @@ def worst_cells(table: np.ndarray, controller: str, n: int = 1) -> List[Any]:
 def extreme_cell(table: np.ndarray, controller: str, column: str) -> Optional[Any]:
     """The cell of ``controller`` with the largest ``column`` over its engage-area cells (a nan,
     never reached, counts as the largest); None if it has none."""
-    rows = table[(table["controller"] == controller) & (table["engage_steps"] > 0)]
+    rows = _engage_cells(table, controller)
     if rows.size == 0:
         return None
     v = np.asarray(rows[column], dtype=float)

@@ -249,13 +249,13 @@ class _ControllerPreset:
     _OWNER = {"robust": "ROBUST", "pid": "PID", "smc": "SMC"}
 
     def __init__(self, valveset: int) -> None:
-        self._v = valveset
+        self._presets = {kind: _core.valveset_controller(valveset, getattr(_core.ControllerType, kind))
+                         for kind in ("COMBINED", *self._OWNER.values())}
 
     def __getattr__(self, name: str) -> Any:
-        if name.startswith("_"):  # not a field (copy and pickle probe such names before _v exists)
+        if name.startswith("_"):  # not a field (copy and pickle probe such names before __init__)
             raise AttributeError(name)
-        kind = getattr(_core.ControllerType, self._OWNER.get(name, "COMBINED"))
-        return getattr(_core.valveset_controller(self._v, kind), name)
+        return getattr(self._presets[self._OWNER.get(name, "COMBINED")], name)
 
 
 def parameter_markdown() -> str:
