@@ -47,6 +47,7 @@ add_library(clutchctl_core STATIC
   cpp/plant/plant.cpp
   cpp/plant/truck.cpp
   cpp/sim/closed_loop.cpp
+  cpp/sim/open_loop.cpp
   cpp/sim/table_metrics.cpp)
 # Installed as clutchctl::core (cmake/ClutchctlInstall.cmake), its headers under include/clutchctl.
 add_library(clutchctl::core ALIAS clutchctl_core)

@@ -22,6 +22,7 @@
 #include "controller/controller.hpp"
 #include "plant/plant.hpp"
 #include "sim/closed_loop.hpp"
+#include "sim/open_loop.hpp"
 #include "sim/table_metrics.hpp"
 
 namespace py = pybind11;
@@ -376,6 +377,41 @@ void register_runtime(py::module_& m) {
            py::arg("reference"),
            "the next len(reference) periods from where the last call stopped; a dict of numpy arrays")
       .def_property_readonly("ticks", &ClosedLoop::ticks, "periods run so far");
+
+  m.def("run_open_loop",
+        [](const PlantParams& pp, py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> cmd,
+           py::array_t<std::int64_t, py::array::c_style | py::array::forcecast> begin,
+           py::array_t<std::int64_t, py::array::c_style | py::array::forcecast> end,
+           py::array_t<double, py::array::c_style | py::array::forcecast> x1,
+           py::array_t<double, py::array::c_style | py::array::forcecast> p) {
+          if (cmd.ndim() != 1 || begin.ndim() != 1 || end.ndim() != 1 || x1.ndim() != 1 || p.ndim() != 1)
+            throw std::invalid_argument("run_open_loop: every argument must be one-dimensional");
+          const std::size_t n = std::size_t(cmd.shape(0)), ns = std::size_t(begin.shape(0));
+          if (std::size_t(end.shape(0)) != ns || std::size_t(x1.shape(0)) != ns || std::size_t(p.shape(0)) != ns)
+            throw std::invalid_argument("run_open_loop: begin, end, x1 and p must have one entry per segment");
+          std::vector<OpenLoopSegment> segs(ns);
+          for (std::size_t i = 0; i < ns; ++i) {
+            if (begin.data()[i] < 0 || end.data()[i] < 0)
+              throw std::invalid_argument("run_open_loop: segment bounds must be non-negative");
+            segs[i] = {std::size_t(begin.data()[i]), std::size_t(end.data()[i]), x1.data()[i], p.data()[i]};
+          }
+          const std::vector<std::uint8_t> c(cmd.data(), cmd.data() + n);
+          py::array_t<double> xo(n), po(n);
+          std::fill(xo.mutable_data(), xo.mutable_data() + n, std::nan(""));
+          std::fill(po.mutable_data(), po.mutable_data() + n, std::nan(""));
+          double* xd = xo.mutable_data();
+          double* pd = po.mutable_data();
+          {
+            py::gil_scoped_release release;
+            run_open_loop(pp, c.data(), n, segs.data(), ns, xd, pd);
+          }
+          return py::make_tuple(xo, po);
+        },
+        py::arg("plant"), py::arg("cmd"), py::arg("begin"), py::arg("end"), py::arg("x1"), py::arg("p"),
+        "Recorded valve commands replayed open loop through the plant, segment by segment "
+        "(sim/open_loop.hpp): cmd per tick (bit 0 supply, bit 1 exhaust); each segment [begin, end) "
+        "starts at rest at x1 [m] and absolute pressure p [Pa], valves closed. Returns (x1, p) "
+        "arrays [m], [Pa] of len(cmd), NaN outside the segments.");
 
   m.def("run_closed_loop",
         [](const ControllerParams& cp, const PlantParams& pp,

@@ -32,7 +32,8 @@ EXIT_USAGE = 2
 EXIT_TEXT = ("exit status: 0 done; 1 a runtime failure or a negative result (replay: the commands "
              "differ); 2 a usage, configuration or input error (one line on stderr); 130 interrupted")
 # The modules of this package that add subcommands.
-PLUGIN_MODULES = ("stability", "fitting", "canbridge", "replay", "evaluate", "fmu", "montecarlo")
+PLUGIN_MODULES = ("stability", "fitting", "canbridge", "replay", "evaluate", "fmu", "montecarlo",
+                  "calibration.cli")
 # Units of the logged signals (the one table is clutchctl.interop.UNITS).
 SIGNAL_UNITS = interop.UNITS
 PLANT_TEXT = {"paper": "paper plant", "realistic": "realistic valves", "truck": "truck plant"}
@@ -107,10 +108,22 @@ def _base_config(args: argparse.Namespace) -> Dict[str, Any]:
 def plant_name(plant: Optional[str], realistic: Optional[bool], what: str) -> str:
     """'paper' / 'realistic' / 'truck' from a plant name and the older realistic flag (both
     given must agree); a contradiction is a UserError naming ``what``."""
+    if plant is not None and plant.lower().endswith(".toml"):
+        if realistic is False:
+            raise UserError(f"{what}: realistic=false contradicts the calibrated plant {plant!r}")
+        return plant  # a calibration file: read (and checked) by plant_params
     try:
         return _plant_choice(plant, realistic).name.lower()
     except ValueError as e:
         raise UserError(f"{what}: {e}") from None
+
+
+def _plant_arg(text: str) -> str:
+    """--plant: a preset name or a calibration file (clutch.toml of `clutchctl calibrate`)."""
+    if text.lower().endswith(".toml") or text.strip().lower() in PLANTS:
+        return text if text.lower().endswith(".toml") else text.strip().lower()
+    raise argparse.ArgumentTypeError(f"invalid choice: {text!r} (choose from {', '.join(PLANTS)} or a "
+                                     "calibration file FILE.toml)")
 
 
 def _cfg_plant(cfg: Dict[str, Any]) -> str:
@@ -172,7 +185,9 @@ def parse_config(spec: str, base: Dict[str, Any]) -> Dict[str, Any]:
 
 def describe(cfg: Dict[str, Any]) -> str:
     """'valveset 1, controller III, paper plant, eps=1e-05'"""
-    parts = [f"valveset {cfg['valveset']}", f"controller {cfg['controller']}", PLANT_TEXT[_cfg_plant(cfg)]]
+    plant = _cfg_plant(cfg)
+    parts = [f"valveset {cfg['valveset']}", f"controller {cfg['controller']}",
+             PLANT_TEXT.get(plant, f"calibrated plant {os.path.basename(plant)}")]
     if cfg.get("full_state"):
         parts.append("true velocity")
     o = cfg["overrides"]
@@ -471,10 +486,10 @@ def _add_common(p: argparse.ArgumentParser) -> Any:
     seq.add_argument("--smooth-shape", choices=sequences.SHAPES, default="cosine",
                      help="ramp shape for --smooth (default: cosine)")
     plant = p.add_argument_group("plant and controller")
-    plant.add_argument("--plant", choices=PLANTS, default=None,
+    plant.add_argument("--plant", type=_plant_arg, default=None, metavar="{paper,realistic,truck,FILE.toml}",
                        help="paper (Appendix A, ideal valves; default), realistic (valve delays of Tables "
                             "II, IV, orifice flow, 16 l/s exhaust) or truck (realistic plus piston friction, "
-                            "a supply tank, off-datasheet valve capacities, ECU quantisation)")
+                            "a supply tank, off-datasheet valve capacities, ECU quantisation), or FILE.toml: a calibration of `clutchctl calibrate`")
     plant.add_argument("--realistic", action="store_true", help="the same as --plant realistic")
     plant.add_argument("--full-state", action="store_true",
                        help="give the controller the true velocity instead of the filtered estimate")

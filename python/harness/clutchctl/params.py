@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import numbers
+import os
 from typing import Any, Dict, Literal, Optional, Union
 
 import numpy as np
@@ -171,7 +172,8 @@ def plant_params(valveset: Valveset = 1, realistic: Optional[bool] = None, *,
     """Simulated-actuator configuration: the preset ``plant`` for ``valveset``, then keyword
     overrides (SI units), e.g. ``x1_noise=5e-6`` [m], ``p_quant=100`` [Pa], ``seed=3``.
 
-    plant: 'paper' (Appendix A, ideal valves; the default), 'realistic' (adds the Table II valve
+    plant: a calibration file ('clutch.toml', from ``clutchctl calibrate``; its valveset must
+    match), or 'paper' (Appendix A, ideal valves; the default), 'realistic' (adds the Table II valve
     delays, the Table IV dead time, orifice flow and the 16 l/s exhaust) or 'truck' (realistic
     plus piston friction, a supply tank with a governed compressor, valve capacities off the
     datasheet and ECU sensor quantisation). ``realistic=True`` is the older spelling of
@@ -179,9 +181,20 @@ def plant_params(valveset: Valveset = 1, realistic: Optional[bool] = None, *,
 
     >>> p = plant_params(2, plant="truck", Kl=4500.0)
     """
+    if _is_clutch_file(plant):
+        # A calibration (clutchctl calibrate): its base preset with the calibrated fields.
+        from .calibration.result import plant_from_file
+        if realistic is False:
+            raise ValueError(f"realistic=False contradicts the calibrated plant {os.fspath(plant)!r}")
+        return plant_from_file(plant, _check_valveset(valveset), **overrides)
     p = _core.valveset_plant(_check_valveset(valveset), _plant_choice(plant, realistic))
     _apply(p, overrides, ("model",))
     return _validated(p)
+
+
+def _is_clutch_file(plant: Any) -> bool:
+    """A plant given as a calibration file (clutch.toml) rather than a preset name."""
+    return isinstance(plant, (str, os.PathLike)) and os.fspath(plant).lower().endswith(".toml")
 
 
 def split_overrides(overrides: dict) -> tuple[dict, dict]:

@@ -1,6 +1,7 @@
 """Closed-loop simulation: the whole run executes in C++ (one call per run)."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union, get_args
 
@@ -133,7 +134,7 @@ def _resolve(reference: Any, controller: Union[ControllerKind, _core.ControllerP
         cp = _validated(controller)
     else:
         cp = controller_params(valveset, controller, **c_over)
-    if plant is not None and not isinstance(plant, str):
+    if plant is not None and not isinstance(plant, (str, os.PathLike)):
         if p_over:
             raise TypeError(f"plant overrides {sorted(p_over)} given with ready PlantParams")
         pp = _validated(plant)
@@ -162,7 +163,8 @@ def simulate(reference: Any, controller: Union[ControllerKind, _core.ControllerP
     (the baselines), or a ready ControllerParams.
     valveset: 1 or 2 (Appendix A presets). plant: the preset by name, 'paper' (default),
     'realistic' (Table II/IV valve delays, orifice flow) or 'truck' (realistic with friction, a
-    supply tank, off-datasheet valve capacities, sensor quantisation), or a ready PlantParams.
+    supply tank, off-datasheet valve capacities, sensor quantisation), a calibration file
+    ('clutch.toml' of ``clutchctl calibrate``: this clutch's model), or a ready PlantParams.
     realistic: the older spelling of plant='realistic'. full_state: give the controller the true
     velocity instead of the filtered estimate. Other keywords override parameters of the presets
     (SI units; a key both know, such as Kl, goes to both), e.g. ``eps=1e-5``, ``Kl=4500``,

@@ -1,0 +1,177 @@
+"""Calibration against its targets (issue: calibrate; results in docs/CALIBRATION.md).
+
+20 truck clutches drawn off the preset (seeds 2000-2019, never used while the method was
+written: it was developed on hand-picked clutches and seed 7): Kl and Ml x0.75-1.25, Ll
+x0.8-1.2, Fc x0.6-1.4, Fs/Fc 1.1-1.5, each valve delay and the dead time x0.7-1.3, capacities
+x0.85-1.15, V0 x0.9-1.1; sensor noise 5 um and 200 Pa on the truck's ECU quantisation, a
+bench's regulated supply (tank off). On each the plan (clutchctl calibrate plan, 120 s) is run
+under IV, written as CAN frames through the DBC codec (the log a bench records, E2E and all),
+and calibrated. Then, per clutch: the load curve error over 1-16 mm relative to fl(16 mm), the
+Fc error, each latency's error (dead time + delay: the split is not observable), the capacity
+errors, whether each 95 % interval holds the truth, the fidelity (IV on the calibrated model
+against IV on the true clutch on a held-out sequence, MATLAB compare's fit %), an ordinary log's
+load curve (30 s of benchmark and random steps under IV, no plan) and the time.
+
+    python benchmarks/bench_calibrate.py [--clutches 20] [--json out.json]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+import clutchctl as cc
+from clutchctl.calibration import calibrate, fit, plan
+from clutchctl.calibration.pipeline import _compare_fit
+
+
+def draw_clutch(seed: int, valveset: int = 2):
+    rng = np.random.default_rng(seed)
+    u = rng.uniform
+    p = cc.plant_params(valveset, plant="truck", x1_noise=5e-6, p_noise=200.0, seed=seed)
+    p.supply_tank.enabled = False
+    m = p.model
+    m.Kl *= u(0.75, 1.25)
+    m.Ml *= u(0.75, 1.25)
+    m.Ll *= u(0.8, 1.2)
+    m.V0 *= u(0.9, 1.1)
+    p.friction.Fc *= u(0.6, 1.4)
+    p.friction.Fs = p.friction.Fc * u(1.1, 1.5)
+    for a in ("supply_open_delay", "supply_close_delay", "exhaust_open_delay", "exhaust_close_delay", "dead_time"):
+        setattr(p, a, getattr(p, a) * u(0.7, 1.3))
+    p.umax_supply *= u(0.85, 1.15)
+    p.umax_exhaust *= u(0.85, 1.15)
+    return p
+
+
+def can_log(run, path: str) -> None:
+    """The run's sensor and valve-command frames as a bench records them (candump -L)."""
+    canc, node = cc._core.can, cc._core.node
+    ids = node.CanIds()
+    lines = []
+    ctr_s = ctr_v = 0
+    t0 = 1.7e9
+    for k in range(len(run.t)):
+        t = t0 + k * 1e-3
+        s = canc.encode(canc.SensorFrame(float(run.x1_meas[k]), float(run.p_meas[k]), ctr_s))
+        v = canc.encode(canc.ValveCmdFrame(bool(run.supply_cmd[k]), bool(run.exhaust_cmd[k]), ctr_v))
+        ctr_s, ctr_v = (ctr_s + 1) % 15, (ctr_v + 1) % 15
+        lines.append(f"({t:.6f}) vcan0 {ids.sensor:03X}#{s.hex().upper()}")
+        lines.append(f"({t + 2e-4:.6f}) vcan0 {ids.valve_cmd:03X}#{v.hex().upper()}")
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+def fl_error(pp, truth) -> float:
+    x = np.linspace(1e-3, 16e-3, 151)
+    a = fit.fl(x, pp.model.Kl, pp.model.Ml, pp.model.Ll)
+    b = fit.fl(x, truth.model.Kl, truth.model.Ml, truth.model.Ll)
+    return float(np.max(np.abs(a - b)) / fit.fl(16e-3, truth.model.Kl, truth.model.Ml, truth.model.Ll))
+
+
+def random_ref(seed: int, seconds: float) -> np.ndarray:
+    from clutchctl import sequences
+    from clutchctl.evaluate import random_steps
+    return sequences.from_steps(random_steps(seed, seconds))
+
+
+def held_out_reference(seed: int) -> np.ndarray:
+    from clutchctl import sequences
+    return np.concatenate([sequences.benchmark(), random_ref(seed + 5000, 10.0)])
+
+
+def one(seed: int, valveset: int, tmp: str) -> dict:
+    truth = fit.clone(draw_clutch(seed, valveset))
+    ref = plan.plan_reference(valveset, 120.0)
+    run = cc.simulate(ref, "IV", valveset, plant=truth)
+    log = os.path.join(tmp, f"clutch{seed}.log")
+    can_log(run, log)
+    t = time.perf_counter()
+    cal = calibrate(log, valveset)
+    seconds = time.perf_counter() - t
+    pp = cal.plant_params
+    out = {"seed": seed, "seconds": seconds, "fl_error": fl_error(pp, truth),
+           "Fc_error_n": pp.friction.Fc - truth.friction.Fc, "Fc_true": truth.friction.Fc,
+           "cap_error": {k: getattr(pp, k) / getattr(truth, k) - 1 for k in ("umax_supply", "umax_exhaust")},
+           "lat_error_s": {k: fit.get_value(pp, k) - fit.get_value(truth, k) for k in fit.LATENCY_EDGES},
+           "covered": {}, "verdicts": {}}
+    for n, e in cal.estimates.items():
+        if n in fit.PARAMS and e.verdict in ("identified", "weak"):
+            tv = fit.get_value(truth, n)
+            out["covered"][n] = bool(e.low <= tv <= e.high)
+        out["verdicts"][n] = e.verdict
+    # Fidelity: IV on the calibrated model against IV on the true clutch, held-out sequence.
+    href = held_out_reference(seed)
+    a = cc.simulate(href, "IV", valveset, plant=truth)
+    pc = fit.clone(pp)
+    pc.x1_noise, pc.p_noise, pc.seed = truth.x1_noise, truth.p_noise, truth.seed
+    b = cc.simulate(href, "IV", valveset, plant=pc)
+    out["position_fit"] = _compare_fit(a.x1, b.x1)
+    out["pressure_fit"] = _compare_fit(a.p, b.p)
+    # An ordinary bench log: 30 s of the benchmark and random steps under IV, no plan.
+    from clutchctl import sequences
+    oref = np.concatenate([sequences.benchmark(), sequences.benchmark(),
+                           random_ref(seed + 6000, 21.0)])
+    orun = cc.simulate(oref, "IV", valveset, plant=truth)
+    try:
+        ocal = calibrate(orun, valveset)
+        out["ordinary_fl_error"] = fl_error(ocal.plant_params, truth)
+    except ValueError as e:
+        out["ordinary_fl_error"] = None
+        out["ordinary_error"] = str(e)
+    return out
+
+
+def _pct(v) -> str:
+    return "-" if v is None else f"{100 * v:.2f} %"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--clutches", type=int, default=20)
+    ap.add_argument("--first-seed", type=int, default=2000)
+    ap.add_argument("--valveset", type=int, default=2)
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args()
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for s in range(args.first_seed, args.first_seed + args.clutches):
+            r = one(s, args.valveset, tmp)
+            rows.append(r)
+            print(f"seed {s}: fl {100 * r['fl_error']:.2f} %, Fc {r['Fc_error_n']:+.1f} N, "
+                  f"lat max {1e3 * max(abs(v) for v in r['lat_error_s'].values()):.3f} ms, "
+                  f"cap max {100 * max(abs(v) for v in r['cap_error'].values()):.2f} %, "
+                  f"fit x1 {r['position_fit']:.1f} % p {r['pressure_fit']:.1f} %, "
+                  f"covered {sum(r['covered'].values())}/{len(r['covered'])}, "
+                  f"ordinary fl {_pct(r['ordinary_fl_error'])}, "
+                  f"{r['seconds']:.1f} s", flush=True)
+    cov = [c for r in rows for c in r["covered"].values()]
+    summary = {
+        "clutches": len(rows),
+        "fl_error_max": max(r["fl_error"] for r in rows),
+        "Fc_within": sum(abs(r["Fc_error_n"]) <= max(15.0, 0.1 * r["Fc_true"]) for r in rows),
+        "latency_error_max_s": max(abs(v) for r in rows for v in r["lat_error_s"].values()),
+        "capacity_error_max": max(abs(v) for r in rows for v in r["cap_error"].values()),
+        "position_fit_min": min(r["position_fit"] for r in rows),
+        "pressure_fit_min": min(r["pressure_fit"] for r in rows),
+        "coverage": sum(cov) / len(cov),
+        "ordinary_fl_error_max": max((r["ordinary_fl_error"] for r in rows if r["ordinary_fl_error"] is not None),
+                                     default=None),
+        "ordinary_failed": sum(r["ordinary_fl_error"] is None for r in rows),
+        "seconds_max": max(r["seconds"] for r in rows),
+        "seconds_median": float(np.median([r["seconds"] for r in rows])),
+    }
+    print(json.dumps(summary, indent=2))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"summary": summary, "rows": rows}, f, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

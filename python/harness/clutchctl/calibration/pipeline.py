@@ -1,0 +1,204 @@
+"""``calibrate(logs)``: records -> rests and segments -> stages A, B, C -> verdicts -> Calibration.
+
+The stages are described in :mod:`clutchctl.calibration.fit`. Every fifth segment is held out of
+stages B and C and used only for the validation figures and the fit % (MATLAB ``compare``'s
+definition, 100 (1 - |y - y^| / |y - mean y|), over the held-out segments, each simulated open
+loop from its measured rest).
+"""
+from __future__ import annotations
+
+import math
+import os
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from .. import _core
+from ..params import _check_valveset, plant_preset
+from . import fit as F
+from .record import CalibrationInputError, Record, load_record
+from .result import Calibration, Estimate, now_iso
+
+MIN_SECONDS = 10.0      # of valid ticks over all records
+HOLDOUT_EVERY = 5
+LOSS = "soft_l1"  # against the odd stick-slip event the model gets wrong
+# Quantities held at the preset, and why (reported with the verdict "not identified" / "given").
+STRUCTURAL = {
+    "dead_time": ("s", "not identified",
+                  "only dead time + each valve delay is observable (the latencies above); held at the preset"),
+    "friction.Fv": ("N s/m", "not identified", "viscous friction is indistinguishable from model.D (fitted)"),
+    "friction.vs": ("m/s", "not identified", "the Stribeck velocity is below what the sensors resolve at 1 kHz; preset"),
+    "model.A": ("m^2", "given", "piston area: geometry, with the load scale it is not separable"),
+    "model.P0": ("Pa", "given", "ambient pressure"),
+}
+
+
+def _compare_fit(y: np.ndarray, yhat: np.ndarray) -> float:
+    """MATLAB compare's fit %: 100 (1 - ||y - yhat|| / ||y - mean(y)||)."""
+    ok = np.isfinite(y) & np.isfinite(yhat)
+    if ok.sum() < 2:
+        return math.nan
+    y, yhat = y[ok], yhat[ok]
+    den = np.linalg.norm(y - y.mean())
+    return float(100.0 * (1.0 - np.linalg.norm(y - yhat) / den)) if den > 0 else math.nan
+
+
+def _verdict(name: str, value: float, hw: float) -> Tuple[str, str]:
+    p = F.PARAMS[name]
+    if not math.isfinite(hw):
+        return "not identified", "the data do not determine it (singular information)"
+    if p.latency:
+        if hw <= F.IDENTIFIED_LAT:
+            return "identified", ""
+        if hw <= F.WEAK_LAT:
+            return "weak", f"95 % interval +-{hw * 1e3:.2f} ms"
+        return "not identified", f"95 % interval +-{hw * 1e3:.2f} ms (> {F.WEAK_LAT * 1e3:g} ms)"
+    rel = hw / abs(value) if value != 0 else math.inf
+    if rel <= F.IDENTIFIED_REL:
+        return "identified", ""
+    if rel <= F.WEAK_REL:
+        return "weak", f"95 % interval +-{100 * rel:.0f} %"
+    return "not identified", f"95 % interval +-{100 * rel:.0f} % of the value (> {100 * F.WEAK_REL:g} %)"
+
+
+def _check_valveset_traffic(values: Dict[str, float], valveset: int, base: str) -> None:
+    """Another valveset's traffic: the supply opening latency nearer the other preset's."""
+    other = 3 - valveset
+    mine = F.get_value(_core.valveset_plant(valveset, plant_preset(base)), "latency.supply_open")
+    theirs = F.get_value(_core.valveset_plant(other, plant_preset(base)), "latency.supply_open")
+    got = values["latency.supply_open"]
+    if abs(got - theirs) < abs(got - mine) and abs(got - mine) > 1.5e-3:
+        raise CalibrationInputError(
+            f"the supply valve opens {got * 1e3:.2f} ms after its command, like valveset {other}'s "
+            f"({theirs * 1e3:.2f} ms), not valveset {valveset}'s ({mine * 1e3:.2f} ms): is this valveset "
+            f"{other}'s traffic? (give --valveset {other})")
+
+
+def calibrate(sources: Union[Any, Sequence[Any]], valveset: int = 2, *, base: str = "truck",
+              supply_bar: Optional[float] = None, progress: bool = False,
+              max_iterations: int = 25) -> Calibration:
+    """Calibrates the plant model to recorded data (see :mod:`clutchctl.calibration`).
+
+    sources: one or more CAN logs (any python-can format, candump -L), run files
+    (``clutchctl simulate --npz/--csv/--parquet``) or :class:`clutchctl.Run` objects; together
+    one data set. valveset: the actuator's valveset (1 or 2). base: the preset every quantity
+    not calibrated comes from ('truck', 'realistic' or 'paper'). supply_bar: the supply pressure
+    [bar, absolute] of the bench, else the preset's. Raises CalibrationInputError (a
+    ValueError) with one line for input it cannot use."""
+    from .. import __version__
+    vs = _check_valveset(valveset)
+    preset = _core.valveset_plant(vs, plant_preset(base))
+    # A bench supplies regulated air: the model's supply is model.PS (a truck's tank state is not
+    # in the log, and its droop would be fitted as capacity).
+    preset.supply_tank.enabled = False
+    if supply_bar is not None:
+        ps = float(supply_bar) * 1e5
+        if not (math.isfinite(ps) and ps > preset.model.P0):
+            raise CalibrationInputError(f"--supply-bar must be an absolute pressure above ambient "
+                                        f"({preset.model.P0 * 1e-5:g} bar), got {supply_bar!r}")
+        preset.model.PS = ps
+    srcs = list(sources) if isinstance(sources, (list, tuple)) else [sources]
+    if not srcs:
+        raise CalibrationInputError("no logs given")
+    recs: List[Record] = [load_record(s) for s in srcs]
+    for r in recs:
+        if r.kind == "can" and r.frames is not None:
+            if r.frames.sensor_ok == 0:
+                raise CalibrationInputError(f"{r.name}: no valid sensor frames (ClutchSensor) in it: nothing "
+                                            "to calibrate from (dropped: "
+                                            f"{r.frames.dropped or 'none'})")
+            if r.frames.valve_ok == 0:
+                raise CalibrationInputError(f"{r.name}: no valid valve command frames (ClutchValveCmd): "
+                                            "calibration needs what the valves were told")
+    valid_s = sum(float(np.sum(np.isfinite(r.x1) & r.cmd_known)) for r in recs) * recs[0].period
+    if valid_s < MIN_SECONDS:
+        raise CalibrationInputError(f"the logs hold {valid_s:.1f} s of usable ticks: at least {MIN_SECONDS:g} s "
+                                    "needed (the plan is 120 s: clutchctl calibrate plan)")
+    noise = F.estimate_noise(recs)
+    quiet = int(math.ceil((max(F.get_value(preset, n) for n in F.LATENCY_EDGES) * 1.5 + 2e-3) / recs[0].period))
+    rests: List[F.Rest] = []
+    for i, r in enumerate(recs):
+        rests += F.find_rests(r, i, noise, quiet)
+    x1_max = preset.model.x1_max
+    A = F.fit_rests([r for r in rests if r.end - r.begin >= F.LOAD_REST_TICKS], preset.model, x1_max)
+    segs = F.make_segments(recs, rests)
+    if len(segs) < 10:
+        raise CalibrationInputError(f"only {len(segs)} rest-to-rest segments with every command known: the "
+                                    "dynamics need at least 10 (moves from rest to rest; run the plan)")
+    fit_segs = [s for i, s in enumerate(segs) if i % HOLDOUT_EVERY != HOLDOUT_EVERY - 1]
+    held = [s for i, s in enumerate(segs) if i % HOLDOUT_EVERY == HOLDOUT_EVERY - 1]
+    start = {n: F.get_value(preset, n) for n in F.PARAMS}
+    start.update({"model.Kl": A.Kl, "model.Ml": A.Ml, "model.Ll": A.Ll})
+    dead_time = preset.dead_time
+    # Block by block before all at once: the valves on the filling of a stuck piston, the
+    # load, friction and dynamics with those valves, the valves again with that load (a joint
+    # fit from the preset can settle in a valley where latency, capacity and V0 trade off).
+    evals = 0
+    for block in (F.VALVES, F.LOAD + F.FRICTION + F.DYNAMICS, F.VALVES):
+        stuck = block is F.VALVES
+        prob = F.Problem(recs, fit_segs, F.set_values(preset, start, dead_time), block, noise, dead_time,
+                         window=F.EVENT_WINDOW if stuck else None, stuck_only=stuck)
+        B = F.fit_stage(prob, start, max_nfev=2 * max_iterations, loss=LOSS)
+        start.update(B.values)
+        evals += B.evaluations
+    _check_valveset_traffic(start, vs, base)
+    stage_c = F.Problem(recs, fit_segs, preset, list(F.PARAMS), noise, dead_time)
+    C = F.fit_stage(stage_c, start, max_nfev=max_iterations, loss=LOSS)
+    sd = np.sqrt(np.clip(np.diag(C.cov), 0.0, None))
+    from scipy import stats
+    tq = float(stats.t.ppf(0.975, C.dof))
+    estimates: Dict[str, Estimate] = {}
+    final: Dict[str, float] = {}
+    for i, n in enumerate(C.names):
+        v = C.values[n]
+        hw = tq * sd[i] if np.isfinite(C.cov[i, i]) else math.inf
+        verdict, reason = _verdict(n, v, hw)
+        pv = F.get_value(preset, n)
+        if verdict == "not identified":
+            final[n] = pv
+            estimates[n] = Estimate(n, F.PARAMS[n].unit, pv, pv, math.nan, math.nan, verdict,
+                                    reason + "; held at the preset")
+        else:
+            final[n] = v
+            estimates[n] = Estimate(n, F.PARAMS[n].unit, pv, v, v - hw, v + hw, verdict, reason)
+    ps_given = supply_bar is not None
+    estimates["model.PS"] = Estimate("model.PS", "Pa", _core.valveset_plant(vs, plant_preset(base)).model.PS,
+                                     preset.model.PS, verdict="given",
+                                     reason="from --supply-bar" if ps_given else
+                                     "the preset's (not in the log: give --supply-bar)")
+    for n, (unit, verdict, reason) in STRUCTURAL.items():
+        pv = F.get_value(preset, n) if n != "dead_time" else preset.dead_time
+        estimates[n] = Estimate(n, unit, pv, pv, verdict=verdict, reason=reason)
+    calibrated = F.set_values(preset, final, dead_time)
+    # The held-out segments with the calibrated model.
+    val = F.Problem(recs, held, calibrated, [], noise, dead_time) if held else None
+    fitstats: Dict[str, Any] = {"segments_fit": len(fit_segs), "segments_held_out": len(held),
+                                "rests": len(rests), "rests_load": A.used,
+                                "noise_x1_m": noise.x1, "noise_p_pa": noise.p,
+                                "stage_a_friction_n": A.F, "stage_a_rms_n": A.residual_n,
+                                "stage_b_evaluations": evals, "stage_c_evaluations": C.evaluations,
+                                "stage_c_cost": C.cost, "seconds": B.seconds + C.seconds}
+    validation = None
+    if val is not None:
+        xs, ps = val.simulate(calibrated)
+        m = val.mask
+        fitstats["position_fit_percent"] = _compare_fit(val.x1[m], xs[m])
+        fitstats["pressure_fit_percent"] = _compare_fit(val.p[m], ps[m])
+        fitstats["position_rms_m"] = float(np.sqrt(np.nanmean((val.x1[m] - xs[m]) ** 2)))
+        fitstats["pressure_rms_pa"] = float(np.sqrt(np.nanmean((val.p[m] - ps[m]) ** 2)))
+        validation = {"x1": val.x1, "p": val.p, "x1_sim": xs, "p_sim": ps, "begin": val.begin, "end": val.end,
+                      "cmd": val.cmd}
+    corr = C.cov / np.outer(np.where(sd > 0, sd, 1.0), np.where(sd > 0, sd, 1.0))
+    rest_arr = np.array([(r.x1, preset.model.A * (r.p - preset.model.P0), r.direction) for r in rests], float)
+    fields = {n: F.get_value(calibrated, n) for n in F.PARAMS if n not in F.LATENCY_EDGES}
+    fields["friction.Fs"] = calibrated.friction.Fs
+    for attr in ("dead_time", *F.LATENCY_EDGES.values()):
+        fields[attr] = float(getattr(calibrated, attr))
+    fields["model.PS"] = calibrated.model.PS
+    fields["supply_tank.enabled"] = False
+    logs = [{"name": r.name, "sha256": r.sha256, "kind": r.kind, "seconds": r.duration_s,
+             "frames": r.frames.as_dict() if r.frames else None} for r in recs]
+    return Calibration(valveset=vs, base=plant_preset(base).name.lower(), plant_params=calibrated,
+                       estimates=estimates, correlation_names=list(C.names), correlation=corr, fit=fitstats,
+                       logs=logs, version=__version__, date=now_iso(), rests=rest_arr, validation=validation,
+                       plant_fields=fields)
