@@ -8,7 +8,7 @@ import numpy.typing
 import typing
 from . import can
 from . import node
-__all__: list[str] = ['ActuatorModel', 'BacksteppingZ', 'ClosedLoop', 'Controller', 'ControllerOutput', 'ControllerParams', 'ControllerType', 'EXHAUST_VALVE_FLOW_LPS', 'FILTER_POLE', 'FlowModel', 'FrictionParams', 'Gains', 'Law', 'LoadEstimate', 'Measurement', 'MetricBands', 'OffReason', 'PidParams', 'Plant', 'PlantParams', 'PlantPreset', 'RobustMode', 'RobustParams', 'SmcParams', 'SupplyTankParams', 'V1', 'V2', 'VALVESET2_MIN_OPEN_INTERVAL', 'VALVE_FLOW_LPS', 'ValveBelief', 'ValveCommand', 'ValveTimingParams', 'a_of_z', 'backstepping_z', 'can', 'derivative', 'load_range', 'loop_period', 'mass_flow_from_lps', 'mass_flow_rates', 'node', 'phi2_dot', 'plant_rates', 'rated_umax', 'run_closed_loop', 'run_table_metrics', 's_of', 'table_metrics', 'to_string', 'valve_flows', 'valveset_controller', 'valveset_model', 'valveset_plant']
+__all__: list[str] = ['ActuatorModel', 'BacksteppingZ', 'ClosedLoop', 'Controller', 'ControllerOutput', 'ControllerParams', 'ControllerType', 'EXHAUST_VALVE_FLOW_LPS', 'FILTER_POLE', 'FlowModel', 'FrictionParams', 'Gains', 'Law', 'LoadEstimate', 'Measurement', 'MetricBands', 'OffReason', 'PidParams', 'Plant', 'PlantParams', 'PlantPreset', 'RobustMode', 'RobustParams', 'SmcParams', 'SupplyTankParams', 'V1', 'V2', 'VALVESET2_MIN_OPEN_INTERVAL', 'VALVE_FLOW_LPS', 'ValveBelief', 'ValveCommand', 'ValveTimingParams', 'a_of_z', 'backstepping_z', 'can', 'derivative', 'load_range', 'loop_period', 'mass_flow_from_lps', 'mass_flow_rates', 'node', 'phi2_dot', 'plant_rates', 'rated_umax', 'run_closed_loop', 'run_open_loop', 'run_table_metrics', 's_of', 'table_metrics', 'to_string', 'valve_flows', 'valveset_controller', 'valveset_model', 'valveset_plant']
 class ActuatorModel:
     """
     Parameters of model (1), SI units.
@@ -2026,6 +2026,10 @@ def rated_umax(model: ActuatorModel) -> float:
 def run_closed_loop(controller: ControllerParams, plant: PlantParams, reference: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], full_state: bool = False, signals: collections.abc.Sequence[str] | None = None, every: typing.SupportsInt | typing.SupportsIndex = 1) -> dict:
     """
     Whole closed-loop run in C++; returns a dict of numpy arrays, one entry per 1 ms (per `every` periods), only the named `signals` if given. The arrays own the C++ buffers.
+    """
+def run_open_loop(plant: PlantParams, cmd: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], begin: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], end: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], x1: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+    """
+    Recorded valve commands replayed open loop through the plant, segment by segment (sim/open_loop.hpp): cmd per tick (bit 0 supply, bit 1 exhaust); each segment [begin, end) starts at rest at x1 [m] and absolute pressure p [Pa], valves closed. Returns (x1, p) arrays [m], [Pa] of len(cmd), NaN outside the segments.
     """
 def run_table_metrics(controller: ControllerParams, plant: PlantParams, reference: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], full_state: bool, bands: MetricBands) -> dict:
     """

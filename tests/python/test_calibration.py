@@ -1,0 +1,232 @@
+"""Calibration (docs/CALIBRATION.md): simulated clutches calibrated within the issue's
+tolerances, a log through the real node path agreeing with the run file, every bad input one
+line, the report, clutch.toml where a preset goes."""
+import math
+import os
+
+import numpy as np
+import pytest
+
+import clutchctl as cc
+from clutchctl import cli
+from clutchctl.calibration import (CalibrationInputError, calibrate, fit, plan, plant_from_file,
+                                   read_clutch_toml)
+from clutchctl.calibration.record import record_from_messages
+
+can = pytest.importorskip("can")
+
+PLAN_S = 60.0  # a shorter plan than the 120 s default keeps CI quick; the benchmark runs the 120 s one
+
+
+def clutch(seed):
+    """A truck clutch off the preset (the benchmark's draw, other seeds)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(
+        "bench_calibrate", os.path.join(os.path.dirname(__file__), "..", "..", "benchmarks", "bench_calibrate.py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod, mod.draw_clutch(seed)
+
+
+@pytest.fixture(scope="module")
+def plan_ref():
+    return plan.plan_reference(2, PLAN_S)
+
+
+@pytest.mark.parametrize("seed", [31])
+def test_simulated_clutches_within_the_tolerances(seed, plan_ref, tmp_path):
+    bench, truth = clutch(seed)
+    run = cc.simulate(plan_ref, "IV", 2, plant=truth)
+    log = str(tmp_path / "bench.log")
+    bench.can_log(run, log)
+    cal = calibrate(log, 2)
+    pp = cal.plant_params
+    assert bench.fl_error(pp, truth) <= 0.01
+    assert abs(pp.friction.Fc - truth.friction.Fc) <= max(15.0, 0.1 * truth.friction.Fc)
+    for k in fit.LATENCY_EDGES:
+        assert abs(fit.get_value(pp, k) - fit.get_value(truth, k)) <= 0.3e-3, k
+    for k in ("umax_supply", "umax_exhaust"):
+        assert abs(getattr(pp, k) / getattr(truth, k) - 1) <= 0.05, k
+    for n in fit.PARAMS:
+        assert cal.estimates[n].verdict in ("identified", "weak"), (n, cal.estimates[n])
+    assert cal.fit["position_fit_percent"] > 90 and cal.fit["pressure_fit_percent"] > 90
+    # What the data cannot split is said so, never a confident number.
+    assert cal.estimates["dead_time"].verdict == "not identified"
+    assert cal.estimates["friction.Fv"].verdict == "not identified"
+    assert cal.logs[0]["frames"]["sensor_ok"] == len(plan_ref)
+
+
+def _node_path_log(ref, truth, path):
+    """The plan through clutchd's controller node and the bench twin on python-can's virtual bus,
+    in lock step, recorded to a candump log (the bridge's writer)."""
+    from clutchctl import canbridge as cb
+    ch = f"calib-{os.getpid()}"
+    buses = [can.Bus(interface="virtual", channel=ch) for _ in range(3)]
+    pcfg = cc._core.node.PlantNodeConfig()
+    pcfg.plant = truth
+    plant = cb.PlantBridge(pcfg)
+    ctrl = cb.ControllerBridge(valveset=2, controller="IV")
+    tcu = cb.ReferenceSender(ref, every=1)
+    log = cb.open_log(path)
+    eps = [cb.Endpoint(tcu, buses[0]), cb.Endpoint(plant, buses[1]), cb.Endpoint(ctrl, buses[2], log)]
+    try:
+        for k in range(len(ref)):
+            cb.step_lockstep(eps, k * cb.PERIOD_NS, delay=0)
+    finally:
+        log.stop()
+        for b in buses:
+            b.shutdown()
+
+
+def test_node_path_log_gives_the_run_files_estimate(tmp_path):
+    plan_ref = plan.plan_reference(2, 40.0)
+    _, truth = clutch(33)
+    truth.x1_noise = truth.p_noise = 0.0  # the node and the simulator draw their noise apart
+    log = str(tmp_path / "node.log")
+    _node_path_log(plan_ref, truth, log)
+    run = cc.simulate(plan_ref, "IV", 2, plant=truth)
+    a = calibrate(log, 2)
+    b = calibrate(run, 2)
+    # The same by the measures calibration is judged on (the issue's accuracy targets: the load
+    # curve within 1 % of fl(16 mm), Fc within 10 % or 15 N, latencies within 0.3 ms, capacities
+    # within 5 %), the others within the 10 % an "identified" verdict claims (fit.IDENTIFIED_REL).
+    # The two see the same clutch through the DBC's quantisation (0.5 um, 1 Pa) or without it.
+    pa, pb = a.plant_params, b.plant_params
+    x = np.linspace(1e-3, 16e-3, 151)
+    fa, fb = (fit.fl(x, q.model.Kl, q.model.Ml, q.model.Ll) for q in (pa, pb))
+    assert np.max(np.abs(fa - fb)) <= 0.01 * fb[-1]
+    for n in fit.PARAMS:
+        if n in fit.LOAD:
+            continue
+        va, vb = a.estimates[n].value, b.estimates[n].value
+        if fit.PARAMS[n].latency:
+            tol = 0.3e-3
+        elif n == "friction.Fc":
+            tol = max(15.0, 0.1 * abs(vb))
+        elif n in ("umax_supply", "umax_exhaust"):
+            tol = 0.05 * abs(vb)
+        else:
+            tol = fit.IDENTIFIED_REL * abs(vb)
+        assert abs(va - vb) <= tol, (n, va, vb)
+
+
+def _frames(msgs_spec):
+    return [can.Message(arbitration_id=i, data=d, is_extended_id=False, timestamp=t) for t, i, d in msgs_spec]
+
+
+def test_e2e_failures_are_dropped_and_counted_and_gaps_are_not_filled():
+    canc, ids = cc._core.can, cc._core.node.CanIds()
+    spec = []
+    for k in range(10):
+        s = bytearray(canc.encode(canc.SensorFrame(0.005, 3e5, k % 15)))
+        if k == 3:
+            s[0] ^= 1  # CRC broken
+        if k in (6, 7):
+            continue  # lost
+        spec.append((k * 1e-3, ids.sensor, bytes(s)))
+        spec.append((k * 1e-3 + 1e-4, ids.valve_cmd, canc.encode(canc.ValveCmdFrame(k == 1, False, k % 15))))
+    rec = record_from_messages(_frames(spec))
+    assert rec.frames.dropped == {"sensor bad_crc": 1}
+    assert rec.frames.lost["sensor"] == 3  # 3 (CRC) and 6, 7 by the counter
+    assert len(rec) == 10
+    assert np.isnan(rec.x1[[3, 6, 7]]).all() and not rec.cmd_known[[6, 7]].any()
+    assert rec.cmd[1] == 1 and rec.cmd[2] == 0
+
+
+def _cli(args, capsys):
+    code = cli.main(args)
+    return code, capsys.readouterr()
+
+
+@pytest.mark.parametrize("make, expect", [
+    ("empty", "no CAN frames"),
+    ("foreign", "no valid sensor frames"),
+    ("no_valves", "no valid valve command frames"),
+    ("short", "usable ticks"),
+    ("missing", "no such file"),
+    ("parked", "rests after a move"),
+])
+def test_bad_input_is_one_line_and_exit_2(make, expect, tmp_path, capsys):
+    canc, ids = cc._core.can, cc._core.node.CanIds()
+    path = tmp_path / "in.log"
+    lines = []
+    n = {"short": 2000, "parked": 15000}.get(make, 200)
+    for k in range(n):
+        t = 1.7e9 + k * 1e-3
+        if make == "foreign":
+            lines.append(f"({t:.6f}) vcan0 18F#0011223344556677")
+            continue
+        s = canc.encode(canc.SensorFrame(0.005, 3e5, k % 15))
+        lines.append(f"({t:.6f}) vcan0 {ids.sensor:03X}#{s.hex()}")
+        if make != "no_valves":
+            v = canc.encode(canc.ValveCmdFrame(False, False, k % 15))
+            lines.append(f"({t + 1e-4:.6f}) vcan0 {ids.valve_cmd:03X}#{v.hex()}")
+    if make == "empty":
+        path.write_text("")
+    elif make != "missing":
+        path.write_text("\n".join(lines) + "\n")
+    code, out = _cli(["calibrate", str(path), "--valveset", "2", "--out", str(tmp_path / "c.toml")], capsys)
+    assert code == 2
+    err = out.err.strip()
+    assert expect in err and "\n" not in err and "Traceback" not in err
+    assert not (tmp_path / "c.toml").exists()
+
+
+@pytest.fixture(scope="module")
+def run36(plan_ref):
+    _, truth = clutch(36)
+    return cc.simulate(plan_ref, "IV", 2, plant=truth)
+
+
+def test_nan_in_a_run_file_is_missing_data_not_a_number(run36):
+    run = run36
+    sig = {k: np.array(run[k], copy=True) for k in ("x1_meas", "p_meas", "supply_cmd", "exhaust_cmd")}
+    sig["x1_meas"][5000:5300] = np.nan
+    cal = calibrate(cc.Signals(sig), 2)
+    assert all(math.isfinite(e.value) for e in cal.estimates.values())
+
+
+def test_another_valvesets_traffic_is_refused(run36):
+    run = run36
+    with pytest.raises(CalibrationInputError, match="valveset 2"):
+        calibrate(run, 1)
+
+
+def test_toml_report_and_use_everywhere_a_preset_goes(run36, tmp_path, capsys):
+    cal = calibrate(run36, 2)
+    path = str(tmp_path / "clutch.toml")
+    cal.to_toml(path)
+    doc = read_clutch_toml(path)
+    assert doc["valveset"] == 2 and doc["calibration"]["clutchctl"] == cc.__version__
+    pp = plant_from_file(path)
+    assert pp.model.Kl == cal.plant_params.model.Kl and pp.friction.Fc == cal.plant_params.friction.Fc
+    assert cc.plant_params(2, plant=path).umax_supply == cal.plant_params.umax_supply
+    with pytest.raises(ValueError, match="valveset 2"):
+        cc.plant_params(1, plant=path)
+    r = cc.simulate(cc.sequences.benchmark(1), "IV", 2, plant=path)
+    assert np.isfinite(r.x1).all()
+    code, out = _cli(["simulate", "--valveset", "2", "--controller", "IV", "--plant", path], capsys)
+    assert code == 0 and "calibrated plant clutch.toml" in out.out
+    code, out = _cli(["simulate", "--valveset", "1", "--plant", path], capsys)
+    assert code == 2 and "valveset 2" in out.err
+    page = cal.report(tmp_path / "report")
+    with open(page, encoding="utf-8") as f:
+        text = f.read()
+    for fig in ("load_curve.png", "validation.png", "residuals.png"):
+        assert fig in text and os.path.getsize(tmp_path / "report" / fig) > 5000
+    assert "model.Kl" in text and "not identified" in text
+    df = pytest.importorskip("pandas") and cal.table()
+    assert set(df["verdict"]) <= {"identified", "weak", "not identified", "given"}
+
+
+def test_plan_stays_within_the_stroke_and_time_and_loads_as_a_sequence(tmp_path, capsys):
+    path = tmp_path / "plan.csv"
+    code, _ = _cli(["calibrate", "plan", "--valveset", "2", "--out", str(path)], capsys)
+    assert code == 0
+    seq = cc.sequences.load(path)
+    assert 60.0 <= seq.duration <= 300.0
+    assert seq.ref.min() >= 0.0 and seq.ref.max() <= 0.025
+    for part in ("staircase", "steps", "strokes", "ramps"):
+        assert f"# {part}" in path.read_text()
+    code, out = _cli(["calibrate", "plan", "--valveset", "2", "--out", str(path), "--seconds", "400"], capsys)
+    assert code == 2 and "--seconds" in out.err
