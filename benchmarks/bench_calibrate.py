@@ -113,6 +113,21 @@ def one(seed: int, valveset: int, tmp: str) -> dict:
     b = cc.simulate(href, "IV", valveset, plant=pc)
     out["position_fit"] = _compare_fit(a.x1, b.x1)
     out["pressure_fit"] = _compare_fit(a.p, b.p)
+    # The comparison's own floor: the true clutch against itself with another noise draw.
+    q = fit.clone(truth)
+    q.seed = truth.seed + 1
+    c = cc.simulate(href, "IV", valveset, plant=q)
+    out["floor_position_fit"] = _compare_fit(a.x1, c.x1)
+    out["floor_pressure_fit"] = _compare_fit(a.p, c.p)
+    # IV's first move on this clutch, believing the calibration against believing the preset.
+    first = np.concatenate([np.zeros(300), np.full(1200, 0.005)])
+    for tag, ctl in (("calibrated", cc.controller_params(valveset, "IV", belief=cal)),
+                     ("preset", cc.controller_params(valveset, "IV"))):
+        r = cc.simulate(first, ctl, plant=truth)
+        out[f"first_move_error_{tag}_m"] = float(abs(r.x1[1499] - 0.005))
+        k = 300 + int(np.argmax(r.w[300:] != 0))
+        stop = k + int(np.argmax(r.w[k:] == 0))
+        out[f"first_pulse_error_{tag}_m"] = float(abs(r.x1[stop + 150] - 0.005))
     # An ordinary bench log: 30 s of the benchmark and random steps under IV, no plan.
     from clutchctl import sequences
     oref = np.concatenate([sequences.benchmark(), sequences.benchmark(),
@@ -158,6 +173,12 @@ def main() -> int:
         "latency_error_max_s": max(abs(v) for r in rows for v in r["lat_error_s"].values()),
         "capacity_error_max": max(abs(v) for r in rows for v in r["cap_error"].values()),
         "position_fit_min": min(r["position_fit"] for r in rows),
+        "floor_position_fit_min": min(r["floor_position_fit"] for r in rows),
+        "floor_pressure_fit_min": min(r["floor_pressure_fit"] for r in rows),
+        "first_pulse_error_calibrated_median_m": float(np.median([r["first_pulse_error_calibrated_m"] for r in rows])),
+        "first_pulse_error_preset_median_m": float(np.median([r["first_pulse_error_preset_m"] for r in rows])),
+        "first_move_error_calibrated_max_m": max(r["first_move_error_calibrated_m"] for r in rows),
+        "first_move_error_preset_max_m": max(r["first_move_error_preset_m"] for r in rows),
         "pressure_fit_min": min(r["pressure_fit"] for r in rows),
         "coverage": sum(cov) / len(cov),
         "ordinary_fl_error_max": max((r["ordinary_fl_error"] for r in rows if r["ordinary_fl_error"] is not None),

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "bindings/fields.hpp"
+#include "node/calibration_file.hpp"
 #include "node/config.hpp"
 #include "node/controller_node.hpp"
 #include "node/plant_node.hpp"
@@ -114,6 +115,21 @@ void register_nodes(py::module_& m) {
         }
       }, py::arg("path"));
   n.def("config_keys", &config_keys, "every key of clutchd's configuration file");
+  n.def("load_calibrated_plant", [](const std::string& path) {
+        try {
+          const CalibratedPlant c = load_calibrated_plant(path);
+          return py::make_tuple(c.valveset, c.plant);
+        } catch (const ConfigError& e) {
+          throw py::value_error(e.what());
+        }
+      }, py::arg("path"), "(valveset, PlantParams) of a clutch.toml, as clutch-plant --plant reads it");
+  n.def("apply_belief", [](const ControllerParams& c, const PlantParams& plant) {
+        ControllerParams out = c;
+        apply_belief(out, plant);
+        return out;
+      }, py::arg("controller"), py::arg("plant"),
+      "a copy of the controller parameters believing the plant: its model and IV's valves "
+      "(controller.belief of clutchd)");
 
   py::class_<ControllerTick>(n, "ControllerTick")
       .def_property_readonly("valve_id", [](const ControllerTick& t) { return t.valve.id; })

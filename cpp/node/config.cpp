@@ -6,6 +6,7 @@
 #include <set>
 #include <type_traits>
 
+#include "node/calibration_file.hpp"
 #include "node/toml_doc.hpp"
 
 namespace clutchctl::runtime {
@@ -192,6 +193,8 @@ std::vector<Key> make_keys() {
       {"rt.warm_us", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
          c.rt.warm_us = static_cast<int>(x.integer(n, v, 0, 500));
        }},
+      // Applied with the preset, before every other key (parse_config): here only to be known.
+      {"controller.belief", [](DaemonConfig&, const Ctx&, const std::string&, const Value&) {}},
       {"robust.state_file", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
          c.robust_state_file = x.string(n, v);
        }},
@@ -258,8 +261,27 @@ DaemonConfig parse_config(const std::string& text, const std::string& filename) 
   c.node.controller.robust = valveset_controller(c.valveset, ControllerType::Robust).robust;
   c.node.controller.pid = valveset_controller(c.valveset, ControllerType::Pid).pid;
   c.node.controller.smc = valveset_controller(c.valveset, ControllerType::Smc).smc;
+  // A calibration of this clutch (clutchctl calibrate): the controller's model and IV's valves
+  // from it, before the other keys (which may still override single fields). A relative path is
+  // relative to the configuration file.
+  it = doc.find("controller.belief");
+  if (it != doc.end()) {
+    std::string path = x.string(it->first, it->second);
+    const std::size_t slash = filename.rfind('/');
+    if (!path.empty() && path[0] != '/' && slash != std::string::npos) path = filename.substr(0, slash + 1) + path;
+    CalibratedPlant cal;
+    try {
+      cal = load_calibrated_plant(path);
+    } catch (const ConfigError& e) {
+      x.fail(it->first, it->second, e.what());
+    }
+    if (cal.valveset != c.valveset)
+      x.fail(it->first, it->second, path + " is calibrated for valveset " + std::to_string(cal.valveset) +
+                                        ": set controller.valveset = " + std::to_string(cal.valveset));
+    apply_belief(c.node.controller, cal.plant);
+  }
   for (const Key& k : keys()) {
-    if (k.name == "controller.valveset") continue;
+    if (k.name == "controller.valveset" || k.name == "controller.belief") continue;
     it = doc.find(k.name);
     if (it != doc.end()) k.set(c, x, it->first, it->second);
   }

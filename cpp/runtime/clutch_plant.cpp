@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "can/socketcan.hpp"
+#include "node/calibration_file.hpp"
 #include "runtime/cli.hpp"
 #include "runtime/loop.hpp"
 #include "runtime/rt.hpp"
@@ -51,6 +52,10 @@ int main(int argc, char** argv) {
   CommandLine cl(kCli, kAbout, kExit, o);
   cl.whole("--valveset", valveset, 1, 2, "the valveset of the simulated actuator (default 1)");
   cl.flag("--realistic", realistic, "valve delays, dead time, orifice flow (Tables II, IV)");
+  std::string plant_file;
+  cl.text("--plant", plant_file, "FILE.toml",
+          "a calibration of `clutchctl calibrate` (clutch.toml): that clutch's model\n"
+          "(instead of --valveset / --realistic)");
   cl.number("--x1-init-mm", x1_init_mm, 0, 25, "MM", "initial clutch position [mm] (default 0)");
   cl.number("--valve-timeout-ms", timeout_ms, 1, 10000, "MS",
             "a command older than this counts as both valves closed (default 5)");
@@ -89,7 +94,15 @@ int main(int argc, char** argv) {
   PlantNode* node = nullptr;
   try {
     PlantNodeConfig cfg;
-    cfg.plant = valveset_plant(valveset, realistic);
+    if (!plant_file.empty()) {
+      if (realistic) kCli.usage_error("--plant FILE.toml and --realistic: give one");
+      const CalibratedPlant cal = load_calibrated_plant(plant_file);
+      if (cl.app().count("--valveset") > 0 && cal.valveset != valveset)
+        kCli.usage_error(plant_file + " is calibrated for valveset " + std::to_string(cal.valveset));
+      cfg.plant = cal.plant;
+    } else {
+      cfg.plant = valveset_plant(valveset, realistic);
+    }
     cfg.plant.x1_init = x1_init_mm * 1e-3;
     cfg.valve_timeout = timeout_ms * 1e-3;
     cfg.e2e_profile = profile;

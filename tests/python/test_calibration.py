@@ -230,3 +230,51 @@ def test_plan_stays_within_the_stroke_and_time_and_loads_as_a_sequence(tmp_path,
         assert f"# {part}" in path.read_text()
     code, out = _cli(["calibrate", "plan", "--valveset", "2", "--out", str(path), "--seconds", "400"], capsys)
     assert code == 2 and "--seconds" in out.err
+
+
+@pytest.fixture(scope="module")
+def clutch_toml(run36, tmp_path_factory):
+    path = tmp_path_factory.mktemp("cal") / "clutch.toml"
+    calibrate(run36, 2, bootstrap=0).to_toml(path)
+    return path
+
+
+def test_the_c_plus_plus_reader_and_the_python_reader_agree(clutch_toml):
+    vs, pp = cc._core.node.load_calibrated_plant(str(clutch_toml))
+    py = plant_from_file(clutch_toml)
+    assert vs == 2
+    for n in list(fit.PARAMS) + ["dead_time", "model.PS"]:
+        assert fit.get_value(pp, n) == fit.get_value(py, n), n
+    assert not pp.supply_tank.enabled and not py.supply_tank.enabled
+
+
+def test_iv_believes_the_calibration_in_python_and_in_clutchds_config(clutch_toml, tmp_path):
+    cal_plant = plant_from_file(clutch_toml)
+    p = cc.controller_params(2, "IV", belief=clutch_toml)
+    assert p.model.Kl == cal_plant.model.Kl and p.model.V0 == cal_plant.model.V0
+    assert p.robust.valves.umax_supply == cal_plant.umax_supply
+    assert p.robust.valves.dead_time + p.robust.valves.supply_open_delay == pytest.approx(
+        fit.get_value(cal_plant, "latency.supply_open"), abs=1e-15)
+    cfg = tmp_path / "clutchd.toml"
+    cfg.write_text(f'[controller]\nvalveset = 2\ntype = "IV"\nbelief = "{clutch_toml.name}"\n', encoding="utf-8")
+    import shutil
+    shutil.copy(clutch_toml, tmp_path / clutch_toml.name)  # relative to the configuration file
+    node_cfg = cc._core.node.load_config(str(cfg))
+    assert node_cfg.controller.model.Kl == p.model.Kl
+    assert node_cfg.controller.robust.valves.umax_exhaust == p.robust.valves.umax_exhaust
+    cfg.write_text(f'[controller]\nbelief = "{clutch_toml.name}"\n', encoding="utf-8")
+    with pytest.raises(ValueError, match="calibrated for valveset 2: set controller.valveset = 2"):
+        cc._core.node.load_config(str(cfg))
+
+
+def test_clutch_plant_takes_the_calibration(clutch_toml, tmp_path):
+    from test_daemon_cli import run
+    bad = tmp_path / "bad.toml"
+    bad.write_text("x = 1\n")
+    r = run("clutch-plant", "--can", "vcan-none", "--plant", bad)
+    assert r.returncode == 2 and "not a clutchctl calibration" in r.stderr and len(r.stderr.splitlines()) == 1
+    r = run("clutch-plant", "--can", "vcan-none", "--plant", clutch_toml, "--valveset", "1")
+    assert r.returncode == 2 and "calibrated for valveset 2" in r.stderr
+    # A good file is taken: the daemon goes on to open the bus (none here), exit 1, not 2.
+    r = run("clutch-plant", "--can", "vcan-none", "--plant", clutch_toml, "--duration", "0.1")
+    assert r.returncode == 1 and "calibrat" not in r.stderr, r.stderr

@@ -128,16 +128,46 @@ def _validated(obj: Any) -> Any:
     return obj
 
 
-def controller_params(valveset: Valveset = 1, controller: ControllerKind = "III",
-                      **overrides: Any) -> _core.ControllerParams:
+def controller_params(valveset: Valveset = 1, controller: ControllerKind = "III", *,
+                      belief: Any = None, **overrides: Any) -> _core.ControllerParams:
     """Controller configuration: Appendix A preset for ``valveset`` (1 or 2), law ``controller``
-    ('I' local, 'II' global, 'III' dual mode), then keyword overrides (SI units).
+    ('I' local, 'II' global, 'III' dual mode, 'IV', 'PID', 'SMC'), then keyword overrides (SI
+    units).
+
+    belief: what the controller believes about its clutch, from a calibration (a
+    :class:`clutchctl.calibration.Calibration`, a clutch.toml path of ``clutchctl calibrate``, or
+    a PlantParams): its model (load curve, mass, damping, volumes, supply pressure) and, for IV,
+    its valves (capacities, latencies, orifice flow), so that IV's load estimate starts from the
+    calibrated curve and its first move is sized on the real valves. Overrides apply after it.
 
     >>> p = controller_params(2, "III", eps=1e-5, k=12.0)
+    >>> p = controller_params(2, "IV", belief="clutch.toml")
     """
-    p = _core.valveset_controller(_check_valveset(valveset), controller_type(controller))
+    vs = _check_valveset(valveset)
+    p = _core.valveset_controller(vs, controller_type(controller))
+    if belief is not None:
+        _apply_belief(p, belief, vs)
     _apply(p, overrides, _CONTROLLER_PARTS)
     return _validated(p)
+
+
+def _apply_belief(p: Any, belief: Any, valveset: int) -> None:
+    """Sets the controller's model (and IV's valve belief) from a calibrated plant."""
+    if _is_clutch_file(belief):
+        from .calibration.result import plant_from_file
+        plant = plant_from_file(belief, valveset)
+    elif isinstance(belief, _core.PlantParams):
+        plant = belief
+    elif hasattr(belief, "plant_params") and hasattr(belief, "valveset"):
+        if belief.valveset != valveset:
+            raise ValueError(f"belief: calibrated for valveset {belief.valveset}, not valveset {valveset}")
+        plant = belief.plant_params
+    else:
+        raise TypeError(f"belief must be a Calibration, a clutch.toml path or PlantParams, got {belief!r}")
+    # One definition, in C++ (node/calibration_file.cpp), shared with clutchd's controller.belief.
+    q = _core.node.apply_belief(p, plant)
+    p.model = q.model
+    p.robust = q.robust
 
 
 PLANTS = ("paper", "realistic", "truck")

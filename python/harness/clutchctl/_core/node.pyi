@@ -5,7 +5,7 @@ from __future__ import annotations
 import clutchctl._core
 import clutchctl._core.can
 import typing
-__all__: list[str] = ['BusEvent', 'CanIds', 'ControllerNode', 'ControllerNodeConfig', 'ControllerTick', 'E2EParams', 'E2EWindowParams', 'EscalationParams', 'FAULT_BITS', 'PlantNode', 'PlantNodeConfig', 'Recovery', 'RxResult', 'SafeState', 'TRIP_FAULTS', 'config_keys', 'load_config', 'parse_config']
+__all__: list[str] = ['BusEvent', 'CanIds', 'ControllerNode', 'ControllerNodeConfig', 'ControllerTick', 'E2EParams', 'E2EWindowParams', 'EscalationParams', 'FAULT_BITS', 'PlantNode', 'PlantNodeConfig', 'Recovery', 'RxResult', 'SafeState', 'TRIP_FAULTS', 'apply_belief', 'config_keys', 'load_calibrated_plant', 'load_config', 'parse_config']
 class SafeState:
     """
     Members:
@@ -689,9 +689,17 @@ class PlantNode:
         """
         simulated [s]
         """
+def apply_belief(controller: clutchctl._core.ControllerParams, plant: clutchctl._core.PlantParams) -> clutchctl._core.ControllerParams:
+    """
+    a copy of the controller parameters believing the plant: its model and IV's valves (controller.belief of clutchd)
+    """
 def config_keys() -> list[str]:
     """
     every key of clutchd's configuration file
+    """
+def load_calibrated_plant(path: str) -> tuple[int, clutchctl._core.PlantParams]:
+    """
+    (valveset, PlantParams) of a clutch.toml, as clutch-plant --plant reads it
     """
 def load_config(path: str) -> ControllerNodeConfig:
     ...

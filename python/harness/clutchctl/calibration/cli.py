@@ -39,7 +39,7 @@ def _cmd(args: argparse.Namespace) -> int:
     from .pipeline import calibrate
     from .record import CalibrationInputError
     try:
-        cal = calibrate(args.logs, args.valveset, base=args.base, supply_bar=args.supply_bar)
+        cal = calibrate(args.logs, args.valveset, base=args.base, supply_bar=args.supply_bar, progress=True)
     except CalibrationInputError as e:
         raise UserError(str(e)) from None
     cal.to_toml(args.out)

@@ -17,7 +17,8 @@ orifice valves and latencies) to the records; nothing here is a black box.
 
 Uncertainty: 95 % intervals from the Jacobian at the solution with a cluster-robust
 (segment-wise sandwich) covariance, so that errors correlated within a segment are not counted
-as independent samples; t quantiles on (segments - 1) degrees of freedom. A parameter whose
+as independent samples, t quantiles on (segments - 1) degrees of freedom; and from a bootstrap
+over segments (refits on segments drawn with replacement); the wider of the two is reported. A parameter whose
 interval is wider than half its value (latencies: 1 ms) is *not identified*: it is reported
 with the reason and held at the preset.
 """
@@ -440,3 +441,38 @@ def fit_stage(problem: Problem, start: Dict[str, float], max_nfev: int = 60, f_s
         cov = T @ cov @ T.T
     return StageResult(names, problem.values(sol.x), cov, max(problem.n_segments - 1, 1), float(sol.cost),
                        problem.evaluations, time.perf_counter() - t0, r)
+
+
+# --------------------------------------------------------------------- segment bootstrap
+_BOOT: Dict[str, Any] = {}
+
+
+def _boot_one(args: Tuple[int, int]) -> Dict[str, float]:
+    seed, max_nfev = args
+    b = _BOOT
+    rng = np.random.default_rng(seed)
+    pick = rng.integers(0, len(b["segments"]), len(b["segments"]))
+    prob = Problem(b["recs"], [b["segments"][i] for i in pick], b["base"], b["names"], b["noise"], b["dead_time"])
+    return fit_stage(prob, b["start"], max_nfev=max_nfev).values
+
+
+def bootstrap(recs: Sequence[Record], segments: Sequence[Segment], base: Any, names: Sequence[str], noise: Noise,
+              dead_time: float, start: Dict[str, float], reps: int = 10, max_nfev: int = 6, seed: int = 1,
+              workers: int = 2) -> np.ndarray:
+    """Estimates refitted on segments drawn with replacement, each from ``start`` (the full
+    fit's solution): the spread of the estimator over what else the bench could have logged,
+    including the segments' measured initial states and their stick-slip events. Returns a
+    (reps, len(names)) array (SI). Runs on ``workers`` forked processes where fork exists."""
+    import multiprocessing as mp
+    _BOOT.update(recs=recs, segments=list(segments), base=base, names=list(names), noise=noise,
+                 dead_time=dead_time, start=dict(start))
+    jobs = [(seed * 1000 + i, max_nfev) for i in range(reps)]
+    try:
+        if workers > 1 and "fork" in mp.get_all_start_methods():
+            with mp.get_context("fork").Pool(workers) as pool:
+                out = pool.map(_boot_one, jobs)
+        else:
+            out = [_boot_one(j) for j in jobs]
+    finally:
+        _BOOT.clear()
+    return np.array([[v[n] for n in names] for v in out])

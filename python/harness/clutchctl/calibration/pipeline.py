@@ -75,15 +75,16 @@ def _check_valveset_traffic(values: Dict[str, float], valveset: int, base: str) 
 
 
 def calibrate(sources: Union[Any, Sequence[Any]], valveset: int = 2, *, base: str = "truck",
-              supply_bar: Optional[float] = None, progress: bool = False,
-              max_iterations: int = 25) -> Calibration:
+              supply_bar: Optional[float] = None, bootstrap: int = 10, workers: int = 2,
+              max_iterations: int = 25, progress: bool = False) -> Calibration:
     """Calibrates the plant model to recorded data (see :mod:`clutchctl.calibration`).
 
     sources: one or more CAN logs (any python-can format, candump -L), run files
     (``clutchctl simulate --npz/--csv/--parquet``) or :class:`clutchctl.Run` objects; together
     one data set. valveset: the actuator's valveset (1 or 2). base: the preset every quantity
     not calibrated comes from ('truck', 'realistic' or 'paper'). supply_bar: the supply pressure
-    [bar, absolute] of the bench, else the preset's. Raises CalibrationInputError (a
+    [bar, absolute] of the bench, else the preset's. bootstrap: refits on resampled segments
+    for the intervals (0: the Jacobian's alone, faster), on ``workers`` processes. Raises CalibrationInputError (a
     ValueError) with one line for input it cannot use."""
     from .. import __version__
     vs = _check_valveset(valveset)
@@ -100,6 +101,14 @@ def calibrate(sources: Union[Any, Sequence[Any]], valveset: int = 2, *, base: st
     srcs = list(sources) if isinstance(sources, (list, tuple)) else [sources]
     if not srcs:
         raise CalibrationInputError("no logs given")
+    from ..progress import Progress
+    with Progress(7, "clutchctl calibrate", enabled=None if progress else False) as bar:
+        return _calibrate(srcs, vs, base, preset, supply_bar, bootstrap, workers, max_iterations, bar)
+
+
+def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Optional[float], bootstrap: int,
+               workers: int, max_iterations: int, bar: Any) -> Calibration:
+    from .. import __version__
     recs: List[Record] = [load_record(s) for s in srcs]
     for r in recs:
         if r.kind == "can" and r.frames is not None:
@@ -120,6 +129,7 @@ def calibrate(sources: Union[Any, Sequence[Any]], valveset: int = 2, *, base: st
     for i, r in enumerate(recs):
         rests += F.find_rests(r, i, noise, quiet)
     x1_max = preset.model.x1_max
+    bar.advance(note="rests")
     A = F.fit_rests([r for r in rests if r.end - r.begin >= F.LOAD_REST_TICKS], preset.model, x1_max)
     segs = F.make_segments(recs, rests)
     if len(segs) < 10:
@@ -141,17 +151,29 @@ def calibrate(sources: Union[Any, Sequence[Any]], valveset: int = 2, *, base: st
         B = F.fit_stage(prob, start, max_nfev=2 * max_iterations, loss=LOSS)
         start.update(B.values)
         evals += B.evaluations
+        bar.advance(note="valves" if stuck else "load, friction, dynamics")
     _check_valveset_traffic(start, vs, base)
     stage_c = F.Problem(recs, fit_segs, preset, list(F.PARAMS), noise, dead_time)
     C = F.fit_stage(stage_c, start, max_nfev=max_iterations, loss=LOSS)
+    bar.advance(note="all together")
     sd = np.sqrt(np.clip(np.diag(C.cov), 0.0, None))
     from scipy import stats
     tq = float(stats.t.ppf(0.975, C.dof))
+    hw_all = np.where(np.isfinite(np.diag(C.cov)), tq * sd, np.inf)
+    if bootstrap > 1:
+        # The larger of the two spreads: the Jacobian's sees the noise around a smooth optimum,
+        # the bootstrap's also what the segments' measured initial states and stick-slip events
+        # add (on simulated clutches it was 1.1-2.5x the Jacobian's).
+        boot = F.bootstrap(recs, fit_segs, preset, C.names, noise, dead_time, C.values, reps=bootstrap,
+                           workers=workers)
+        hw_boot = float(stats.t.ppf(0.975, bootstrap - 1)) * boot.std(axis=0, ddof=1)
+        hw_all = np.maximum(hw_all, hw_boot)
+    bar.advance(note="intervals")
     estimates: Dict[str, Estimate] = {}
     final: Dict[str, float] = {}
     for i, n in enumerate(C.names):
         v = C.values[n]
-        hw = tq * sd[i] if np.isfinite(C.cov[i, i]) else math.inf
+        hw = float(hw_all[i])
         verdict, reason = _verdict(n, v, hw)
         pv = F.get_value(preset, n)
         if verdict == "not identified":

@@ -19,7 +19,7 @@ clutch.toml (SI units, the parameter registry's names)::
     Kl = 5630.6
     [plant.friction]
     Fc = 126.2
-    [estimates."model.Kl"]   # value, 95 % interval, verdict, reason
+    [estimates.model.Kl]     # value, 95 % interval, verdict, reason
     ...
 
 Reading it back (:func:`read_clutch_toml`) applies the ``[plant]`` table to the base preset
@@ -157,7 +157,7 @@ class Calibration:
         for n, e in self.estimates.items():
             d = e.as_dict()
             d.pop("name")
-            lines += _table(f"estimates.{json.dumps(n)}", d)
+            lines += _table(f"estimates.{n}", d)
         text = "\n".join(lines)
         with open(path, "w", encoding="utf-8") as f:
             f.write(text)
