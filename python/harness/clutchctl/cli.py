@@ -24,7 +24,7 @@ from typing import Any, Dict, List, NoReturn, Optional, Tuple
 
 from . import __version__, interop, metrics, sequences
 from ._extras import MissingExtra
-from .params import PLANTS, _plant_choice, controller_params, plant_params, split_overrides
+from .params import PLANTS, _plant_choice, controller_params, plant_argument, plant_params, split_overrides
 from .progress import Progress
 from .sim import simulate
 
@@ -116,14 +116,6 @@ def plant_name(plant: Optional[str], realistic: Optional[bool], what: str) -> st
         return _plant_choice(plant, realistic).name.lower()
     except ValueError as e:
         raise UserError(f"{what}: {e}") from None
-
-
-def _plant_arg(text: str) -> str:
-    """--plant: a preset name or a calibration file (clutch.toml of `clutchctl calibrate`)."""
-    if text.lower().endswith(".toml") or text.strip().lower() in PLANTS:
-        return text if text.lower().endswith(".toml") else text.strip().lower()
-    raise argparse.ArgumentTypeError(f"invalid choice: {text!r} (choose from {', '.join(PLANTS)} or a "
-                                     "calibration file FILE.toml)")
 
 
 def _cfg_plant(cfg: Dict[str, Any]) -> str:
@@ -486,7 +478,7 @@ def _add_common(p: argparse.ArgumentParser) -> Any:
     seq.add_argument("--smooth-shape", choices=sequences.SHAPES, default="cosine",
                      help="ramp shape for --smooth (default: cosine)")
     plant = p.add_argument_group("plant and controller")
-    plant.add_argument("--plant", type=_plant_arg, default=None, metavar="{paper,realistic,truck,FILE.toml}",
+    plant.add_argument("--plant", type=plant_argument, default=None, metavar="{paper,realistic,truck,FILE.toml}",
                        help="paper (Appendix A, ideal valves; default), realistic (valve delays of Tables "
                             "II, IV, orifice flow, 16 l/s exhaust) or truck (realistic plus piston friction, "
                             "a supply tank, off-datasheet valve capacities, ECU quantisation), or FILE.toml: a calibration of `clutchctl calibrate`")

@@ -41,7 +41,8 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _core, batch, metrics, sequences
-from .params import controller_params, plant_params
+from .calibration.result import read_clutch_toml
+from .params import controller_params, plant_argument, plant_params
 from .sim import simulate
 
 __all__ = ["ABLATIONS", "CONTROLLERS", "FULL", "LOADS", "Matrix", "REDUCED", "SEQUENCES", "Target",
@@ -689,6 +690,13 @@ def _cmd(args: argparse.Namespace) -> int:
     matrix = REDUCED if args.reduced else FULL
     if args.controller:
         matrix = replace(matrix, controllers=tuple(args.controller))
+    if args.plant:
+        # A calibration (clutch.toml) is a plant of the matrix on its own valveset.
+        files = [p for p in args.plant if p.lower().endswith(".toml")]
+        vsets = {read_clutch_toml(f)["valveset"] for f in files}
+        if len(vsets) > 1:
+            raise ValueError("--plant: the calibration files are of different valvesets")
+        matrix = replace(matrix, plants=tuple(args.plant), valvesets=tuple(vsets) or matrix.valvesets)
     for name in matrix.controllers:  # a bad name fails here, not in a worker
         controller_for(name, 1, "paper")
     if args.plot_dir:
@@ -724,6 +732,10 @@ def register_cli(subparsers: Any) -> None:
                               description="Runs every controller on every valveset, plant, load error, noise "
                                           "seed and sequence (docs/CONTROL.md) and prints markdown tables.")
     s.add_argument("--reduced", action="store_true", help="the small CI matrix (II and IV, a few cells per plant)")
+    s.add_argument("--plant", action="append", type=plant_argument, metavar="{paper,realistic,truck,FILE.toml}",
+                   help="the matrix's plants (repeatable; default all three presets); a calibration of "
+                        "`clutchctl calibrate` (clutch.toml) runs on its own valveset, its loads perturbed as a "
+                        "preset's")
     s.add_argument("--controller", nargs="+", metavar="NAME",
                    help=f"controllers instead of the matrix's (default: {' '.join(CONTROLLERS)})")
     s.add_argument("--executor", choices=("process", "serial", "dask"), default="process",

@@ -40,7 +40,7 @@ import numpy as np
 
 from . import batch, metrics
 from ._extras import require
-from .params import PLANTS, plant_params
+from .params import PLANTS, plant_argument, plant_params
 
 __all__ = ["COLUMN_UNITS", "DEFAULT_BASE", "SUMMARY_METRICS", "cases", "distributions", "format_summary",
            "run", "summarize", "write"]
@@ -263,7 +263,9 @@ def register_cli(subparsers: Any) -> None:
                    "4 tasks per worker, at most 32 runs on the pool, 256 on dask)")
     s.add_argument("--valveset", type=int, choices=(1, 2), default=1)
     s.add_argument("--controller", default="III", help="I, II, III (default), IV, PID, SMC")
-    s.add_argument("--plant", choices=PLANTS, default="realistic", help="the preset the draws scatter (default realistic)")
+    s.add_argument("--plant", type=plant_argument, default="realistic", metavar="{paper,realistic,truck,FILE.toml}",
+                   help="the preset the draws scatter (default realistic), or a calibration of `clutchctl "
+                        "calibrate` (clutch.toml)")
     s.add_argument("--repeats", type=_positive_int, default=2, help="benchmark plays per run (default 2: 9 s)")
     s.add_argument("--load-spread", type=float, default=0.05, metavar="FRACTION",
                    help="standard deviation of Kl, Ml, Ll as a fraction of the preset (default 0.05)")

@@ -222,6 +222,18 @@ def plant_params(valveset: Valveset = 1, realistic: Optional[bool] = None, *,
     return _validated(p)
 
 
+def plant_argument(text: str) -> str:
+    """A command line's --plant: a preset name (lower case) or a calibration file (FILE.toml of
+    ``clutchctl calibrate``); argparse.ArgumentTypeError for anything else."""
+    import argparse
+    if _is_clutch_file(text):
+        return text
+    if text.strip().lower() in PLANTS:
+        return text.strip().lower()
+    raise argparse.ArgumentTypeError(f"invalid choice: {text!r} (choose from {', '.join(PLANTS)} or a "
+                                     "calibration file FILE.toml)")
+
+
 def _is_clutch_file(plant: Any) -> bool:
     """A plant given as a calibration file (clutch.toml) rather than a preset name."""
     return isinstance(plant, (str, os.PathLike)) and os.fspath(plant).lower().endswith(".toml")
