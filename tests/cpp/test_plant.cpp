@@ -92,6 +92,41 @@ TEST_CASE("dead stops at 0 and 25 mm: no penetration, x3 stays positive") {
   }
 }
 
+TEST_CASE("dead stops zero the velocity into them: a piston driven into either stop rests there") {
+  // At the stop with the net force at rest there zero (lower: p = P0, fl(0) = 0; upper: the
+  // pressure that carries fl(x1_max)) and moving into it at 0.3 m/s. The impact is inelastic:
+  // the velocity into the stop is gone at the first substep, and with no force left nothing
+  // moves it afterwards, so after the period the piston rests on the stop (only rounding of the
+  // zero force remains: ~1e-17 m/s, ~1e-20 m). Without the reset it would still move at
+  // ~exp(-D T / M) v0 = 0.25 m/s.
+  // Once in a quiet period (rk4_substeps) and once with a valve switching inside the period
+  // (rk4_one): at the lower stop an exhaust at ambient moves no air, at the upper one a supply
+  // presses the piston into the stop.
+  const ActuatorModel m;
+  const double v0 = 0.3;
+  for (bool event : {false, true})
+    for (bool upper : {false, true}) {
+      const double stop = upper ? m.x1_max : 0.0;
+      PlantParams pp = at_rest(stop, m.P0 + m.fl(stop) / m.A);
+      pp.x2_init = upper ? v0 : -v0;
+      if (event) pp.supply_open_delay = pp.exhaust_open_delay = 0.5e-3;
+      Plant plant(pp);
+      plant.step(!event ? kClosed : upper ? kSupply : kExhaust);
+      CHECK_CLOSE(plant.state()(0), stop, 0.0, 1e-12);
+      CHECK_CLOSE(plant.state()(1), 0.0, 0.0, 1e-9);
+    }
+  // Moving away from a stop is no impact: the velocity is kept (less the damping's share).
+  for (bool upper : {false, true}) {
+    const double stop = upper ? m.x1_max : 0.0;
+    PlantParams pp = at_rest(stop, m.P0 + m.fl(stop) / m.A);
+    pp.x2_init = upper ? -v0 : v0;
+    Plant plant(pp);
+    plant.step(kClosed);
+    CHECK(std::fabs(plant.state()(1)) > 0.5 * v0);
+    CHECK(plant.state()(1) * pp.x2_init > 0.0);
+  }
+}
+
 TEST_CASE("air mass balance: air in - air out = change of pV / (R T0)") {
   for (int flow : {0, 1}) {
     PlantParams pp = valveset_plant(2, flow == 1);

@@ -195,6 +195,28 @@ TEST_CASE("dead stops with friction: inelastic, no penetration, held at rest") {
   CHECK(at_stop_still);
 }
 
+TEST_CASE("truck dead stops zero the velocity into them: a piston driven into either stop sticks there") {
+  // The truck path (advance_truck) has its own stops. At a stop with no net force at rest there
+  // and moving into it at 0.3 m/s: the impact takes the velocity, and at rest on the stop the
+  // force test (|0| < Fs) holds it, so after one period it stands on the stop exactly, stuck.
+  // Without the reset it would slide on at ~0.25 m/s (D and Fc take only ~20 % in 1 ms).
+  for (int vs : {1, 2})
+    for (bool upper : {false, true}) {
+      PlantParams pp = valveset_plant(vs, PlantPreset::Truck);
+      const ActuatorModel& m = pp.model;
+      const double stop = upper ? m.x1_max : 0.0;
+      pp.x1_init = stop;
+      pp.p_init = pressure_for(m, stop, 0.0);
+      pp.x2_init = upper ? 0.3 : -0.3;
+      Plant plant(pp);
+      CHECK(!plant.stuck());
+      plant.step(kClosed);
+      CHECK(plant.state()(0) == stop);
+      CHECK(plant.state()(1) == 0.0);
+      CHECK(plant.stuck());
+    }
+}
+
 TEST_CASE("air bookkeeping with friction and tank: chamber and tank mass balances close") {
   for (int vs : {1, 2}) {
     PlantParams pp = valveset_plant(vs, PlantPreset::Truck);
