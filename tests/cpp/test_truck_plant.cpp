@@ -166,6 +166,68 @@ TEST_CASE("hysteresis of a quasi-static ramp: 2 Fc / A between the branches") {
   }
 }
 
+TEST_CASE("viscous friction: -Fv v on top of the Coulomb and Stribeck force, always against the motion") {
+  // plant/friction.hpp: Fc + (Fs - Fc) exp(-(v/vs)^2) against the direction, plus Fv v against
+  // the velocity. The viscous part is what Fv adds to the same call with Fv = 0.
+  FrictionParams on;
+  on.Fv = 2000.0;
+  FrictionParams off = on;
+  off.Fv = 0.0;
+  for (double v : {1e-4, 5e-3, 0.05, 0.3})
+    for (double dir : {1.0, -1.0}) {
+      const double vel = dir * v;
+      const double viscous = sliding_friction(on, vel, dir) - sliding_friction(off, vel, dir);
+      CHECK_CLOSE(viscous, -on.Fv * vel, 1e-9, 1e-12);
+      CHECK(viscous * vel < 0.0);
+      const double r = v / on.vs;
+      CHECK_CLOSE(sliding_friction(off, vel, dir), -dir * (on.Fc + (on.Fs - on.Fc) * std::exp(-r * r)), 1e-12, 0.0);
+    }
+}
+
+TEST_CASE("viscous friction in the plant: Fv is a damper beside model.D, and decelerates by Fv v / M") {
+  // Without Coulomb and static friction (Fc = Fs = 0) the friction path with Fv is the model
+  // with damping D + Fv: a release 1.5 kN off balance moves as the frictionless plant with
+  // model.D doubled, to RK4's accuracy (the two paths split the steps differently).
+  PlantParams visc = friction_plant(8e-3, 1500.0);
+  visc.friction.Fc = visc.friction.Fs = 0.0;
+  visc.friction.Fv = visc.model.D;
+  PlantParams damped = friction_plant(8e-3, 1500.0);
+  damped.friction.enabled = false;
+  damped.model.D = 2.0 * visc.model.D;
+  Plant a(visc), b(damped);
+  double dx = 0.0, dv = 0.0, vmax = 0.0;
+  for (int k = 0; k < 300; ++k) {
+    a.step(kClosed);
+    b.step(kClosed);
+    dx = std::max(dx, std::fabs(a.state()(0) - b.state()(0)));
+    dv = std::max(dv, std::fabs(a.state()(1) - b.state()(1)));
+    vmax = std::max(vmax, std::fabs(b.state()(1)));
+  }
+  CHECK(vmax > 0.05);            // it did move (~0.1 m/s at most)
+  CHECK(dx < 1e-9);              // 1 nm of a ~4 mm travel
+  CHECK(dv < 1e-6 * vmax);
+  // With the truck's Coulomb and Stribeck friction on: a piston sliding at v0 where the other
+  // forces balance at rest decelerates by Fv v0 / M more with Fv on (the first-order change of
+  // the velocity over a 1 us period; the spring's and the damping's second-order terms are
+  // ~3e-4 of it).
+  const double Fv = 2000.0, h = 1e-6;
+  for (double v0 : {0.02, 0.1, -0.1}) {
+    double dv_of[2], M = 0.0;
+    for (int i = 0; i < 2; ++i) {
+      PlantParams pp = friction_plant(8e-3, 0.0);
+      pp.friction.Fv = i == 0 ? 0.0 : Fv;
+      pp.x2_init = v0;
+      pp.period = h;
+      pp.substeps = 1;
+      M = pp.model.M;
+      Plant plant(pp);
+      plant.step(kClosed);
+      dv_of[i] = plant.state()(1) - v0;
+    }
+    CHECK_CLOSE(dv_of[1] - dv_of[0], -Fv * v0 / M * h, 1e-3, 0.0);
+  }
+}
+
 TEST_CASE("dead stops with friction: inelastic, no penetration, held at rest") {
   PlantParams pp = valveset_plant(1, PlantPreset::Truck);
   Plant plant(pp);
