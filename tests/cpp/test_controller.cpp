@@ -68,6 +68,50 @@ TEST_CASE("dead band 0.4 mm and the near-zero shut-down") {
   CHECK(z.step(input(0.1e-3, 1.1e5, 4e-3)).cmd.supply);  // supplying from the stop is allowed
 }
 
+TEST_CASE("dead band edge: off while |x1 - x1*| < 0.4 mm, acting at exactly 0.4 mm and beyond") {
+  // Section IV: "the controller is shut down and w = 0 whenever |x~1| < 0.4 mm": strictly
+  // inside. At 5 mm no pair of doubles is exactly 0.4 mm apart (0.4e-3 has bits below the ulp
+  // of 5 mm), so the exact edge is taken at 0.4 / 0.8 mm, where x1 - x1* is exact (Sterbenz)
+  // and equals dead_band. Above the target with 4 bar the law exhausts, below it with 1.1 bar
+  // it supplies (x3* at 0.4-0.8 mm is ~1.7-2.2 bar); neither is near the rest stop's rule.
+  const ControllerParams p = valveset_controller(1, ControllerType::Global);
+  const double db = p.dead_band;
+  CHECK(db == 0.4e-3);
+  struct Edge { double x1, ref, p; };
+  const Edge edges[] = {{2.0 * db, db, 4e5}, {db, 2.0 * db, 1.1e5}};
+  for (const Edge& e : edges) {
+    const double away = e.x1 > e.ref ? HUGE_VAL : -HUGE_VAL;  // from the target
+    const struct { double x1; bool off; } at[] = {
+        {std::nextafter(e.x1, -away), true},  // 1 ulp inside
+        {e.x1 - (e.x1 > e.ref ? 1e-9 : -1e-9), true},  // 1 nm inside
+        {e.x1, false},                         // exactly on the edge
+        {std::nextafter(e.x1, away), false},   // 1 ulp outside
+    };
+    for (const auto& a : at) {
+      Controller c(p);
+      const ControllerOutput o = c.step(input(a.x1, e.p, e.ref));
+      // The precondition: the controller's own |z1| sits where the case says.
+      CHECK(a.off ? std::fabs(o.z1) < db : std::fabs(o.z1) >= db);
+      CHECK(std::fabs(a.x1 - e.x1) > 0.0 || std::fabs(o.z1) == db);
+      CHECK(o.w_law == (e.x1 > e.ref ? -1 : 1));
+      if (a.off) {
+        CHECK(o.law == Law::Off && o.reason == OffReason::DeadBand);
+        CHECK(!o.cmd.supply && !o.cmd.exhaust);
+      } else {
+        CHECK(o.law == Law::Global && o.reason == OffReason::None);
+        CHECK(o.cmd.w() == o.w_law);
+      }
+    }
+  }
+  // The benchmark's 5 mm target a hair (1 nm) either side of the edge.
+  for (double sign : {1.0, -1.0})
+    for (double hair : {-1e-9, 1e-9}) {
+      Controller c(p);
+      const ControllerOutput o = c.step(input(5e-3 + sign * (db + hair), sign > 0 ? 4e5 : 1.1e5, 5e-3));
+      CHECK((o.reason == OffReason::DeadBand) == (hair < 0));
+    }
+}
+
 TEST_CASE("controller III: local inside {V1 <= eps}, global outside") {
   ControllerParams p = valveset_controller(1);
   p.dead_band = 0.0;
