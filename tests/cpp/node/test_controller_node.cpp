@@ -138,6 +138,82 @@ TEST_CASE("bad CRC: one frame is reported, two in a row trip; recovery after 10 
   CHECK(back <= 20);  // 10 good frames and the next 10 ms reference
 }
 
+namespace {
+// The consecutive-error rule alone: the E2E windows tolerate any number of errors (they would
+// otherwise trip at the 3rd error in 20 frames, or at the 2nd while a stream is still in Init
+// as the 10 ms reference is for 150 ms, and hide the rule; node/e2e.hpp).
+ControllerNodeConfig error_limit_only(int limit) {
+  ControllerNodeConfig c = fixed_sensor_config();
+  c.e2e_error_limit = limit;
+  for (E2EWindowParams* w : {&c.e2e.sensor, &c.e2e.reference}) {
+    w->max_error_init = w->max_error_valid = w->window_size;
+    w->min_ok_init = w->min_ok_valid = 1;
+  }
+  return c;
+}
+
+// One tick with an intact sensor frame, or a corrupted one (bad CRC) when `in` is the sensor
+// and `bad`; with `in` the reference, an intact or corrupted reference frame too. A corrupted
+// frame does not use up its sender's counter: the receiver never accepted it.
+ControllerTick frame_tick(Warm& w, Input in, bool bad) {
+  auto send = [&](Sender& s, bool sensor, bool corrupt) {
+    const std::uint8_t counter = s.counter;
+    TxFrame f = sensor ? s.sensor(5e-3, kP) : s.reference(10e-3);
+    if (corrupt) {
+      f.data[0] ^= 0xFF;
+      s.counter = counter;
+    }
+    CHECK((feed(w.n, f, w.now) == RxResult::Accepted) == !corrupt);
+  };
+  send(w.sns, true, bad && in == Input::Sensor);
+  if (in == Input::Reference) send(w.tcu, false, bad);
+  const ControllerTick t = w.n.tick(w.now);
+  w.now += kMs;
+  return t;
+}
+}  // namespace
+
+TEST_CASE("consecutive rejected frames trip at exactly the e2e_error_limit-th in a row; recovery counted exactly") {
+  constexpr std::uint16_t kTimeouts = fault::kSensorTimeout | fault::kReferenceTimeout;
+  for (int limit : {1, 2, 3, 4})
+    for (Input in : {Input::Sensor, Input::Reference}) {
+      const std::uint16_t bit = in == Input::Sensor ? fault::kSensorE2E : fault::kReferenceE2E;
+      Warm w(error_limit_only(limit));
+      w.warm_up();
+      CHECK(!w.tick().safe);
+      // limit - 1 rejected frames in a row are not a fault; an accepted one starts the count again.
+      for (int i = 0; i < limit - 1; ++i) CHECK(!frame_tick(w, in, true).safe);
+      CHECK(!frame_tick(w, in, false).safe);
+      int tripped_at = -1;
+      for (int i = 1; i <= limit + 3 && tripped_at < 0; ++i) {
+        const ControllerTick t = frame_tick(w, in, true);
+        if (!t.safe) continue;
+        tripped_at = i;
+        CHECK(t.active & bit);
+        CHECK(!(t.active & kTimeouts));  // the rule, not a timeout (sensor: 5 ms > 4 ticks)
+        CHECK(closed(t));
+      }
+      CHECK(tripped_at == limit);
+      CHECK(w.n.stats().trips == 1);
+      // The way back (Recovery::Auto): recovery_frames (10) good sensor frames in a row and a
+      // reference accepted after the last faulty tick. A sensor fault restarts the run of good
+      // frames: back at the 10th intact tick. A reference fault does not: the sensor's run
+      // stands, so the first intact reference recovers.
+      int back = -1;
+      for (int i = 1; i <= 15 && back < 0; ++i)
+        if (!frame_tick(w, Input::Reference, false).safe) back = i;
+      CHECK(back == (in == Input::Sensor ? ControllerNodeConfig{}.recovery_frames : 1));
+      CHECK(w.n.stats().recoveries == 2);  // the start-up one and this one
+    }
+  // With the defaults (limit 2 and the E2E window, which alone trips at the 3rd error: its
+  // MaxErrorStateValid is 2), a stream of bad CRCs trips at its 2nd frame.
+  Warm w;
+  w.warm_up();
+  CHECK(!frame_tick(w, Input::Sensor, true).safe);
+  const ControllerTick t = frame_tick(w, Input::Sensor, true);
+  CHECK(t.safe && (t.active & fault::kSensorE2E));
+}
+
 TEST_CASE("counter: a repeated frame is rejected, a frozen sender trips") {
   Warm w;
   w.warm_up();

@@ -353,7 +353,7 @@ TEST_CASE("two senders: duplicates with the same counter and other content trip;
 
 // ---- intermittent corruption -------------------------------------------------------------------
 
-TEST_CASE("50 % of the sensor frames corrupted for 1 s: trips within 6 ticks and stays safe") {
+TEST_CASE("50 % of the sensor frames corrupted for 1 s: trips at the 5th tick (the 3rd error) and stays safe") {
   Loop l;
   l.warm_up();
   int first = -1, safe_ticks = 0;
@@ -366,8 +366,7 @@ TEST_CASE("50 % of the sensor frames corrupted for 1 s: trips within 6 ticks and
     safe_ticks += t.safe;
   }
   std::printf("50 %% corruption: tripped at tick %d, safe %d of 1000 ticks\n", first, safe_ticks);
-  CHECK(first >= 1);
-  CHECK(first <= 6);  // the 3rd error in the window (MaxErrorStateValid = 2): frame 5
+  CHECK(first == 5);  // the 3rd error in the window (MaxErrorStateValid = 2): bad frames 1, 3, 5
   CHECK(safe_ticks >= 1000 - first + 1);
   CHECK(l.n.supervisor_state().sensor_e2e_state == static_cast<std::uint8_t>(E2EState::Invalid));
   // And the way back: Valid once at most 2 slots of the window are not OK, then recovery_frames.
