@@ -147,3 +147,91 @@ def test_json_and_tables():
     cmp = m.format_comparison([("first", m.run_metrics(run)), ("second config", m.run_metrics(run))])
     assert len(cmp.splitlines()) == 3 and "second config" in cmp and "1/1" in cmp
     assert m.to_jsonable({"a": [np.float64("nan"), np.int8(3)]}) == {"a": [None, 3]}
+
+
+# --- the requirement at its boundaries ---------------------------------------------------------
+
+HAIR = 1e-9   # [m] 1 nm: far below anything a sensor resolves, far above the rounding of 5 mm
+
+
+def test_the_papers_requirement_constants_are_pinned():
+    """Sec. IV of the paper: "reach the reference point within 0.1 s, and a steady state
+    position error of less than 0.2 mm in the area where the clutch engage/disengage around
+    5 mm"; the dead band (0.4 mm) is the t_04 band. Changing any of these changes what
+    "requirement met" means: it must be a decision, not an edit that slips through."""
+    assert m.BAND_FINE == 0.2e-3
+    assert m.REQ_STEADY_ERROR == 0.2e-3
+    assert m.REQ_REACH_TIME == 0.1
+    assert m.ENGAGE_AREA == (3e-3, 7e-3)
+    assert m.BAND_COARSE == 0.4e-3
+    assert m.END_WINDOW == 0.050
+    # The C++ table metrics' defaults say the same (batch passes the Python values in).
+    bands = cc._core.MetricBands()
+    assert (bands.fine, bands.steady_error, bands.reach_time, bands.coarse, bands.end_window,
+            bands.engage_lo, bands.engage_hi) == (0.2e-3, 0.2e-3, 0.1, 0.4e-3, 0.050, 3e-3, 7e-3)
+    # And the requirement as printed is the one computed.
+    line = m.requirement_line(m.run_metrics(engage_step()))
+    assert f"t<{m.BAND_FINE * 1e3:g}mm <= {m.REQ_REACH_TIME:g} s" in line
+    assert f"end |e| < {m.REQ_STEADY_ERROR * 1e3:g} mm" in line
+
+
+def _engage_run(offset_m, reach_index=0, tail_offset_m=None):
+    """0 mm for 100 ms, then a jump to 5 mm held 400 ms. x1 is 1 mm short of the target until
+    `reach_index` samples after the jump, then `offset_m` above it; over the last 50 ms (the
+    end window) `tail_offset_m` above it (default: the same offset)."""
+    ref = np.r_[np.zeros(100), np.full(400, 5 * MM)]
+    x1 = np.r_[np.zeros(100), np.full(400, 4 * MM)]
+    x1[100 + reach_index:] = 5 * MM + offset_m
+    x1[-50:] = 5 * MM + (offset_m if tail_offset_m is None else tail_offset_m)
+    return FakeRun(ref, x1)
+
+
+def _requirement(run):
+    """(t_02 [s], end error [mm], met) of the run's one engage step, from metrics.step_metrics,
+    checked to be what batch.run_metrics (numpy) and the C++ table metrics say too."""
+    from clutchctl import batch
+
+    step = m.step_metrics(run)[1]
+    assert step.in_engage_area
+    for got in (batch.run_metrics(run),
+                cc._core.table_metrics(run.ref, run.x1, run.supply_cmd, run.exhaust_cmd, run.air_in,
+                                       run.air_out, batch._BANDS)):
+        assert got["engage_steps"] == 1
+        assert got["engage_met"] == int(step.meets_requirement)
+        assert got["engage_end_error_mm_max"] == step.end_error_mm
+        t02 = got["engage_t_02_max"]
+        assert t02 == step.t_02 or (math.isnan(t02) and math.isnan(step.t_02))
+    return step.t_02, step.end_error_mm, step.meets_requirement
+
+
+def test_the_band_is_strictly_below_0_2_mm_a_hair_decides():
+    # 0.2 mm - 1 nm off the target from the jump on: inside the band at once, steady error
+    # below 0.2 mm: met. 0.2 mm + 1 nm: never inside the band, steady error above it: missed.
+    for sign in (1, -1):
+        t02, err, met = _requirement(_engage_run(sign * (0.2 * MM - HAIR)))
+        assert t02 == 0.0 and err == pytest.approx(0.2 - HAIR / MM, abs=1e-9) and met is True
+        t02, err, met = _requirement(_engage_run(sign * (0.2 * MM + HAIR)))
+        assert math.isnan(t02) and err == pytest.approx(0.2 + HAIR / MM, abs=1e-9) and met is False
+    # The two halves of the rule on their own: reached early (on target), but the end window
+    # sits 0.2 mm -/+ a hair off: only the steady error decides.
+    assert _requirement(_engage_run(0.0, tail_offset_m=0.2 * MM - HAIR))[1:] == (pytest.approx(0.2, abs=1e-5), True)
+    assert _requirement(_engage_run(0.0, tail_offset_m=0.2 * MM + HAIR))[1:] == (pytest.approx(0.2, abs=1e-5), False)
+    # t_02 is the first sample a hair inside: 1 mm off, on target only in the end window
+    # (350 ms after the jump), and one sample 30 ms after the jump 0.2 mm -/+ a hair off.
+    run = _engage_run(1 * MM, tail_offset_m=0.0)
+    assert _requirement(run)[0] == pytest.approx(0.350)
+    run.x1[100 + 30] = 5 * MM + 0.2 * MM - HAIR
+    assert _requirement(run)[0] == pytest.approx(0.030)
+    run.x1[100 + 30] = 5 * MM + 0.2 * MM + HAIR
+    assert _requirement(run)[0] == pytest.approx(0.350)
+
+
+def test_the_reach_time_is_0_1_s_inclusive_one_period_decides():
+    # Within 0.2 mm (on target) from 99, 100 or 101 samples after the jump, 1 mm short before:
+    # t_02 = 0.099, 0.100, 0.101 s; the requirement allows 0.1 s, inclusive.
+    period = 1e-3
+    for k, want in ((99, True), (100, True), (101, False)):
+        t02, err, met = _requirement(_engage_run(0.0, reach_index=k))
+        assert t02 == pytest.approx(k * period, abs=1e-12)
+        assert err == 0.0
+        assert met is want, k
