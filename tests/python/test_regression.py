@@ -216,6 +216,18 @@ def test_the_goldens_hold_the_whole_matrix_as_generated(metadata):
     assert sum(f.stat().st_size for f in GOLDEN.glob("*.npz")) < 375e3 * len(R.CASES)
 
 
+def test_a_golden_runs_the_truck_with_viscous_friction(metadata):
+    # friction.Fv is 0 in every preset, so only a case that sets it pins the viscous term.
+    cases = [c for c in R.CASES if c.friction_Fv]
+    assert [c.name for c in cases] == ["vs2-IV-truck-Fv2000"]
+    for case in cases:
+        assert metadata["cases"][case.name]["plant_params"]["friction.Fv"] == case.friction_Fv
+        assert metadata["cases"][case.name]["plant_params"]["friction.enabled"] is True
+        assert R.Case(2, "IV", True, "truck").name in R.CASE_NAMES   # beside the same case without it
+    with pytest.raises(ValueError, match="needs the truck plant"):
+        R.Case(1, "IV", True, friction_Fv=1.0)
+
+
 @pytest.mark.parametrize("case", R.CASES, ids=R.CASE_NAMES)
 def test_the_benchmark_matches_its_golden(case, metadata):
     result = R.check_case(case, GOLDEN, metadata=metadata)

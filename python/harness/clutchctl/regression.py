@@ -64,6 +64,13 @@ class Case:
     controller: str
     realistic: bool
     plant: str = ""   # a named plant preset ('truck'); '' = paper or realistic by ``realistic``
+    # The truck piston's viscous friction, friction.Fv [N s/m] (0: the preset's, which adds
+    # nothing to model.D). Only the truck plant has friction on.
+    friction_Fv: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.friction_Fv and self.plant != "truck":
+            raise ValueError(f"{self.name}: friction_Fv needs the truck plant (friction is off elsewhere)")
 
     @property
     def plant_name(self) -> str:
@@ -71,7 +78,8 @@ class Case:
 
     @property
     def name(self) -> str:
-        return f"vs{self.valveset}-{self.controller}-{self.plant_name}"
+        fv = f"-Fv{self.friction_Fv:g}" if self.friction_Fv else ""
+        return f"vs{self.valveset}-{self.controller}-{self.plant_name}{fv}"
 
     @property
     def overrides(self) -> Dict[str, Any]:
@@ -85,6 +93,8 @@ class Case:
              "overrides": self.overrides}
         if self.plant:
             d["plant"] = self.plant
+        if self.friction_Fv:
+            d["friction_Fv"] = self.friction_Fv
         return d
 
     def simulate(self):
@@ -92,9 +102,11 @@ class Case:
             # IV believes in the plant family's valve datasheet (docs/CONTROL.md).
             from .evaluate import controller_for
             from .params import plant_params
-            return simulate(sequences.benchmark(REPEATS),
-                            controller_for("IV", self.valveset, self.plant_name),
-                            plant=plant_params(self.valveset, plant=self.plant_name, **self.overrides))
+            pp = plant_params(self.valveset, plant=self.plant_name, **self.overrides)
+            if self.friction_Fv:
+                pp.friction.Fv = self.friction_Fv
+            return simulate(sequences.benchmark(REPEATS), controller_for("IV", self.valveset, self.plant_name),
+                            plant=pp)
         return simulate(sequences.benchmark(REPEATS), self.controller, self.valveset,
                         realistic=self.realistic, **self.overrides)
 
@@ -102,7 +114,10 @@ class Case:
 CASES: Tuple[Case, ...] = tuple(Case(vs, c, real) for vs in (1, 2) for c in ("II", "III")
                                 for real in (False, True)) + tuple(
     Case(vs, "IV", plant != "paper", "" if plant != "truck" else "truck")
-    for vs in (1, 2) for plant in ("paper", "realistic", "truck"))
+    for vs in (1, 2) for plant in ("paper", "realistic", "truck")) + (
+    # Viscous piston friction on top of model.D (Fv = D: the seal friction doubled): without it
+    # no golden runs a plant with Fv != 0.
+    Case(2, "IV", True, "truck", friction_Fv=2000.0),)
 CASE_NAMES = tuple(c.name for c in CASES)
 
 # --- tolerances ---------------------------------------------------------------------------------
