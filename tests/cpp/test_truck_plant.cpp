@@ -187,7 +187,7 @@ TEST_CASE("viscous friction: -Fv v on top of the Coulomb and Stribeck force, alw
 TEST_CASE("viscous friction in the plant: Fv is a damper beside model.D, and decelerates by Fv v / M") {
   // Without Coulomb and static friction (Fc = Fs = 0) the friction path with Fv is the model
   // with damping D + Fv: a release 1.5 kN off balance moves as the frictionless plant with
-  // model.D doubled, to RK4's accuracy (the two paths split the steps differently).
+  // model.D doubled, to rounding (the friction path sums the same forces in another order).
   PlantParams visc = friction_plant(8e-3, 1500.0);
   visc.friction.Fc = visc.friction.Fs = 0.0;
   visc.friction.Fv = visc.model.D;
@@ -203,9 +203,9 @@ TEST_CASE("viscous friction in the plant: Fv is a damper beside model.D, and dec
     dv = std::max(dv, std::fabs(a.state()(1) - b.state()(1)));
     vmax = std::max(vmax, std::fabs(b.state()(1)));
   }
-  CHECK(vmax > 0.05);            // it did move (~0.1 m/s at most)
-  CHECK(dx < 1e-9);              // 1 nm of a ~4 mm travel
-  CHECK(dv < 1e-6 * vmax);
+  CHECK(vmax > 0.1);             // it did move (8 -> 14 mm, 0.28 m/s at most)
+  CHECK(dx < 1e-12);             // 1 pm of the 6 mm travel (measured: ~2e-18 m)
+  CHECK(dv < 1e-9 * vmax);
   // With the truck's Coulomb and Stribeck friction on: a piston sliding at v0 where the other
   // forces balance at rest decelerates by Fv v0 / M more with Fv on (the first-order change of
   // the velocity over a 1 us period; the spring's and the damping's second-order terms are
