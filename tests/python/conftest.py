@@ -4,11 +4,17 @@
   (4.5 s) / twice (9 s, as in Figs. 5-7), positions [m] at 1 ms; a fresh array for every test.
 * ``valveset``: 1 and 2, unless the test parametrizes ``valveset`` itself; ``controller_preset``:
   the Appendix A controller III of it.
+* ``into_closed_pipe(*argv)``: ``clutchctl ARGV`` in a subprocess whose stdout is a pipe with
+  no reader (``clutchctl ... | head -1`` once head has exited): every write is refused; returns
+  (exit code, stderr).
 * ``simulated(controller, valveset, repeats=1, **overrides)``: the closed-loop run of the
   benchmark, simulated once per session and shared, so its arrays are read-only (a test that
   changes a signal simulates its own run).
 """
 import importlib.util
+import os
+import subprocess
+import sys
 
 import pytest
 
@@ -61,5 +67,20 @@ def simulated():
                 signal.flags.writeable = False
             runs[key] = r
         return runs[key]
+
+    return run
+
+
+@pytest.fixture
+def into_closed_pipe():
+    def run(*argv, timeout=120):
+        r, w = os.pipe()
+        os.close(r)
+        try:
+            p = subprocess.run([sys.executable, "-m", "clutchctl", *argv], stdout=w, stderr=subprocess.PIPE,
+                               text=True, timeout=timeout)
+        finally:
+            os.close(w)
+        return p.returncode, p.stderr
 
     return run

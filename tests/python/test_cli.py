@@ -4,6 +4,7 @@ import importlib.machinery
 import io
 import json
 import pathlib
+import signal
 import subprocess
 import sys
 import types
@@ -148,6 +149,20 @@ def test_the_installed_command_exits_2_without_traceback(tmp_path):
     assert p.stderr.strip() == f"clutchctl simulate: error: {bad}:3: position 30 mm is outside [0, 25] mm"
     p = subprocess.run([sys.executable, "-m", "clutchctl", "--help"], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0 and "simulate" in p.stdout and "compare" in p.stdout
+
+
+@pytest.mark.parametrize("argv", [["simulate", "--repeats", "1"], ["compare", "--repeats", "1", "--json"]])
+def test_a_reader_that_goes_away_ends_the_command_quietly_as_sigpipe_would(into_closed_pipe, argv):
+    # As `seq 100000 | head -1`: no traceback, no error line, the shell's code for SIGPIPE.
+    rc, err = into_closed_pipe(*argv)
+    assert (rc, err) == (128 + signal.SIGPIPE, "")
+
+
+def test_piping_into_head_prints_the_first_line_and_nothing_on_stderr():
+    p = subprocess.run(f"'{sys.executable}' -m clutchctl simulate | head -1", shell=True, capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 0 and len(p.stdout.splitlines()) == 1 and "valveset 1" in p.stdout
+    assert p.stderr == ""
 
 
 def test_compare_table_json_and_figure(tmp_path, capsys, simulated):

@@ -1,6 +1,7 @@
 """clutchctl replay LOG: the command line over recorded logs (exit 0 agree, 1 differ, 2 error)."""
 import argparse
 import json
+import signal
 
 import pytest
 
@@ -67,6 +68,15 @@ def test_cli_errors_are_one_line_user_errors(tmp_path):
     args = _parser().parse_args(["replay", str(tmp_path / "r.asc"), "--config", str(bad)])
     with pytest.raises(UserError, match=r"bad.toml:2: safety.safe_state"):
         args.fn(args)
+
+
+@pytest.mark.parametrize("extra", [[], ["--json"]])
+def test_replay_into_a_reader_that_went_away_is_quiet_not_an_input_error(tmp_path, into_closed_pipe, extra):
+    # `clutchctl replay LOG | head` exited 2 with "error: [Errno 32] Broken pipe".
+    path = tmp_path / "run.asc"
+    _record(path, n=50)
+    rc, err = into_closed_pipe("replay", str(path), *extra)
+    assert (rc, err) == (128 + signal.SIGPIPE, "")
 
 
 def test_a_log_without_valve_commands_is_ticked_every_ms(tmp_path):

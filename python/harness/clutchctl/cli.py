@@ -19,6 +19,8 @@ import importlib.util
 import json
 import math
 import os
+import select
+import signal
 import sys
 from typing import Any, Dict, List, NoReturn, Optional, Tuple
 
@@ -29,8 +31,12 @@ from .progress import Progress
 from .sim import simulate
 
 EXIT_USAGE = 2
+# The reader of stdout went away (`clutchctl simulate | head -1`): what a shell reports for a
+# tool that SIGPIPE ended.
+EXIT_PIPE = 128 + signal.SIGPIPE
 EXIT_TEXT = ("exit status: 0 done; 1 a runtime failure or a negative result (replay: the commands "
-             "differ); 2 a usage, configuration or input error (one line on stderr); 130 interrupted")
+             "differ); 2 a usage, configuration or input error (one line on stderr); 130 interrupted; "
+             f"{EXIT_PIPE} the reader of stdout went away (as SIGPIPE: nothing printed)")
 # The modules of this package that add subcommands.
 PLUGIN_MODULES = ("stability", "fitting", "canbridge", "replay", "evaluate", "fmu", "montecarlo")
 # Units of the logged signals (the one table is clutchctl.interop.UNITS).
@@ -542,9 +548,36 @@ def build_parser(plugins: Optional[Tuple[str, ...]] = None) -> argparse.Argument
     return ap
 
 
+def _stdout_reader_gone() -> bool:
+    """Whether stdout is a pipe whose reading end is closed (Linux reports POLLERR for it)."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # replaced by a non-file (captured output)
+        return False
+    poll = select.poll()
+    poll.register(fd, 0)  # POLLERR and POLLHUP are reported whatever the mask
+    return any(events & select.POLLERR for _, events in poll.poll(0))
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     """Runs one command; returns the exit code (argparse's own exits included, so callers and
-    tests get a code rather than SystemExit)."""
+    tests get a code rather than SystemExit). Output into a pipe whose reader went away (``|
+    head``) ends the command quietly with EXIT_PIPE, as SIGPIPE ends a C tool (Python ignores
+    the signal, so the write fails instead; the signal itself would also end the process in
+    the middle of a socket write)."""
+    try:
+        rc = _main(argv)
+        sys.stdout.flush()  # what the interpreter would flush at exit, while we can still catch
+        return rc
+    except BrokenPipeError:
+        if not _stdout_reader_gone():
+            raise
+        # The unwritten rest goes nowhere, so the interpreter's last flush fails no more.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_PIPE
+
+
+def _main(argv: Optional[List[str]]) -> int:
     ap = build_parser()
     try:
         args = ap.parse_args(argv)
@@ -562,6 +595,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     try:
         rc = fn(args)
     except expected as e:
+        if isinstance(e, BrokenPipeError) and _stdout_reader_gone():
+            raise  # not the input's fault: main() ends quietly
         # One line, whatever the message underneath looks like.
         text = " ".join(str(e).split("\n")[0].split()) or type(e).__name__
         print(f"clutchctl {args.cmd}: error: {text}", file=sys.stderr)
