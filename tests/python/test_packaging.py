@@ -41,6 +41,33 @@ def test_version_of_the_console_script():
     assert out.stdout.strip() == f"clutchctl {cc.__version__}"
 
 
+# ---- submodules ------------------------------------------------------------------------------
+
+def test_every_submodule_is_an_attribute_imported_on_first_use():
+    # PEP 562: cc.fmu, cc.interop, ... raised AttributeError until imported; `import clutchctl`
+    # still imports none of the heavy ones.
+    names = sorted(f.stem for f in Path(cc.__file__).parent.glob("*.py") if not f.stem.startswith("_"))
+    assert {"fmu", "interop", "model", "replay", "canbridge", "evaluate", "stability"} <= set(names)
+    code = ("import sys, clutchctl as cc; lazy = ('fmu', 'interop', 'model', 'replay', 'canbridge', "
+            "'evaluate', 'plots', 'regression'); "
+            "assert not [n for n in lazy if 'clutchctl.' + n in sys.modules], sys.modules.keys(); "
+            f"names = {names!r}; missing = [n for n in names if n not in dir(cc)]; assert not missing, missing; "
+            "mods = [getattr(cc, n) for n in names]; "
+            "assert [m.__name__ for m in mods] == ['clutchctl.' + n for n in names]; "
+            "assert all(sys.modules[m.__name__] is m for m in mods); "
+            "print(cc.fmu.__name__, cc.interop.__name__, cc.model.__name__, cc.replay.__name__)")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split() == ["clutchctl.fmu", "clutchctl.interop", "clutchctl.model", "clutchctl.replay"]
+
+
+def test_an_unknown_attribute_is_still_an_attribute_error():
+    for name in ("no_such_module", "__main__", "_extras_or_not"):
+        with pytest.raises(AttributeError, match=f"module 'clutchctl' has no attribute '{name}'"):
+            getattr(cc, name)
+    assert not hasattr(cc, "simulte")
+
+
 # ---- the DBC as package data ---------------------------------------------------------------
 
 def test_dbc_path_is_the_source_dbc_installed_into_the_package():

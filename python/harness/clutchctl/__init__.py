@@ -1,9 +1,11 @@
 """clutchctl: dual-mode switched control of an electropneumatic clutch actuator
 (Langjord & Johansen, IEEE/ASME Trans. Mechatronics 2011). The controller and the plant are
 C++ (``clutchctl._core``); this package is the friendly layer on top. SI units throughout."""
+import importlib as _importlib
 from importlib import metadata as _metadata
 from importlib import resources as _resources
 from pathlib import Path as _Path
+from typing import Any as _Any, List as _List
 
 from . import _core, metrics, sequences
 from ._core import (ActuatorModel, ControllerOutput, ControllerParams, ControllerType, FlowModel,
@@ -22,6 +24,22 @@ def _version() -> str:
 
 
 __version__ = _version()
+
+
+# The submodules not imported above, imported on first use as attributes (PEP 562), so that
+# `import clutchctl` stays light and `cc.fmu`, `cc.replay`, ... work without an import of their own.
+_LAZY = ("batch", "canbridge", "cli", "evaluate", "fitting", "fmu", "interop", "model", "montecarlo",
+         "plots", "progress", "regression", "replay", "stability")
+
+
+def __getattr__(name: str) -> _Any:
+    if name in _LAZY:
+        return _importlib.import_module(f"{__name__}.{name}")  # which also sets the attribute
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> _List[str]:
+    return sorted(set(globals()) | set(_LAZY))
 
 
 def dbc_path() -> _Path:
