@@ -1,13 +1,16 @@
 """The clutchctl command line: output, files, exit codes, one-line errors, subcommand plugins."""
+import argparse
 import csv
 import importlib.machinery
 import io
 import json
 import pathlib
+import re
 import signal
 import subprocess
 import sys
 import types
+import typing
 
 import numpy as np
 import pytest
@@ -163,6 +166,33 @@ def test_piping_into_head_prints_the_first_line_and_nothing_on_stderr():
                        text=True, timeout=120)
     assert p.returncode == 0 and len(p.stdout.splitlines()) == 1 and "valveset 1" in p.stdout
     assert p.stderr == ""
+
+
+def _controller_options(parser, path=()):
+    """(subcommand path, the --controller action) of every parser under ``parser``."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _controller_options(sub, path + (name,))
+        elif "--controller" in action.option_strings:
+            yield " ".join(path), action
+
+
+def test_every_controller_option_lists_every_controller_the_core_has():
+    # simulate's help listed I, II, III; replay's and bridge's I-IV; all six work everywhere.
+    names = typing.get_args(cc.ControllerName)
+    assert {cc.controller_type(n) for n in names} == set(cc.ControllerType.__members__.values())
+    options = dict(_controller_options(cli.build_parser()))
+    assert {"simulate", "compare", "replay", "bridge", "fmu export", "montecarlo", "evaluate"} <= set(options)
+    for cmd, action in options.items():
+        listed = re.findall(r"\b[A-Z]+\b", action.help)
+        assert [n for n in names if n not in listed] == [], (cmd, action.help)
+
+
+@pytest.mark.parametrize("controller", typing.get_args(cc.ControllerName))
+def test_simulate_runs_every_controller_its_help_lists(capsys, controller):
+    rc, out, err = run_cli(capsys, "simulate", "--repeats", "1", "--controller", controller, "--json")
+    assert rc == 0 and json.loads(out)["controller"] == controller, err
 
 
 def test_compare_table_json_and_figure(tmp_path, capsys, simulated):

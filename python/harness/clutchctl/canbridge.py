@@ -38,7 +38,7 @@ import numpy as np
 
 from . import _core
 from ._extras import require
-from .params import controller_params, plant_params
+from .params import controller_list, controller_params, plant_params
 from .sim import PERIOD
 
 node = _core.node
@@ -479,7 +479,7 @@ def register_cli(subparsers: Any) -> None:
     p.add_argument("--channel", default="vcan0", help="python-can channel (default vcan0)")
     p.add_argument("--config", help="controller: clutchd's TOML configuration (docs/DEPLOY.md)")
     p.add_argument("--valveset", type=int, choices=(1, 2), default=1)
-    p.add_argument("--controller", default="III", help="controller: I, II, III or IV (without --config)")
+    p.add_argument("--controller", default="III", help=f"controller: {controller_list('III')} (without --config)")
     p.add_argument("--realistic", action="store_true", help="plant: valve delays, orifice flow")
     p.add_argument("--sequence", default="benchmark", help="tcu: built-in sequence or a .csv / .toml file")
     p.add_argument("--repeats", type=_positive_int, default=1, help="tcu: times the sequence is played (default 1)")

@@ -26,7 +26,7 @@ from typing import Any, Dict, List, NoReturn, Optional, Tuple
 
 from . import __version__, interop, metrics, sequences
 from ._extras import MissingExtra
-from .params import PLANTS, _plant_choice, controller_params, plant_params, split_overrides
+from .params import PLANTS, _plant_choice, controller_list, controller_params, plant_params, split_overrides
 from .progress import Progress
 from .sim import simulate
 
@@ -514,7 +514,7 @@ def build_parser(plugins: Optional[Tuple[str, ...]] = None) -> argparse.Argument
                        description="Runs a reference sequence (default: the benchmark, a reconstruction of "
                                    "Fig. 2, played twice) in closed loop and prints the metrics per step.")
     s.add_argument("--valveset", type=int, choices=(1, 2), default=1, help="Appendix A preset (default 1)")
-    s.add_argument("--controller", default="III", help="I (local), II (global), III (dual mode; default)")
+    s.add_argument("--controller", default="III", help=controller_list("III"))
     out = _add_common(s)
     out.add_argument("--plot", nargs="?", const="", default=None, metavar="FILE",
                      help="figure like Figs. 5-7, .png, .svg or .pdf (default name: clutchctl-<sequence>.png)")
@@ -534,7 +534,7 @@ def build_parser(plugins: Optional[Tuple[str, ...]] = None) -> argparse.Argument
                         "(keys: valveset, controller, plant, realistic, full_state, label, noise_x1_um, noise_p_pa, "
                         "or any parameter in SI units)")
     c.add_argument("--valveset", type=int, choices=(1, 2), nargs="+", help="valvesets to combine")
-    c.add_argument("--controller", nargs="+", help="controllers to combine (I, II, III)")
+    c.add_argument("--controller", nargs="+", help=f"controllers to combine: {controller_list()}")
     out = _add_common(c)
     out.add_argument("--plot", nargs="?", const="", default=None, metavar="FILE",
                    help="comparison figure, .png, .svg or .pdf (default name: clutchctl-compare.png)")

@@ -41,7 +41,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _core, batch, metrics, sequences
-from .params import controller_params, plant_params
+from .params import controller_list, controller_params, plant_params
 from .sim import simulate
 
 __all__ = ["ABLATIONS", "CONTROLLERS", "FULL", "LOADS", "Matrix", "REDUCED", "SEQUENCES", "Target",
@@ -725,7 +725,8 @@ def register_cli(subparsers: Any) -> None:
                                           "seed and sequence (docs/CONTROL.md) and prints markdown tables.")
     s.add_argument("--reduced", action="store_true", help="the small CI matrix (II and IV, a few cells per plant)")
     s.add_argument("--controller", nargs="+", metavar="NAME",
-                   help=f"controllers instead of the matrix's (default: {' '.join(CONTROLLERS)})")
+                   help=f"controllers instead of the matrix's (default: {' '.join(CONTROLLERS)}): "
+                        f"{controller_list()}")
     s.add_argument("--executor", choices=("process", "serial", "dask"), default="process",
                    help="process pool (default), in this process, or a local dask.distributed cluster")
     s.add_argument("--workers", type=_positive_int, default=None, help="worker processes (default: the CPU count)")

@@ -28,8 +28,8 @@ import numpy as np
 
 from . import _core
 from ._extras import require
-from .params import (ControllerKind, ControllerName, PlantKind, Valveset, _flat_fields, controller_params,
-                     controller_type, plant_params, plant_preset)
+from .params import (ControllerKind, ControllerName, PlantKind, Valveset, _flat_fields, controller_list,
+                     controller_params, controller_type, plant_params, plant_preset)
 
 LIBRARY = "clutchctl_fmu.so"
 MODEL_IDENTIFIERS = {"controller": "clutchctl_controller", "plant": "clutchctl_plant"}
@@ -429,7 +429,7 @@ def register_cli(subparsers: Any) -> None:
     e.add_argument("out", metavar="OUT.fmu", help="the FMU file to write")
     e.add_argument("--plant", action="store_true", help="the plant instead of the controller")
     e.add_argument("--valveset", type=int, choices=(1, 2), default=1, help="Appendix A preset (default 1)")
-    e.add_argument("--controller", default="III", help="I, II, III (default), IV, PID or SMC")
+    e.add_argument("--controller", default="III", help=controller_list("III"))
     e.add_argument("--preset", default=None, choices=("paper", "realistic", "truck"),
                    help="plant preset with --plant (default paper)")
     e.add_argument("--full-state", action="store_true",

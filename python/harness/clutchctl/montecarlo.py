@@ -40,7 +40,7 @@ import numpy as np
 
 from . import batch, metrics
 from ._extras import require
-from .params import PLANTS, plant_params
+from .params import PLANTS, controller_list, plant_params
 
 __all__ = ["COLUMN_UNITS", "DEFAULT_BASE", "SUMMARY_METRICS", "cases", "distributions", "format_summary",
            "run", "summarize", "write"]
@@ -262,7 +262,7 @@ def register_cli(subparsers: Any) -> None:
     s.add_argument("--chunksize", type=_positive_int, default=None, help="runs per task (default: about "
                    "4 tasks per worker, at most 32 runs on the pool, 256 on dask)")
     s.add_argument("--valveset", type=int, choices=(1, 2), default=1)
-    s.add_argument("--controller", default="III", help="I, II, III (default), IV, PID, SMC")
+    s.add_argument("--controller", default="III", help=controller_list("III"))
     s.add_argument("--plant", choices=PLANTS, default="realistic", help="the preset the draws scatter (default realistic)")
     s.add_argument("--repeats", type=_positive_int, default=2, help="benchmark plays per run (default 2: 9 s)")
     s.add_argument("--load-spread", type=float, default=0.05, metavar="FRACTION",

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import functools
 import numbers
-from typing import Any, Dict, Literal, Optional, Union
+from typing import Any, Dict, Literal, Optional, Union, get_args
 
 import numpy as np
 
@@ -45,9 +45,23 @@ def controller_type(kind: ControllerKind) -> _core.ControllerType:
         return kind
     key = str(kind).strip().lower()
     if key not in _KINDS:
-        raise ValueError(f"controller must be I, II, III, IV, PID or SMC (local, global, combined, "
-                         f"robust, pid, smc), got {kind!r}")
+        names = get_args(ControllerName)
+        raise ValueError(f"controller must be {_one_of(names)} "
+                         f"({', '.join(_KINDS[n.lower()].name.lower() for n in names)}), got {kind!r}")
     return _KINDS[key]
+
+
+def _one_of(items: Any) -> str:
+    return ", ".join(items[:-1]) + " or " + items[-1]
+
+
+def controller_list(default: Optional[str] = None) -> str:
+    """Every controller name, from ControllerName, with the core's enum name where it differs:
+    'I (local), II (global), III (combined), IV (robust), PID or SMC', and '; default III' when a
+    default is given. The one list every --controller help shows."""
+    names = [n if controller_type(n).name == n else f"{n} ({controller_type(n).name.lower()})"
+             for n in get_args(ControllerName)]
+    return _one_of(names) + (f"; default {default}" if default else "")
 
 
 def _check_valveset(valveset: Any) -> int:

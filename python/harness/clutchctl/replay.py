@@ -42,6 +42,7 @@ import numpy as np
 
 from . import _core
 from ._extras import require
+from .params import controller_list
 from .sim import PERIOD, Signals
 
 node = _core.node
@@ -346,7 +347,7 @@ def register_cli(subparsers: Any) -> None:
     p.add_argument("log", metavar="LOG")
     p.add_argument("--config", help="clutchd's TOML configuration used for the recording")
     p.add_argument("--valveset", type=int, choices=(1, 2), default=1)
-    p.add_argument("--controller", default="III", help="I, II, III or IV (without --config)")
+    p.add_argument("--controller", default="III", help=f"{controller_list('III')} (without --config)")
     p.add_argument("--examples", type=int, default=5, help="differences to show (default 5)")
     p.add_argument("--json", action="store_true", help="the report as JSON")
     p.set_defaults(fn=_cmd_replay)
