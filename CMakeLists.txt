@@ -1,5 +1,12 @@
 cmake_minimum_required(VERSION 3.18)
-project(clutchctl VERSION 0.1.0 LANGUAGES CXX)
+# The version has one source, pyproject.toml's (clutchctl --version): clutchd --version,
+# clutch-plant --version, the C API's SOVERSION and the installed CMake package take it from here.
+file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/pyproject.toml" _clutchctl_version REGEX "^version = \"[0-9.]+\"$")
+string(REGEX REPLACE "^version = \"([0-9.]+)\"$" "\\1" _clutchctl_version "${_clutchctl_version}")
+if(NOT _clutchctl_version MATCHES "^[0-9]+(\\.[0-9]+)*$")
+  message(FATAL_ERROR "no 'version = \"X.Y.Z\"' line in pyproject.toml (found '${_clutchctl_version}')")
+endif()
+project(clutchctl VERSION ${_clutchctl_version} LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

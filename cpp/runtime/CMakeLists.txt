@@ -6,6 +6,8 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   target_link_libraries(clutchctl_runtime PUBLIC clutchctl_nodes clutchctl_socketcan clutchctl_secoc
                         clutchctl_nlohmann_json)
   target_compile_options(clutchctl_runtime PRIVATE ${CLUTCHCTL_WARNINGS})
+  # --version of both programs (runtime/cli.hpp): the project's, pyproject.toml's.
+  target_compile_definitions(clutchctl_runtime PUBLIC CLUTCHCTL_VERSION="${PROJECT_VERSION}")
 
   add_executable(clutchd clutchd.cpp)
   target_link_libraries(clutchd PRIVATE clutchctl_runtime clutchctl_cli11)

@@ -140,6 +140,8 @@ class CommandLine {
     text("--stats-json", o.stats_path, "FILE", "write the run summary (lateness percentiles, frames) as JSON");
     whole("--time-scale", o.time_scale, 1, 100, "tests in slow emulators only: N ms of wall clock per 1 ms period");
     flag("--quiet", o.quiet, "no summary on stdout");
+    // "clutchd 0.1.0": the package's version, as `clutchctl --version` prints it.
+    app_.set_version_flag("--version", std::string(cli.prog) + " " + CLUTCHCTL_VERSION, "print the version and exit");
   }
 
   CLI::App& app() { return app_; }
@@ -166,11 +168,13 @@ class CommandLine {
     return value(name, "S", help, [this, name, &out](const std::string& s) { out = cli_.seconds(name, s.c_str()); });
   }
 
-  // --help prints the generated help and exits 0; a mistake exits 2 (Cli::usage_error).
+  // --help and --version print and exit 0; a mistake exits 2 (Cli::usage_error).
   void parse(int argc, char** argv) {
     try {
       app_.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
+      std::exit(app_.exit(e));
+    } catch (const CLI::CallForVersion& e) {
       std::exit(app_.exit(e));
     } catch (const CLI::ArgumentMismatch& e) {
       // "--can: 1 required IFACE missing": the option is the part before the colon.

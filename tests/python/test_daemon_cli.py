@@ -109,6 +109,15 @@ def test_the_exit_codes_are_in_every_help_and_in_the_deploy_docs(capsys):
         assert code in section, code
 
 
+@pytest.mark.parametrize("prog", ["clutchd", "clutch-plant"])
+def test_version_is_the_packages(prog):
+    # `clutchd --version` was an unknown option.
+    import clutchctl
+    r = run(prog, "--version")
+    assert (r.returncode, r.stdout, r.stderr) == (0, f"{prog} {clutchctl.__version__}\n", "")
+    assert "--version" in run(prog, "--help").stdout
+
+
 def _key_file(tmp_path, mode, text="2b7e151628aed2a6abf7158809cf4f3c\n"):
     p = tmp_path / "secoc.key"
     p.write_text(text, encoding="utf-8")
