@@ -104,7 +104,11 @@ def main(argv=None) -> int:
     ap.add_argument("--simulate-only", action="store_true",
                     help="time clutchctl.simulate alone: min / median of --cpp-repeats runs, per round")
     ap.add_argument("--rounds", type=int, default=3, help="rounds of --simulate-only")
+    ap.add_argument("--no-tune-malloc", action="store_true",
+                    help="keep glibc's malloc defaults (the numbers of docs/PERFORMANCE.md are with "
+                         "clutchctl.tune_malloc(), as the clutchctl command runs)")
     a = ap.parse_args(argv)
+    print(f"clutchctl.tune_malloc(): {'not called' if a.no_tune_malloc else clutchctl.tune_malloc()}")
     if a.simulate_only:
         return simulate_only(a)
 

@@ -73,6 +73,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=7)
     a = ap.parse_args(argv)
+    cc.tune_malloc()  # as the README's numbers were taken (and as the clutchctl command runs)
     ref = cc.sequences.benchmark()
     n = len(ref)
     _, run = time_simulate(ref)

@@ -416,20 +416,30 @@ void register_plant_options(py::module_& m);  // plant_options.cpp
 // the kernel and the next run faulted it in again: 250-322 minor faults, ~0.4 ms of a 3 ms
 // simulate (docs/PERFORMANCE.md section 2). Fixed thresholds sized for that: blocks up to 4 MiB
 // from the heap, up to 8 MiB of free heap kept per malloc arena. Setting them turns glibc's
-// dynamic adjustment off for the whole process; CLUTCHCTL_MALLOPT=0 leaves glibc's defaults.
-static void keep_freed_heap() {
+// dynamic adjustment off for the whole process, so it is the program's choice, not the import's:
+// clutchctl.tune_malloc() (the clutchctl command calls it). CLUTCHCTL_MALLOPT=0 refuses it.
+static bool tune_malloc() {
 #if defined(__GLIBC__)
   const char* env = std::getenv("CLUTCHCTL_MALLOPT");
-  if (env != nullptr && std::string(env) == "0") return;
+  if (env != nullptr && std::string(env) == "0") return false;
   // mallopt returns 0 when it refuses a value; then glibc keeps its defaults, which is only slower.
-  (void)mallopt(M_MMAP_THRESHOLD, 4 << 20);
-  (void)mallopt(M_TRIM_THRESHOLD, 8 << 20);
+  const bool mmap_set = mallopt(M_MMAP_THRESHOLD, 4 << 20) == 1;
+  const bool trim_set = mallopt(M_TRIM_THRESHOLD, 8 << 20) == 1;
+  return mmap_set && trim_set;
+#else
+  return false;
 #endif
 }
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "clutchctl C++ core: actuator model, controllers I/II/III, plant, closed loop";
-  keep_freed_heap();
+  m.def("tune_malloc", &tune_malloc,
+        "Sets glibc's malloc thresholds for the whole process, so that the log a run frees is reused "
+        "by the next run instead of going back to the kernel and being faulted in again (0.35-0.45 ms "
+        "of a 3 ms simulate; docs/PERFORMANCE.md): blocks up to 4 MiB from the heap, up to 8 MiB of "
+        "free heap kept per malloc arena, glibc's dynamic adjustment off. Importing clutchctl does not "
+        "call it; the clutchctl command does, for itself. True when set; False without glibc, when "
+        "glibc refused a value, or with CLUTCHCTL_MALLOPT=0 in the environment.");
   register_params(m);
   register_laws(m);
   register_runtime(m);

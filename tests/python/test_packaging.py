@@ -2,6 +2,8 @@
 missing one says, the build requirements, the Literal names of the API, precise stubs and
 readable reprs."""
 import ast
+import os
+import platform
 import subprocess
 import sys
 import typing
@@ -66,6 +68,52 @@ def test_an_unknown_attribute_is_still_an_attribute_error():
         with pytest.raises(AttributeError, match=f"module 'clutchctl' has no attribute '{name}'"):
             getattr(cc, name)
     assert not hasattr(cc, "simulte")
+
+
+# ---- the process's malloc settings ---------------------------------------------------------
+
+# Whether glibc serves a 3 MiB block by mmap (its default threshold is 128 kB, raised only by
+# the free of a larger mmapped block) or from the heap (clutchctl's 4 MiB threshold): mmap adds
+# one to mallinfo2's hblks. Probe each setting once: the free moves the default threshold.
+_MALLOC_PROBE = """
+import ctypes
+class _Info(ctypes.Structure):
+    _fields_ = [(n, ctypes.c_size_t) for n in ("arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks",
+                                               "fsmblks", "uordblks", "fordblks", "keepcost")]
+_libc = ctypes.CDLL(None)
+_libc.mallinfo2.restype = _Info
+_libc.malloc.restype = ctypes.c_void_p
+def mmapped():
+    before = _libc.mallinfo2().hblks
+    block = _libc.malloc(3 << 20)
+    after = _libc.mallinfo2().hblks
+    _libc.free(ctypes.c_void_p(block))
+    return after == before + 1
+"""
+_GLIBC = platform.libc_ver()[0] == "glibc" and tuple(map(int, platform.libc_ver()[1].split("."))) >= (2, 33)
+
+
+def _malloc_probe(code, **env):
+    p = subprocess.run([sys.executable, "-c", _MALLOC_PROBE + code], capture_output=True, text=True, timeout=120,
+                       env={**os.environ, **env})
+    assert p.returncode == 0, p.stderr
+    return p.stdout.split()
+
+
+@pytest.mark.skipif(not _GLIBC, reason="glibc >= 2.33 (mallinfo2) only")
+def test_importing_the_library_leaves_the_process_malloc_settings_alone():
+    # Importing clutchctl set glibc's thresholds for the whole process; now a call opts in.
+    assert _malloc_probe("import clutchctl as cc; print(mmapped(), cc.tune_malloc(), mmapped())") == \
+        ["True", "True", "False"]
+    assert _malloc_probe("import clutchctl as cc; print(cc.tune_malloc(), mmapped())", CLUTCHCTL_MALLOPT="0") == \
+        ["False", "True"]
+
+
+@pytest.mark.skipif(not _GLIBC, reason="glibc >= 2.33 (mallinfo2) only")
+def test_the_command_line_opts_in_for_itself():
+    code = "from clutchctl import cli; cli.main(['--version']); print(mmapped())"
+    assert _malloc_probe(code) == ["clutchctl", cc.__version__, "False"]
+    assert _malloc_probe(code, CLUTCHCTL_MALLOPT="0") == ["clutchctl", cc.__version__, "True"]
 
 
 # ---- the DBC as package data ---------------------------------------------------------------

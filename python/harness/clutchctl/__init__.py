@@ -9,7 +9,7 @@ from typing import Any as _Any, List as _List
 
 from . import _core, metrics, sequences
 from ._core import (ActuatorModel, ControllerOutput, ControllerParams, ControllerType, FlowModel,
-                    Gains, Law, OffReason, PlantParams, ValveCommand, ValveTimingParams)
+                    Gains, Law, OffReason, PlantParams, ValveCommand, ValveTimingParams, tune_malloc)
 from .api import Controller, Plant, stepper
 from .params import (ControllerName, PlantName, Valveset, controller_params, controller_type,
                      plant_params)
@@ -56,5 +56,5 @@ __all__ = [
     "ControllerType", "FlowModel", "Gains", "Law", "OffReason", "Plant", "PlantName", "PlantParams",
     "Run", "ValveCommand", "ValveTimingParams", "Valveset", "controller_params", "controller_type",
     "Signals", "dbc_path", "metrics", "open_run", "plant_params", "sequences", "simulate",
-    "simulate_to_file", "stepper",
+    "simulate_to_file", "stepper", "tune_malloc",
 ]

@@ -24,7 +24,7 @@ import signal
 import sys
 from typing import Any, Dict, List, NoReturn, Optional, Tuple
 
-from . import __version__, interop, metrics, sequences
+from . import __version__, interop, metrics, sequences, tune_malloc
 from ._extras import MissingExtra
 from .params import PLANTS, _plant_choice, controller_list, controller_params, plant_params, split_overrides
 from .progress import Progress
@@ -564,7 +564,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     tests get a code rather than SystemExit). Output into a pipe whose reader went away (``|
     head``) ends the command quietly with EXIT_PIPE, as SIGPIPE ends a C tool (Python ignores
     the signal, so the write fails instead; the signal itself would also end the process in
-    the middle of a socket write)."""
+    the middle of a socket write). The command is a program of its own, so it takes glibc's
+    malloc settings that keep a run's freed log for the next (clutchctl.tune_malloc)."""
+    tune_malloc()
     try:
         rc = _main(argv)
         sys.stdout.flush()  # what the interpreter would flush at exit, while we can still catch

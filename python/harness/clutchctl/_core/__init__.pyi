@@ -8,7 +8,7 @@ import numpy.typing
 import typing
 from . import can
 from . import node
-__all__: list[str] = ['ActuatorModel', 'BacksteppingZ', 'ClosedLoop', 'Controller', 'ControllerOutput', 'ControllerParams', 'ControllerType', 'EXHAUST_VALVE_FLOW_LPS', 'FILTER_POLE', 'FlowModel', 'FrictionParams', 'Gains', 'Law', 'LoadEstimate', 'Measurement', 'MetricBands', 'OffReason', 'PidParams', 'Plant', 'PlantParams', 'PlantPreset', 'RobustMode', 'RobustParams', 'SmcParams', 'SupplyTankParams', 'V1', 'V2', 'VALVESET2_MIN_OPEN_INTERVAL', 'VALVE_FLOW_LPS', 'ValveBelief', 'ValveCommand', 'ValveTimingParams', 'a_of_z', 'backstepping_z', 'can', 'derivative', 'load_range', 'loop_period', 'mass_flow_from_lps', 'mass_flow_rates', 'node', 'phi2_dot', 'plant_rates', 'rated_umax', 'run_closed_loop', 'run_table_metrics', 's_of', 'table_metrics', 'to_string', 'valve_flows', 'valveset_controller', 'valveset_model', 'valveset_plant']
+__all__: list[str] = ['ActuatorModel', 'BacksteppingZ', 'ClosedLoop', 'Controller', 'ControllerOutput', 'ControllerParams', 'ControllerType', 'EXHAUST_VALVE_FLOW_LPS', 'FILTER_POLE', 'FlowModel', 'FrictionParams', 'Gains', 'Law', 'LoadEstimate', 'Measurement', 'MetricBands', 'OffReason', 'PidParams', 'Plant', 'PlantParams', 'PlantPreset', 'RobustMode', 'RobustParams', 'SmcParams', 'SupplyTankParams', 'V1', 'V2', 'VALVESET2_MIN_OPEN_INTERVAL', 'VALVE_FLOW_LPS', 'ValveBelief', 'ValveCommand', 'ValveTimingParams', 'a_of_z', 'backstepping_z', 'can', 'derivative', 'load_range', 'loop_period', 'mass_flow_from_lps', 'mass_flow_rates', 'node', 'phi2_dot', 'plant_rates', 'rated_umax', 'run_closed_loop', 'run_table_metrics', 's_of', 'table_metrics', 'to_string', 'tune_malloc', 'valve_flows', 'valveset_controller', 'valveset_model', 'valveset_plant']
 class ActuatorModel:
     """
     Parameters of model (1), SI units.
@@ -2048,6 +2048,10 @@ def to_string(law: Law) -> str:
 def to_string(reason: OffReason) -> str:
     """
     'none', 'dead_band', ...: why a tick gave no command from a law
+    """
+def tune_malloc() -> bool:
+    """
+    Sets glibc's malloc thresholds for the whole process, so that the log a run frees is reused by the next run instead of going back to the kernel and being faulted in again (0.35-0.45 ms of a 3 ms simulate; docs/PERFORMANCE.md): blocks up to 4 MiB from the heap, up to 8 MiB of free heap kept per malloc arena, glibc's dynamic adjustment off. Importing clutchctl does not call it; the clutchctl command does, for itself. True when set; False without glibc, when glibc refused a value, or with CLUTCHCTL_MALLOPT=0 in the environment.
     """
 def valve_flows(plant: Plant, x1: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], x3: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], u1: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], u2: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
     """
