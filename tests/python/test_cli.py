@@ -4,6 +4,7 @@ import csv
 import importlib.machinery
 import io
 import json
+import logging
 import pathlib
 import re
 import signal
@@ -263,6 +264,39 @@ def test_a_plugin_value_error_is_a_user_error_and_a_bug_is_not_hidden(monkeypatc
     monkeypatch.delenv("CLUTCHCTL_TRACEBACK")
     with pytest.raises(RuntimeError, match="genuine bug"):
         cli.main(["fake-cmd", "--what", "x"])
+
+
+def _chatty(args):
+    for name in ("clutchctl.chatty", "can.interfaces.chatty"):  # ours and python-can's
+        for level in (logging.DEBUG, logging.INFO, logging.WARNING, logging.ERROR):
+            logging.getLogger(name).log(level, "%s at %s", name.split(".")[0], logging.getLevelName(level))
+    return 0
+
+
+@pytest.mark.parametrize("flags, shown", [
+    ([], ["clutchctl at INFO", "warning: clutchctl at WARNING", "error: clutchctl at ERROR",
+          "warning: can.interfaces.chatty: can at WARNING", "error: can.interfaces.chatty: can at ERROR"]),
+    (["-q"], ["warning: clutchctl at WARNING", "error: clutchctl at ERROR",
+              "warning: can.interfaces.chatty: can at WARNING", "error: can.interfaces.chatty: can at ERROR"]),
+    (["-qq"], ["error: clutchctl at ERROR", "error: can.interfaces.chatty: can at ERROR"]),
+    (["-v"], ["debug: clutchctl at DEBUG", "clutchctl at INFO", "warning: clutchctl at WARNING",
+              "error: clutchctl at ERROR", "can.interfaces.chatty: can at INFO",
+              "warning: can.interfaces.chatty: can at WARNING", "error: can.interfaces.chatty: can at ERROR"]),
+    (["-vv"], ["debug: clutchctl at DEBUG", "clutchctl at INFO", "warning: clutchctl at WARNING",
+               "error: clutchctl at ERROR", "debug: can.interfaces.chatty: can at DEBUG",
+               "can.interfaces.chatty: can at INFO", "warning: can.interfaces.chatty: can at WARNING",
+               "error: can.interfaces.chatty: can at ERROR"]),
+])
+def test_diagnostics_go_through_logging_with_v_and_q(monkeypatch, capsys, flags, shown):
+    # python-can's convention: modules log to their logger; the command line's -v / -q choose
+    # what reaches stderr (ours at INFO and python-can's at WARNING by default).
+    monkeypatch.setitem(sys.modules, "clutchctl.chatty", types.ModuleType("clutchctl.chatty"))
+    monkeypatch.setattr(sys.modules["clutchctl.chatty"], "register_cli", _registrar(_chatty), raising=False)
+    monkeypatch.setattr(cli, "PLUGIN_MODULES", ("chatty",))
+    for argv in ([*flags, "fake-cmd"], ["fake-cmd", *flags]):  # before or after the command
+        rc, out, err = run_cli(capsys, *argv)
+        assert rc == 0 and out == ""
+        assert err.splitlines() == [f"clutchctl fake-cmd: {line}" for line in shown], argv
 
 
 def _registrar(fn):

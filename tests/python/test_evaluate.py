@@ -301,11 +301,13 @@ def test_extreme_cell_is_the_largest_value_and_never_reached_counts_as_largest(r
     assert evaluate.extreme_cell(table, "nobody", "end_error_max_mm") is None
 
 
-def test_cli_evaluate(capsys, tmp_path):
+def test_cli_evaluate(capsys, caplog, tmp_path):
     md, js, figs = tmp_path / "eval.md", tmp_path / "eval.json", tmp_path / "figs"
     rc, out, err = _cli(capsys, "evaluate", "--reduced", "--controller", "IV", "--executor", "serial",
                         "--markdown", str(md), "--json", str(js), "--plot-dir", str(figs))
-    assert rc == 0 and out == "" and "cells in" in err
+    assert rc == 0 and out == "" and err.startswith("clutchctl evaluate: ") and "cells in" in err
+    # A diagnostic, through logging (-q hides it).
+    assert [r.name for r in caplog.records if "cells in" in r.getMessage()] == ["clutchctl.evaluate"]
     text = md.read_text()
     assert "![pass-rate heat map](figs/pass_rate_heatmap.png)" in text
     assert (figs / "pass_rate_heatmap.png").stat().st_size > 0 and (figs / "worst_IV.png").exists()

@@ -16,13 +16,15 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import contextlib
 import json
+import logging
 import math
 import os
 import select
 import signal
 import sys
-from typing import Any, Dict, List, NoReturn, Optional, Tuple
+from typing import Any, Dict, Iterator, List, NoReturn, Optional, Tuple
 
 from . import __version__, interop, metrics, sequences, tune_malloc
 from ._extras import MissingExtra
@@ -503,6 +505,73 @@ def _add_common(p: argparse.ArgumentParser) -> Any:
     return out
 
 
+# ---------------------------------------------------------------------------------------------
+# Diagnostics: every module logs to its logger (logging.getLogger(__name__), as python-can's do
+# under "can"); -v / -q choose what of it reaches stderr, for our loggers and python-can's.
+
+# verbosity (-v count minus -q count) -> the level of clutchctl's loggers, of python-can's.
+_LEVELS = {-2: (logging.ERROR, logging.ERROR), -1: (logging.WARNING, logging.WARNING),
+           0: (logging.INFO, logging.WARNING), 1: (logging.DEBUG, logging.INFO), 2: (logging.DEBUG, logging.DEBUG)}
+
+
+def _add_verbosity(parser: argparse.ArgumentParser) -> None:
+    """-v / -q on ``parser`` and every subcommand under it, so they go before or after it."""
+    parser.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS,
+                        help="more diagnostics on stderr: -v clutchctl's debug messages and python-can's "
+                             "info, -vv python-can's debug too")
+    parser.add_argument("-q", "--quiet", action="count", default=argparse.SUPPRESS,
+                        help="fewer diagnostics on stderr: -q warnings and errors only, -qq errors only")
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in set(action.choices.values()):
+                _add_verbosity(sub)
+
+
+class _Stderr(logging.StreamHandler):  # type: ignore[type-arg]
+    """A handler on sys.stderr as it is at each message (a caller or a test may replace it)."""
+
+    @property  # type: ignore[override]
+    def stream(self) -> Any:
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, _: Any) -> None:
+        pass
+
+
+class _Format(logging.Formatter):
+    """'clutchctl simulate: warning: text'; info without its level; python-can's with its logger."""
+
+    def __init__(self, prog: str) -> None:
+        super().__init__()
+        self.prog = prog
+
+    def format(self, record: logging.LogRecord) -> str:
+        level = "" if record.levelno == logging.INFO else f"{record.levelname.lower()}: "
+        name = "" if record.name.split(".")[0] == __package__ else f"{record.name}: "
+        return f"{self.prog}: {level}{name}{record.getMessage()}"
+
+
+@contextlib.contextmanager
+def _diagnostics(args: argparse.Namespace) -> Iterator[None]:
+    """Our loggers' and python-can's messages on stderr at the levels of -v / -q while the
+    command runs; the handler and the levels as they were afterwards."""
+    verbosity = max(-2, min(2, getattr(args, "verbose", 0) - getattr(args, "quiet", 0)))
+    handler = _Stderr()
+    handler.setFormatter(_Format(f"clutchctl {args.cmd}"))
+    loggers = [logging.getLogger(n) for n in (__package__, "can")]
+    before = [lg.level for lg in loggers]
+    for lg, level in zip(loggers, _LEVELS[verbosity]):
+        lg.setLevel(level)
+        lg.addHandler(handler)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, before):
+            lg.removeHandler(handler)
+            lg.setLevel(level)
+
+
 def build_parser(plugins: Optional[Tuple[str, ...]] = None) -> argparse.ArgumentParser:
     """The parser, with the subcommands of the ``plugins`` modules (default PLUGIN_MODULES)."""
     ap = _Parser(prog="clutchctl", description=__doc__.split("\n\n")[0], epilog=EXIT_TEXT,
@@ -545,6 +614,7 @@ def build_parser(plugins: Optional[Tuple[str, ...]] = None) -> argparse.Argument
         importlib.import_module(f"{__package__}.{name}").register_cli(sub)
         for cmd in set(sub.choices) - before:
             sub.choices[cmd].set_defaults(_plugin=True)
+    _add_verbosity(ap)
     return ap
 
 
@@ -595,7 +665,8 @@ def _main(argv: Optional[List[str]]) -> int:
     if getattr(args, "_plugin", False) and os.environ.get("CLUTCHCTL_TRACEBACK") != "1":
         expected = (UserError, MissingExtra, ValueError, OSError)
     try:
-        rc = fn(args)
+        with _diagnostics(args):
+            rc = fn(args)
     except expected as e:
         if isinstance(e, BrokenPipeError) and _stdout_reader_gone():
             raise  # not the input's fault: main() ends quietly

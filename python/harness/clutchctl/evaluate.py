@@ -32,6 +32,7 @@ from __future__ import annotations
 import argparse
 import functools
 import json
+import logging
 import math
 import os
 import time
@@ -43,6 +44,8 @@ import numpy as np
 from . import _core, batch, metrics, sequences
 from .params import controller_list, controller_params, plant_params
 from .sim import simulate
+
+log = logging.getLogger(__name__)
 
 __all__ = ["ABLATIONS", "CONTROLLERS", "FULL", "LOADS", "Matrix", "REDUCED", "SEQUENCES", "Target",
            "check_targets", "fill_time", "reference", "report", "run", "run_cell", "summary"]
@@ -685,7 +688,6 @@ def _positive_int(text: str) -> int:
 
 
 def _cmd(args: argparse.Namespace) -> int:
-    import sys
     matrix = REDUCED if args.reduced else FULL
     if args.controller:
         matrix = replace(matrix, controllers=tuple(args.controller))
@@ -714,7 +716,7 @@ def _cmd(args: argparse.Namespace) -> int:
     if args.json:
         with open(args.json, "w") as f:
             json.dump(to_json(table), f, indent=1)
-    print(f"evaluate: {len(matrix)} cells in {wall:.1f} s", file=sys.stderr)
+    log.info("%d cells in %.1f s", len(matrix), wall)
     return 0
 
 
