@@ -86,6 +86,59 @@ def test_a_log_without_valve_commands_is_ticked_every_ms(tmp_path):
     assert len(rep.replayed) == 300
 
 
+def _foreign_log(path, ours=(), n=200, t0=1.0):
+    """A log clutchctl did not write (python-can's writer) from t0 [s]: OBD and J1939 traffic on
+    other IDs, and frames on the ``ours`` IDs of clutchctl (names of CanIds: "sensor", ...) whose
+    bytes fail E2E (another tool's frames on the same IDs)."""
+    ids = replay.node.CanIds()
+    decoders = replay.ours_decoders(ids)
+    frames = [(0x7E0, False, bytes([2, 1, 0x0C, 0, 0, 0, 0, 0])), (0x18FEF100, True, bytes(range(8)))]
+    frames += [(getattr(ids, name), False, None) for name in ours]
+    with can.Logger(str(path)) as log:
+        for k in range(n):
+            cid, ext, data = frames[k % len(frames)]
+            if data is None:  # bytes that fail the ID's E2E check (a rare random pass is skipped)
+                data = bytes((k * 37 + j * 11) % 256 for j in range(8))
+                while decoders[cid](data)[0] == replay.canc.DecodeStatus.OK:
+                    data = bytes([data[0] ^ 1]) + data[1:]
+            log(can.Message(timestamp=t0 + k * 1e-3, arbitration_id=cid, is_extended_id=ext, data=data))
+    return path
+
+
+@pytest.mark.parametrize("ours", [(), ("sensor", "reference", "valve_cmd")])
+def test_a_log_without_clutchctl_traffic_is_its_own_exit_and_one_line(tmp_path, capsys, ours):
+    # Such logs ended with exit 0, "nothing to compare" (the code for "all agree"); with frames
+    # on our IDs, 40 of them were "differing commands" with bad CRCs.
+    path = _foreign_log(tmp_path / "foreign.asc", ours=ours)
+    args = _parser().parse_args(["replay", str(path)])
+    assert args.fn(args) == replay.EXIT_NO_TRAFFIC == 3
+    out = capsys.readouterr().out
+    not_ours = "120 frames on clutchctl's IDs fail E2E: not ours" if ours else "none on clutchctl's IDs"
+    assert out == f"{path}: no clutchctl traffic in the log (200 frames, {not_ours}): nothing replayed\n"
+    args = _parser().parse_args(["replay", str(path), "--json"])
+    assert args.fn(args) == 3
+    rep = json.loads(capsys.readouterr().out)
+    assert (rep["clutchctl_frames"], rep["not_ours"], rep["commands"]) == (0, 120 if ours else 0, 0)
+
+
+def test_frames_on_our_ids_that_fail_e2e_are_not_ours_not_differences(tmp_path):
+    # Another tool's frames on the valve command ID were "differing commands" with bad CRCs.
+    ours = replay.read_log(str(_write_log(tmp_path)))
+    other = replay.read_log(str(_foreign_log(tmp_path / "other.asc", ours=("valve_cmd",), n=150, t0=0.0005)))
+    rep = replay.replay(sorted(ours + other, key=lambda m: m.timestamp))
+    assert (rep.commands, rep.differences, rep.not_ours) == (301, 0, 50)
+    assert "50 frames not ours (on clutchctl's IDs, failing E2E)" in rep.text()
+
+
+def test_the_replay_help_gives_every_exit_code(capsys):
+    with pytest.raises(SystemExit):
+        _parser().parse_args(["replay", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for code in ("Exit 0: all agree", "1: they differ", "2: the log or the configuration cannot be used",
+                 "3: the log holds no clutchctl traffic"):
+        assert code in text, code
+
+
 def _write_log(tmp_path):
     path = tmp_path / "full.log"
     _record(path, n=300)

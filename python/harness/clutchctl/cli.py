@@ -37,7 +37,8 @@ EXIT_USAGE = 2
 # tool that SIGPIPE ended.
 EXIT_PIPE = 128 + signal.SIGPIPE
 EXIT_TEXT = ("exit status: 0 done; 1 a runtime failure or a negative result (replay: the commands "
-             "differ); 2 a usage, configuration or input error (one line on stderr); 130 interrupted; "
+             "differ); 2 a usage, configuration or input error (one line on stderr); 3 replay: the log "
+             "holds no clutchctl traffic; 130 interrupted; "
              f"{EXIT_PIPE} the reader of stdout went away (as SIGPIPE: nothing printed)")
 # The modules of this package that add subcommands.
 PLUGIN_MODULES = ("stability", "fitting", "canbridge", "replay", "evaluate", "fmu", "montecarlo")

@@ -6,7 +6,14 @@ lines under any name), feeds the recorded
 sensor and reference frames to a fresh :class:`~clutchctl._core.node.ControllerNode` (the code
 of ``clutchd``) at their timestamps, ticks it at every recorded valve command (or every 1 ms
 when the log has none) and reports where its commands differ from the recorded ones: how many,
-the first time, a few examples. Exit code 0 when they agree, 1 when they differ (as ``diff``).
+the first time, a few examples. Exit code 0 when they agree, 1 when they differ (as ``diff``),
+3 (:data:`EXIT_NO_TRAFFIC`) when the log holds no clutchctl traffic at all.
+
+A frame on one of clutchctl's IDs whose bytes fail the E2E check (DLC, CRC, counter) is not
+ours: another tool's frame on the same ID (a log of another system, python-can's own test
+logs). It is counted as such and never compared as a valve command; a sensor or reference frame
+still reaches the node, as it reached the live one, which rejects it the same way. A log with no
+frame on our IDs that passes E2E holds no clutchctl traffic: nothing is replayed.
 
 A log written by the bridge (:mod:`clutchctl.canbridge`) holds the frames with the very times
 the node was given, so its replay agrees exactly. A log taken from the bus by a third party
@@ -31,7 +38,9 @@ from __future__ import annotations
 
 import argparse
 import collections
+import functools
 import json
+import logging
 import math
 import os
 import re
@@ -47,10 +56,29 @@ from .sim import PERIOD, Signals
 
 node = _core.node
 canc = _core.can
+log = logging.getLogger(__name__)
+
+
+# `clutchctl replay`: the log holds no clutchctl traffic (0, 1 and 2 as every command).
+EXIT_NO_TRAFFIC = 3
 
 
 def _can():
     return require("can", "replay")
+
+
+def ours_decoders(ids: Any, profile: Any = None) -> Dict[int, Any]:
+    """CAN ID -> the decoder of clutchctl's frame on it (data -> (DecodeStatus, frame)) for the
+    IDs of ``ids`` (a CanIds) and the E2E ``profile`` (default: the codec's)."""
+    kw = {} if profile is None else {"profile": profile}
+    table = {ids.sensor: canc.decode_sensor, ids.reference: canc.decode_reference,
+             ids.valve_cmd: canc.decode_valve_cmd, ids.status: canc.decode_status,
+             ids.supervisor: canc.decode_supervisor, ids.load_estimate: canc.decode_load_estimate}
+    return {cid: functools.partial(fn, **kw) for cid, fn in table.items()}
+
+
+# What fails E2E; an OUT_OF_RANGE value passed the check, so its frame is ours (a fault).
+_NOT_E2E = ("BAD_DLC", "BAD_CRC", "BAD_COUNTER")
 
 
 def t_ns(timestamp_s: float) -> int:
@@ -152,15 +180,28 @@ class ReplayReport:
     shutdown_frame: bool = False   # the last recorded command was the both-closed shutdown
     ticked_every_ms: bool = False  # the log had no valve commands: ticked every 1 ms
     replayed: List[Any] = field(default_factory=list)  # the replay's ValveCommands, per tick
+    frames: int = 0                # frames in the log (echoes skipped)
+    clutchctl_frames: int = 0      # on clutchctl's IDs, passing E2E
+    not_ours: int = 0              # on clutchctl's IDs, failing E2E: another tool's
+
+    @property
+    def no_traffic(self) -> bool:
+        """Not one frame of the log is clutchctl's: nothing to replay (EXIT_NO_TRAFFIC)."""
+        return self.clutchctl_frames == 0
 
     def as_dict(self) -> Dict[str, Any]:
         return {"commands": self.commands, "differences": self.differences, "first_s": self.first_s,
                 "examples": [e.as_dict() for e in self.examples], "sensor_frames": self.sensor_frames,
                 "reference_frames": self.reference_frames, "echoes_skipped": self.echoes_skipped,
                 "shutdown_frame": self.shutdown_frame,
-                "ticked_every_ms": self.ticked_every_ms}
+                "ticked_every_ms": self.ticked_every_ms, "frames": self.frames,
+                "clutchctl_frames": self.clutchctl_frames, "not_ours": self.not_ours}
 
     def text(self) -> str:
+        if self.no_traffic:
+            on_ours = (f"{self.not_ours} frames on clutchctl's IDs fail E2E: not ours" if self.not_ours
+                       else "none on clutchctl's IDs")
+            return f"no clutchctl traffic in the log ({self.frames} frames, {on_ours}): nothing replayed"
         if self.ticked_every_ms:
             head = (f"no valve commands in the log: ticked every 1 ms, {len(self.replayed)} commands "
                     "(nothing to compare)")
@@ -171,6 +212,7 @@ class ReplayReport:
                     f"t = {self.first_s:.6f} s")
         lines = [head, f"  input frames: {self.sensor_frames} sensor, {self.reference_frames} reference"
                  + (f"; {self.echoes_skipped} echoed frames skipped" if self.echoes_skipped else "")
+                 + (f"; {self.not_ours} frames not ours (on clutchctl's IDs, failing E2E)" if self.not_ours else "")
                  + ("; last command = the both-closed shutdown frame" if self.shutdown_frame else "")]
         for e in self.examples:
             lines.append(f"  t = {e.t_s:.6f} s: recorded {e.recorded}, replayed {e.replayed}")
@@ -196,9 +238,22 @@ def replay(messages: Iterable[Any], config: Any = None, *, max_examples: int = 5
     kept = skip_echoes(msgs)
     rep.echoes_skipped = len(msgs) - len(kept)
     msgs = kept
+    rep.frames = len(msgs)
+    # Each frame: ours (on our IDs, passing E2E), not ours (on our IDs, failing it) or None.
+    decoders = ours_decoders(ids, config.e2e.profile)
+    ours: List[Optional[bool]] = []
+    for m in msgs:
+        decode = None if m.is_error_frame or m.is_extended_id or m.is_remote_frame else \
+            decoders.get(m.arbitration_id)
+        ours.append(None if decode is None else decode(bytes(m.data))[0].name not in _NOT_E2E)
+    rep.clutchctl_frames = ours.count(True)
+    rep.not_ours = ours.count(False)
+    log.debug("%d frames: %d clutchctl's, %d on its IDs failing E2E (not ours), %d on other IDs",
+              rep.frames, rep.clutchctl_frames, rep.not_ours, ours.count(None))
+    if rep.no_traffic:
+        return rep
     start = t_ns(msgs[0].timestamp) if msgs else 0
-    valve_idx = [i for i, m in enumerate(msgs)
-                 if not m.is_error_frame and not m.is_extended_id and m.arbitration_id == ids.valve_cmd]
+    valve_idx = [i for i, m in enumerate(msgs) if ours[i] and m.arbitration_id == ids.valve_cmd]
     last_valve = valve_idx[-1] if valve_idx else -1
     if not valve_idx:
         rep.ticked_every_ms = True
@@ -227,7 +282,7 @@ def replay(messages: Iterable[Any], config: Any = None, *, max_examples: int = 5
         elif cid == ids.reference:
             rep.reference_frames += 1
             n.on_frame(cid, data, now)
-        elif cid == ids.valve_cmd and not rep.ticked_every_ms:
+        elif cid == ids.valve_cmd and ours[i] and not rep.ticked_every_ms:
             st, rec = canc.decode_valve_cmd(data)
             recorded = _cmd_name(rec.supply, rec.exhaust) if st == canc.DecodeStatus.OK else f"invalid ({st.name.lower()})"
             if i == last_valve and st == canc.DecodeStatus.OK and not rec.supply and not rec.exhaust:
@@ -333,7 +388,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         print(json.dumps(rep.as_dict(), indent=2))
     else:
         print(f"{args.log}: {rep.text()}")
-    return 1 if rep.differences else 0
+    return EXIT_NO_TRAFFIC if rep.no_traffic else 1 if rep.differences else 0
 
 
 def register_cli(subparsers: Any) -> None:
@@ -342,8 +397,11 @@ def register_cli(subparsers: Any) -> None:
         description="Feeds the recorded sensor and reference frames of LOG (any python-can log: .asc, .blf, "
                     ".csv, .db, .log, .mf4, .trc, the text ones also .gz; or candump -L lines) to "
                     "the controller node of clutchd at their timestamps, ticks it at every recorded valve "
-                    "command and reports where its commands differ. Exit 0: all agree; 1: they differ; 2: the log "
-                    "or the configuration cannot be used (missing, unreadable, empty).")
+                    "command and reports where its commands differ. Frames on clutchctl's IDs that fail E2E are "
+                    "another tool's: counted as not ours, never compared. Exit 0: all agree (or, in a log "
+                    "without valve commands, nothing to compare); 1: they differ; 2: the log or the configuration "
+                    f"cannot be used (missing, unreadable, empty); {EXIT_NO_TRAFFIC}: the log holds no clutchctl "
+                    "traffic (no frame on its IDs passes E2E).")
     p.add_argument("log", metavar="LOG")
     p.add_argument("--config", help="clutchd's TOML configuration used for the recording")
     p.add_argument("--valveset", type=int, choices=(1, 2), default=1)
