@@ -88,11 +88,43 @@ def test_mdf4_channels_carry_units_and_the_time_master(run, tmp_path, capsys):
         for n in ref.keys():
             if n == "t":
                 continue
-            sig = mdf.get(n)
-            assert sig.unit == ref.units[n], n
+            sig = mdf.get(n, raw=True)
+            assert sig.unit == ("" if ref.units[n] in ("1", "mixed") else ref.units[n]), n
             np.testing.assert_array_equal(sig.timestamps, ref.t)
             np.testing.assert_array_equal(sig.samples, ref[n], err_msg=n)
         assert "valveset 1, controller III" in mdf.header.comment
+
+
+def test_mdf4_time_master_is_t_dimensionless_channels_have_no_unit_codes_have_names(tmp_path):
+    # The master was "time" (the README says t), dimensionless channels carried the literal
+    # units "1" and "mixed", and the code channels had no value-to-text conversion.
+    run = cc.simulate(cc.sequences.benchmark(repeats=1)[:1500], "IV", 1, plant="truck")
+    path = tmp_path / "iv.mf4"
+    interop.write_mdf(run, str(path))
+    names = {"w": {-1: "exhaust", 0: "closed", 1: "supply"},
+             "law": {0: "off", 1: "local", 2: "global"},
+             "reason": {i: cc._core.to_string(cc.OffReason(i)) for i in range(9)},
+             "iv_mode": {0: "settle", 1: "move", 2: "pulse", 3: "hold", 4: "release"}}
+    assert names["reason"][1] == "dead_band" and interop.code_names() == names
+    # The DBC's value tables name the same codes (DeadBand for dead_band).
+    import cantools
+    db = cantools.database.load_file(str(cc.dbc_path()))
+    for n, (frame, signal) in {"law": ("ClutchStatus", "STS_ActiveLaw"), "reason": ("ClutchStatus", "STS_OffReason"),
+                               "iv_mode": ("ClutchLoadEstimate", "LDE_Mode")}.items():
+        choices = db.get_message_by_name(frame).get_signal_by_name(signal).choices
+        assert {int(k): str(v).lower() for k, v in choices.items()} == \
+            {k: v.replace("_", "") for k, v in names[n].items()}, n
+    with asammdf.MDF(str(path)) as mdf:
+        master = mdf.groups[0].channels[mdf.masters_db[0]]
+        assert (master.name, master.unit) == ("t", "s")
+        assert "time" not in mdf.channels_db and list(mdf.channels_db["t"]) == [(0, mdf.masters_db[0])]
+        for n in ("w", "law", "reason", "iv_mode", "supply_open", "V1", "s"):
+            assert mdf.get(n).unit == "", n
+        assert mdf.get("x1").unit == "m" and mdf.get("Ll_hat").unit == "1/m"
+        for n, table in names.items():
+            raw, text = mdf.get(n, raw=True).samples, mdf.get(n).samples
+            assert len(set(raw.tolist())) > 1, n  # the run uses more than one code
+            assert [t.decode() for t in text] == [table[int(v)] for v in raw], n
 
 
 def test_parquet_round_trips_with_units(run, tmp_path):

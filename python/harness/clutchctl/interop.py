@@ -47,6 +47,22 @@ DESCRIPTIONS: Dict[str, str] = {
     "p_eq_std": "std of IV's equilibrium pressure at the reference",
     "iv_mode": "IV's mode: 0 settle, 1 move, 2 pulse, 3 hold, 4 release",
 }
+# Units an MDF channel leaves empty: MDF tools read an empty unit as dimensionless; "1" and
+# "mixed" are the CSV header's words for it.
+_MDF_NO_UNIT = ("1", "mixed")
+
+
+def code_names() -> Dict[str, Dict[int, str]]:
+    """signal -> {code: name} for the signals that carry codes: w (the valve input, named as the
+    replay names commands), law, reason and iv_mode by the core's enums (Law, OffReason with its
+    to_string, RobustMode), the names the DBC's value tables give the same codes."""
+    from . import _core
+    return {"w": {-1: "exhaust", 0: "closed", 1: "supply"},
+            "law": {int(v): k.lower() for k, v in _core.Law.__members__.items()},
+            "reason": {int(v): _core.to_string(v) for v in _core.OffReason.__members__.values()},
+            "iv_mode": {int(v): k.lower() for k, v in _core.RobustMode.__members__.items()}}
+
+
 # python-control's view: the valve input and the reference are inputs, the rest outputs.
 TR_INPUTS = ("w", "ref")
 TR_OUTPUTS = ("x1", "x2", "p", "x1_meas", "p_meas", "x2_hat")
@@ -110,11 +126,25 @@ def write_csv(run: Any, path: str) -> None:
 
 def write_mdf(run: Any, path: str, meta: Optional[Dict[str, Any]] = None) -> None:
     """MDF 4.10 (asammdf): one channel group whose master is t [s], one channel per signal with
-    its unit and description; ``meta`` (the configuration) in the file comment as JSON."""
+    its unit (none for a dimensionless one) and description, the code channels (w, law, reason,
+    iv_mode) with a value-to-text conversion (:func:`code_names`; ``mdf.get(name, raw=True)``
+    gives the codes); ``meta`` (the configuration) in the file comment as JSON."""
     asammdf = require("asammdf", "--mdf / write_mdf")
+    from asammdf.blocks.v4_constants import SYNC_TYPE_TIME
     t = np.asarray(run["t"], dtype=float)
-    sigs = [asammdf.Signal(np.asarray(run[n]), t, name=n, unit=UNITS.get(n, ""),
-                           comment=DESCRIPTIONS.get(n, "")) for n in _columns(run)]
+    codes = code_names()
+
+    def conversion(name: str) -> Optional[Dict[str, Any]]:
+        table = codes.get(name)
+        if table is None:
+            return None
+        pairs = [(f"val_{i}", v) for i, v in enumerate(table)] + [(f"text_{i}", s) for i, s in enumerate(table.values())]
+        return dict(pairs)
+
+    # The master takes the signals' own name for time, t (asammdf's default is "time").
+    sigs = [asammdf.Signal(np.asarray(run[n]), t, name=n, comment=DESCRIPTIONS.get(n, ""),
+                           unit="" if UNITS.get(n, "") in _MDF_NO_UNIT else UNITS.get(n, ""),
+                           conversion=conversion(n), master_metadata=("t", SYNC_TYPE_TIME)) for n in _columns(run)]
     mdf = asammdf.MDF(version="4.10")
     try:
         mdf.append(sigs, comment="clutchctl run")
