@@ -75,6 +75,33 @@ def test_plant_interface(fmus):
     assert v["p_init"].start == "NaN"  # NaN: ambient P0, as in PlantParams
 
 
+def test_default_experiment_enumerations_and_display_units(fmus):
+    # DefaultExperiment had no stopTime (FMPy ran 1 s), tolerance or stepSize beyond 0.001;
+    # controller, preset and flow were bare Integers; mm and bar were not offered for display.
+    for path in fmus:
+        md, v = _variables(path)
+        de = md.defaultExperiment
+        assert (de.startTime, de.stopTime, de.stepSize) == ("0.0", "9.0", "0.001"), path
+        assert 0 < float(de.tolerance) < 1e-3
+        units = {u.name: {d.name: (d.factor, d.offset) for d in u.displayUnits} for u in md.unitDefinitions}
+        assert units["m"] == {"mm": (1000.0, 0.0)} and units["Pa"] == {"bar": (1e-5, 0.0)}
+        shown = {x.name: x.displayUnit for x in md.modelVariables if x.unit in ("m", "Pa")}
+        assert shown and set(shown.values()) <= {"mm", "bar"} and shown["x1" if "x1" in shown else "x1_init"] == "mm"
+    types = {t.name: t for t in _variables(fmus[0])[0].typeDefinitions} | \
+        {t.name: t for t in _variables(fmus[1])[0].typeDefinitions}
+    want = {"controller": [(n, int(cc.controller_type(n))) for n in ("I", "II", "III", "IV", "PID", "SMC")],
+            "preset": [("paper", 0), ("realistic", 1), ("truck", 2)], "flow": [("ideal", 0), ("orifice", 1)]}
+    for which, name in ((0, "controller"), (1, "preset"), (1, "flow")):
+        var = _variables(fmus[which])[1][name]
+        assert var.type == "Enumeration" and var.causality == "parameter", name
+        assert [(i.name, int(i.value)) for i in types[var.declaredType.name].items] == want[name], name
+
+
+def test_fmpy_runs_the_default_experiment_to_its_stop_time(fmus):
+    res = fmpy.simulate_fmu(str(fmus[1]), output=["x1"])
+    assert res["time"][-1] == pytest.approx(9.0)
+
+
 def test_export_is_deterministic_and_overrides_become_start_values(tmp_path):
     a = fmu.export_fmu(tmp_path / "a.fmu", valveset=2, controller="IV", Kl=4500.0)
     b = fmu.export_fmu(tmp_path / "b.fmu", valveset=2, controller="IV", Kl=4500.0)
@@ -237,6 +264,22 @@ def test_cli_export_mistakes_are_one_line_exit_2(tmp_path, capsys, argv, message
     assert cli.main(["fmu", "export", str(tmp_path / "x.fmu"), *argv]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("clutchctl fmu: error: ") and message in err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["out.fmu", "--plant", "--controller", "IV"],
+     "--controller is a controller option: the plant FMU has none (drop --controller or --plant)"),
+    (["out.zip"], "out.zip: an FMU's file name ends in .fmu"),
+    (["out.zip", "--plant"], "out.zip: an FMU's file name ends in .fmu"),
+])
+def test_cli_export_refuses_what_it_used_to_ignore(tmp_path, capsys, monkeypatch, argv, message):
+    # `--plant --controller IV` silently wrote a plant FMU, and out.zip was accepted.
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["fmu", "export", *argv]) == 2
+    assert capsys.readouterr().err == f"clutchctl fmu: error: {message}\n"
+    assert list(tmp_path.iterdir()) == []
+    with pytest.raises(ValueError, match="ends in .fmu"):
+        fmu.export_fmu(tmp_path / "x.zip")
 
 
 def test_cosimulate_without_fmpy_names_the_extra(fmus, monkeypatch):

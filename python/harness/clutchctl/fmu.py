@@ -26,7 +26,7 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 
-from . import _core
+from . import _core, sequences
 from ._extras import require
 from .params import (ControllerKind, ControllerName, PlantKind, Valveset, _flat_fields, controller_list,
                      controller_params, controller_type, plant_params, plant_preset)
@@ -185,6 +185,24 @@ def base_unit(unit: str) -> Dict[str, int]:
     return product(None)
 
 
+# Parameters whose integer codes name something: FMI Enumerations (set with fmi2SetInteger, as
+# before), their items the names the API takes (controller_type, plant_preset, flow=...).
+def _enumerations() -> Dict[str, Tuple[str, List[Tuple[str, int, str]]]]:
+    ctl = [(n, int(controller_type(n)), controller_type(n).name.lower()) for n in get_args(ControllerName)]
+    return {"controller": ("clutchctl.Controller", ctl),
+            "preset": ("clutchctl.PlantPreset",
+                       [(k.lower(), int(v), f"the {k.lower()} plant") for k, v in _core.PlantPreset.__members__.items()]),
+            "flow": ("clutchctl.FlowModel",
+                     [(k.lower(), int(v), f"{k.lower()} valve flow") for k, v in _core.FlowModel.__members__.items()])}
+
+
+# How tools show positions and pressures: unit -> (display unit, factor: display = factor * value).
+DISPLAY_UNITS = {"m": ("mm", 1e3), "Pa": ("bar", 1e-5)}
+# DefaultExperiment: the benchmark played twice (Figs. 5-7); the fixed-step RK4 of the plant
+# and the controller's tick use no tolerance, the value is for tools that want one.
+TOLERANCE = 1e-6
+
+
 def _num(x: float, integer: bool = False) -> str:
     if integer:
         return str(int(x))
@@ -217,9 +235,21 @@ def model_description(kind: str, variables: Sequence[Variable], period: float, g
     if units:
         defs = ET.SubElement(root, "UnitDefinitions")
         for u in units:
-            ET.SubElement(ET.SubElement(defs, "Unit", {"name": u}), "BaseUnit",
-                          {k: str(e) for k, e in base_unit(u).items()})
-    ET.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stepSize": repr(period)})
+            unit = ET.SubElement(defs, "Unit", {"name": u})
+            ET.SubElement(unit, "BaseUnit", {k: str(e) for k, e in base_unit(u).items()})
+            if u in DISPLAY_UNITS:
+                shown, factor = DISPLAY_UNITS[u]
+                ET.SubElement(unit, "DisplayUnit", {"name": shown, "factor": repr(factor)})
+    enums = {name: e for name, e in _enumerations().items() if any(v.name == name for v in variables)}
+    if enums:
+        types = ET.SubElement(root, "TypeDefinitions")
+        for type_name, items in enums.values():
+            enum = ET.SubElement(ET.SubElement(types, "SimpleType", {"name": type_name}), "Enumeration")
+            for item, value, text in items:
+                ET.SubElement(enum, "Item", {"name": item, "value": str(value), "description": text})
+    stop = round(len(sequences.benchmark(2)) * period, 9)
+    ET.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": repr(stop),
+                                              "tolerance": repr(TOLERANCE), "stepSize": repr(period)})
     mv = ET.SubElement(root, "ModelVariables")
     outputs = []
     for index, v in enumerate(variables, start=1):
@@ -239,7 +269,12 @@ def model_description(kind: str, variables: Sequence[Variable], period: float, g
                     typed[key] = _num(bound, v.type == "Integer")
         if v.type == "Real" and v.unit:
             typed["unit"] = v.unit
-        ET.SubElement(sv, v.type, typed)
+            if v.unit in DISPLAY_UNITS:
+                typed["displayUnit"] = DISPLAY_UNITS[v.unit][0]
+        if v.name in enums and v.type == "Integer":
+            ET.SubElement(sv, "Enumeration", {"declaredType": enums[v.name][0], **typed})
+        else:
+            ET.SubElement(sv, v.type, typed)
     ms = ET.SubElement(root, "ModelStructure")
     # No output depends on an input at the same instant: the controller samples its inputs at
     # a step's start, the plant's outputs are its state (no direct feedthrough).
@@ -261,6 +296,8 @@ def export_fmu(path: Union[str, Path], kind: str = "controller", valveset: Valve
     outputs x1, x2, p, ...). Overrides: flat SI keywords as for :func:`clutchctl.simulate`;
     they become the parameters' start values. Deterministic: the same call gives the same bytes."""
     from . import __version__
+    if Path(path).suffix.lower() != ".fmu":
+        raise ValueError(f"{path}: an FMU's file name ends in .fmu")
     if kind == "controller":
         values = controller_config(valveset, controller, full_state, **overrides)
         names = {controller_type(n): n for n in get_args(ControllerName)}
@@ -329,7 +366,8 @@ class _Slave:
     def set(self, names: Sequence[str], values: Sequence[float]) -> None:
         for n, value in zip(names, values):
             t = self.vars[n].type
-            setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger, "Boolean": self.fmu.setBoolean}[t]
+            setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger, "Enumeration": self.fmu.setInteger,
+                      "Boolean": self.fmu.setBoolean}[t]
             setter([self.vars[n].valueReference], [value if t == "Real" else int(value)])
 
     def readers(self, names: Sequence[str]) -> List[Tuple[Any, List[int], List[int]]]:
@@ -405,8 +443,10 @@ def _cmd_export(args: argparse.Namespace) -> int:
     kind = "plant" if args.plant else "controller"
     if args.preset is not None and not args.plant:
         raise UserError("--preset is a plant option: give --plant too")
+    if args.controller is not None and args.plant:
+        raise UserError("--controller is a controller option: the plant FMU has none (drop --controller or --plant)")
     try:
-        path = export_fmu(args.out, kind, args.valveset, args.controller, args.preset or "paper",
+        path = export_fmu(args.out, kind, args.valveset, args.controller or "III", args.preset or "paper",
                           args.full_state, **overrides)
     except TypeError as e:  # an unknown override key
         raise UserError(str(e)) from None
@@ -429,7 +469,7 @@ def register_cli(subparsers: Any) -> None:
     e.add_argument("out", metavar="OUT.fmu", help="the FMU file to write")
     e.add_argument("--plant", action="store_true", help="the plant instead of the controller")
     e.add_argument("--valveset", type=int, choices=(1, 2), default=1, help="Appendix A preset (default 1)")
-    e.add_argument("--controller", default="III", help=controller_list("III"))
+    e.add_argument("--controller", default=None, help=controller_list("III"))
     e.add_argument("--preset", default=None, choices=("paper", "realistic", "truck"),
                    help="plant preset with --plant (default paper)")
     e.add_argument("--full-state", action="store_true",
