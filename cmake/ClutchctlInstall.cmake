@@ -3,7 +3,8 @@
 #     share/clutchctl/clutchctl.dbc, the deploy files under share/clutchctl/deploy/, and
 #     share/doc/clutchctl/ (DEPLOY.md, CAN.md, LICENSE): what an ECU needs (`make ecu`);
 #   component devel: headers under include/clutchctl/, the static core, the CMake package
-#     (lib/cmake/clutchctl: clutchctl::core, clutchctl::capi).
+#     (lib/cmake/clutchctl: clutchctl::core, clutchctl::capi) and the C API's pkg-config file
+#     (lib/pkgconfig/clutchctl.pc).
 # Rules without a component (the daemons in cpp/runtime) fall in "runtime".
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -11,16 +12,21 @@ include(CMakePackageConfigHelpers)
 set(CLUTCHCTL_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/clutchctl)
 set(CLUTCHCTL_INSTALL_DBC ${CMAKE_INSTALL_DATADIR}/clutchctl/clutchctl.dbc)
 
-install(TARGETS clutchctl_core clutchctl_capi EXPORT clutchctlTargets
-  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT devel
+# Two export sets: the C API's (a shared library holding the core inside: no Eigen for its
+# users) and the core's (its headers need Eigen), so that a C program's find_package needs no
+# Eigen (clutchctlConfig.cmake).
+install(TARGETS clutchctl_core EXPORT clutchctlCoreTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT devel)
+install(TARGETS clutchctl_capi EXPORT clutchctlCapiTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime NAMELINK_COMPONENT devel)
 # The core's headers keep their tree (controller/, model/, plant/, sim/) under include/clutchctl,
 # so that installed and in-tree code include them alike: "controller/controller.hpp".
 install(DIRECTORY cpp/controller cpp/model cpp/plant cpp/sim cpp/capi
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/clutchctl COMPONENT devel
   FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h")
-install(EXPORT clutchctlTargets NAMESPACE clutchctl:: DESTINATION ${CLUTCHCTL_INSTALL_CMAKEDIR}
-  COMPONENT devel)
+foreach(set clutchctlCoreTargets clutchctlCapiTargets)
+  install(EXPORT ${set} NAMESPACE clutchctl:: DESTINATION ${CLUTCHCTL_INSTALL_CMAKEDIR} COMPONENT devel)
+endforeach()
 configure_package_config_file(cmake/clutchctlConfig.cmake.in
   ${PROJECT_BINARY_DIR}/clutchctlConfig.cmake
   INSTALL_DESTINATION ${CLUTCHCTL_INSTALL_CMAKEDIR}
@@ -30,6 +36,13 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/clutchctlConfigVersion.cm
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/clutchctlConfig.cmake ${PROJECT_BINARY_DIR}/clutchctlConfigVersion.cmake
   DESTINATION ${CLUTCHCTL_INSTALL_CMAKEDIR} COMPONENT devel)
+
+# pkg-config for C programs (`cc prog.c $(pkg-config --cflags --libs clutchctl)`): the C API
+# only, the prefix found from the file's own place (`cmake --install --prefix` anywhere).
+file(RELATIVE_PATH CLUTCHCTL_PC_TO_PREFIX "${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig" "${CMAKE_INSTALL_PREFIX}")
+string(REGEX REPLACE "/$" "" CLUTCHCTL_PC_TO_PREFIX "${CLUTCHCTL_PC_TO_PREFIX}")
+configure_file(cmake/clutchctl.pc.in ${PROJECT_BINARY_DIR}/clutchctl.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/clutchctl.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig COMPONENT devel)
 
 install(FILES can/clutchctl.dbc DESTINATION ${CMAKE_INSTALL_DATADIR}/clutchctl COMPONENT runtime)
 install(FILES deploy/clutch.toml deploy/clutchd.service deploy/99-clutchd.rules
