@@ -1,4 +1,6 @@
 """The python-can bridge on the virtual bus: the C++ nodes closing the loop in Python, logs."""
+import re
+
 import numpy as np
 import pytest
 
@@ -186,8 +188,10 @@ def test_error_frames_become_bus_events():
 
 
 def test_bad_log_names_are_user_errors(tmp_path):
-    with pytest.raises(ValueError, match=r"\.asc, \.blf or \.log"):
-        cb.open_log(str(tmp_path / "x.txt"))
+    with pytest.raises(ValueError, match=r"x\.xyz.*python-can writes \.asc, \.blf, \.csv, \.db, \.log, \.mf4, \.trc, \.txt"):
+        cb.open_log(str(tmp_path / "x.xyz"))
+    with pytest.raises(ValueError, match="x.db.*SizedRotatingLogger"):
+        cb.open_log(str(tmp_path / "x.db"), max_bytes=1000)
     with pytest.raises(ValueError, match="no such file"):
         replay.read_log(str(tmp_path / "missing.asc"))
     with pytest.raises(ValueError, match="cannot open CAN bus"):
@@ -218,3 +222,75 @@ def test_bridge_on_udp_multicast_logs_its_channel_and_no_echoes(tmp_path, capsys
     msgs = replay.read_log(str(path))
     assert msgs and not any(m.is_rx for m in msgs)
     assert msgs[0].channel == group
+
+
+# ---- python-can's conventions: bus options and configuration, every writer, rotation, times --
+def _bridge_cli(capsys, *argv):
+    from clutchctl import cli
+    rc = cli.main(["bridge", *argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_bridge_opens_the_bus_as_python_cans_tools_do(capsys, monkeypatch, tmp_path):
+    # It took only --interface / --channel (default socketcan vcan0) and ignored CAN_INTERFACE
+    # and python-can's configuration file.
+    rc, out, err = _bridge_cli(capsys, "--node", "plant", "-i", "virtual", "-c", "short-names", "-b", "500000",
+                               "--duration", "0.02")
+    assert (rc, err) == (0, "") and out.startswith("bridge plant on virtual:short-names: "), out
+    monkeypatch.setenv("CAN_INTERFACE", "virtual")
+    monkeypatch.setenv("CAN_CHANNEL", "from-env")
+    rc, out, err = _bridge_cli(capsys, "--node", "plant", "--duration", "0.02")
+    assert (rc, err) == (0, "") and out.startswith("bridge plant on virtual:from-env: "), out
+    monkeypatch.delenv("CAN_INTERFACE")
+    monkeypatch.delenv("CAN_CHANNEL")
+    monkeypatch.setenv("HOME", str(tmp_path))
+    (tmp_path / ".canrc").write_text("[default]\ninterface = virtual\nchannel = from-canrc\n")
+    rc, out, err = _bridge_cli(capsys, "--node", "tcu", "--duration", "0.02", "--bus-kwargs", "receive_own_messages=True")
+    assert (rc, err) == (0, "") and out.startswith("bridge tcu on virtual:from-canrc: "), out
+    (tmp_path / ".canrc").unlink()
+    rc, out, err = _bridge_cli(capsys, "--node", "plant", "--duration", "0.02")
+    assert rc == 2 and out == "" and err.count("\n") == 1 and "give -i/--interface" in err, err
+    rc, out, err = _bridge_cli(capsys, "--node", "plant", "-i", "virtual", "--bus-kwargs", "oops")
+    assert rc == 2 and "--bus-kwargs 'oops': expected KEY=VALUE" in err, err
+
+
+@pytest.mark.parametrize("suffix", [".asc", ".blf", ".csv", ".db", ".log", ".mf4", ".trc", ".txt", ".asc.gz"])
+def test_bridge_logs_in_every_python_can_format_with_wall_clock_times(tmp_path, capsys, suffix):
+    # Logs were .asc / .blf / .log only, their times counting from 0 (1 January 1970 in the
+    # ASC header).
+    import time as _time
+    path = tmp_path / f"run{suffix}"
+    before = _time.time()
+    rc, out, err = _bridge_cli(capsys, "--node", "controller", "--interface", "virtual", "--channel", f"fmt{suffix}",
+                               "--duration", "0.05", "--log", str(path))
+    after = _time.time()
+    assert (rc, err) == (0, "") and f"log written to {path}" in out
+    assert path.stat().st_size > 0
+    if suffix == ".txt":  # python-can's Printer: no reader, the text says when
+        assert _time.strftime("%Y") in path.read_text() or "Timestamp:" in path.read_text()
+        return
+    valve = [m for m in replay.read_log(str(path)) if m.arbitration_id == 0x101]
+    assert len(valve) >= 5
+    if suffix.startswith(".asc"):  # python-can's ASC reader counts from the header's date
+        import gzip
+        with (gzip.open(path, "rt") if suffix.endswith(".gz") else open(path)) as f:
+            head = f.readline()
+        assert head.startswith("date ") and _time.strftime("%b %d", _time.localtime(before)) in head, head
+    else:  # the wall clock (BLF keeps its start at 1 ms)
+        assert before - 0.01 <= valve[0].timestamp <= after + 0.01, (before, valve[0].timestamp, after)
+
+
+def test_bridge_rotates_its_log_by_size(tmp_path, capsys):
+    path = tmp_path / "run.log"
+    rc, out, err = _bridge_cli(capsys, "--node", "controller", "--interface", "virtual", "--channel", "rotate",
+                               "--duration", "0.3", "--log", str(path), "--file-size", "2000")
+    assert (rc, err) == (0, "")
+    files = sorted(tmp_path.glob("run*.log"))
+    assert len(files) >= 3 and path in files, files
+    assert f"log written to {path} (and {len(files) - 1} rotated files)" in out
+    assert all(f.stat().st_size < 4000 for f in files)
+    rx, tx = (int(x) for x in re.search(r"rx (\d+), tx (\d+)", out).groups())
+    assert sum(len(replay.read_log(str(f))) for f in files) == rx + tx  # every frame, in one of them
+    rc, _, err = _bridge_cli(capsys, "--node", "plant", "-i", "virtual", "--file-size", "100")
+    assert rc == 2 and "give --log too" in err

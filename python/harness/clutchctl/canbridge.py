@@ -5,7 +5,11 @@ The C++ :class:`ControllerNode` (what ``clutchd`` runs) and :class:`PlantNode` (
 ``can.Bus`` (``virtual`` for tests, ``socketcan`` on Linux, or the hardware interface a user
 has), and a small TCU stand-in (:class:`ReferenceSender`) that sends the reference frames of a
 sequence every 10 ms and reads the status frames. Every frame can be recorded to a python-can
-log: ``.asc``, ``.blf`` or candump ``.log`` by the file's suffix.
+log: any format its writers take, by the file's suffix (``.asc``, ``.blf``, ``.csv``, ``.db``,
+candump ``.log``, ``.mf4``, ``.trc``, ``.txt``; the text ones also ``.gz``), rotated by size
+if asked (python-can's ``SizedRotatingLogger``). The bus is opened as python-can's own tools
+open it: ``-i`` / ``-c`` / ``-b`` / ``--bus-kwargs``, else its configuration (``CAN_INTERFACE``,
+``CAN_CHANNEL``, ``CAN_BITRATE``, ``~/.canrc`` and the other files of :func:`can.util.load_config`).
 
 The Python loop (:func:`run`) aims at 1 ms periods with absolute deadlines and ``time.sleep``;
 it is **not real time** (the interpreter, the GIL and the OS scheduler add jitter of tens to
@@ -18,9 +22,11 @@ logged nor counted, as clutchd's socket does not receive its own frames either. 
 the channel the bridge was started on.
 
 Times given to the nodes are integer nanoseconds, rounded to whole microseconds so that a log
-written with microsecond timestamps replays exactly (:mod:`clutchctl.replay`).
+written with microsecond timestamps replays exactly (:mod:`clutchctl.replay`). The loop of
+:func:`run` stamps frames with the wall clock (seconds since the epoch, whole microseconds), so
+a log says when it was recorded; :func:`step_lockstep` counts from 0.
 
-    clutchctl bridge --node plant --interface socketcan --channel vcan0
+    clutchctl bridge --node plant -i socketcan -c vcan0
     clutchctl bridge --node controller --interface socketcan --channel vcan0 --config clutch.toml --log run.asc
     clutchctl bridge --node tcu --interface socketcan --channel vcan0 --sequence benchmark --repeats 1
 """
@@ -45,7 +51,6 @@ node = _core.node
 canc = _core.can
 
 PERIOD_NS = round(PERIOD * 1e9)
-LOG_SUFFIXES = (".asc", ".blf", ".log")
 # SocketCAN error-frame class bits (linux/can/error.h), as python-can reports them in
 # arbitration_id of an error frame.
 CAN_ERR_CRTL, CAN_ERR_BUSOFF, CAN_ERR_RESTARTED = 0x04, 0x40, 0x100
@@ -70,13 +75,21 @@ def message(can_id: int, data: bytes, t_s: float, is_rx: bool = False, channel: 
                        timestamp=float(t_s), is_rx=is_rx, channel=channel)
 
 
-def open_log(path: str):
-    """A python-can writer by suffix: .asc (ASCWriter), .blf (BLFWriter), .log (candump,
-    CanutilsLogWriter). ValueError for anything else."""
-    suffix = os.path.splitext(str(path))[1].lower()
-    if suffix not in LOG_SUFFIXES:
-        raise ValueError(f"log file {path!r}: the name must end in .asc, .blf or .log")
-    return _can().Logger(path)
+def log_suffixes() -> List[str]:
+    """The suffixes python-can writes (the text ones also as <suffix>.gz)."""
+    return sorted(_can().io.MESSAGE_WRITERS)
+
+
+def open_log(path: str, max_bytes: int = 0):
+    """python-can's writer for the suffix of ``path`` (can.Logger), or with ``max_bytes`` its
+    SizedRotatingLogger: at about that size the file is renamed STEM_<time>_#NNN<suffix> and a
+    new one begun. ValueError, naming the suffixes, for a format python-can cannot write."""
+    can = _can()
+    try:
+        return can.SizedRotatingLogger(str(path), max_bytes) if max_bytes else can.Logger(str(path))
+    except ValueError as e:
+        raise ValueError(f"log file {path!r}: {e} (python-can writes {', '.join(log_suffixes())}, "
+                         "the text ones also .gz)") from None
 
 
 def bus_event_of_error_frame(msg) -> Optional[Any]:
@@ -385,6 +398,8 @@ def run(endpoints: Sequence[Endpoint], duration_s: Optional[float] = None, *,
     way out every node's shutdown frames are sent (the controller's both-closed command)."""
     stats = RunStats()
     start = us_ns(clock())
+    # Frames are stamped (now - origin): the wall clock's time of day at the start, whole us.
+    origin = start - us_ns(time.time_ns())
     deadline = start
     end = None if duration_s is None else start + int(round(duration_s * 1e9))
     while True:
@@ -401,22 +416,49 @@ def run(endpoints: Sequence[Endpoint], duration_s: Optional[float] = None, *,
             break
         stats.lateness_ns.append(late)
         for ep in endpoints:
-            service(ep, now_us, start, stats, periods=1 + missed, lateness_ns=late, overruns=stats.overruns)
+            service(ep, now_us, origin, stats, periods=1 + missed, lateness_ns=late, overruns=stats.overruns)
         stats.periods += 1
-    t = _t_s(us_ns(clock()), start)
+    t = _t_s(us_ns(clock()), origin)
     for ep in endpoints:
         for can_id, data in ep.node.shutdown():
             _send(ep, can_id, data, t, stats)
     return stats
 
 
-def open_bus(interface: str, channel: str, **kw: Any):
-    """``can.Bus(interface=..., channel=...)``; a clear ValueError when it cannot be opened."""
+def bus_config(interface: Optional[str] = None, channel: Any = None, **kw: Any) -> Dict[str, Any]:
+    """The bus configuration python-can's tools would use: the given values (None: not given),
+    then python-can's configuration (can.rc, CAN_INTERFACE, CAN_CHANNEL, CAN_BITRATE, CAN_CONFIG,
+    ~/.canrc and its other files). ValueError when no interface is named or it is unknown."""
     can = _can()
+    given = {k: v for k, v in {"interface": interface, "channel": channel, **kw}.items() if v is not None}
     try:
-        return can.Bus(interface=interface, channel=channel, **kw)
-    except (can.CanError, OSError, ValueError, ImportError, NotImplementedError) as e:
-        raise ValueError(f"cannot open CAN bus interface={interface!r} channel={channel!r}: {e}") from None
+        cfg = dict(can.util.load_config(config=given))
+    except can.CanInterfaceNotImplementedError as e:
+        raise ValueError(f"{e}: give -i/--interface (or CAN_INTERFACE, or python-can's configuration file)"
+                         if "None" in str(e) else f"cannot open CAN bus interface={interface!r}: {e}") from None
+    return cfg
+
+
+def open_bus(interface: Optional[str] = None, channel: Any = None, **kw: Any):
+    """``can.Bus`` on :func:`bus_config`; a clear ValueError when it cannot be opened."""
+    can = _can()
+    cfg = bus_config(interface, channel, **kw)
+    try:
+        return can.Bus(**cfg)
+    except (can.CanError, OSError, ValueError, ImportError, NotImplementedError, TypeError) as e:
+        raise ValueError(f"cannot open CAN bus interface={cfg['interface']!r} channel={cfg.get('channel')!r}: "
+                         f"{e}") from None
+
+
+def _bus_kwargs(items: Optional[List[str]]) -> Dict[str, Any]:
+    """--bus-kwargs KEY=VALUE ...: values as python-can's tools read them (cast_from_string)."""
+    out: Dict[str, Any] = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ValueError(f"--bus-kwargs {item!r}: expected KEY=VALUE, e.g. --bus-kwargs receive_own_messages=True")
+        out[key.strip()] = _can().util.cast_from_string(value)
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -436,11 +478,19 @@ def _cmd_bridge(args: argparse.Namespace) -> int:
             seq = sequences.builtin(args.sequence, args.repeats) if args.sequence in sequences.BUILTIN \
                 else sequences.load(args.sequence)
             n = ReferenceSender(seq.ref)
-        log = open_log(args.log) if args.log else None
-        bus = open_bus(args.interface, args.channel)
+        if args.file_size and not args.log:
+            raise ValueError("--file-size rotates the --log FILE: give --log too")
+        cfg = bus_config(args.interface, args.channel, bitrate=args.bitrate, **_bus_kwargs(args.bus_kwargs))
+        bus = open_bus(**cfg)
     except (ValueError, TypeError, OSError) as e:
         raise UserError(str(e)) from None
-    ep = Endpoint(n, bus, log, channel=args.channel)
+    try:
+        log = open_log(args.log, args.file_size or 0) if args.log else None
+    except (ValueError, OSError) as e:
+        bus.shutdown()
+        raise UserError(str(e)) from None
+    where = f"{cfg['interface']}:{cfg.get('channel')}"
+    ep = Endpoint(n, bus, log, channel=cfg.get("channel"))
     try:
         until = (lambda: n.done) if isinstance(n, ReferenceSender) and args.duration is None else None
         stats = run([ep], args.duration, until=until)
@@ -452,7 +502,7 @@ def _cmd_bridge(args: argparse.Namespace) -> int:
             log.stop()
     if stats is not None:
         lat = stats.lateness_us()
-        print(f"bridge {args.node} on {args.interface}:{args.channel}: {stats.periods} periods, "
+        print(f"bridge {args.node} on {where}: {stats.periods} periods, "
               f"{stats.overruns} missed, rx {stats.rx}, tx {stats.tx} (failed {stats.tx_failed}); "
               f"lateness p50 {lat.get('p50', float('nan')):.0f} us, max {lat.get('max', float('nan')):.0f} us "
               "(Python loop, not real time)")
@@ -463,7 +513,8 @@ def _cmd_bridge(args: argparse.Namespace) -> int:
         names = [k for k, b in node.FAULT_BITS.items() if faults & b]
         print(f"status frames: {len(n.status)} (bad {n.bad_status}); faults seen: {', '.join(names) or 'none'}")
     if args.log:
-        print(f"log written to {args.log}")
+        rotated = f" (and {log.rollover_count} rotated files)" if getattr(log, "rollover_count", 0) else ""
+        print(f"log written to {args.log}{rotated}")
     return 0
 
 
@@ -475,8 +526,13 @@ def register_cli(subparsers: Any) -> None:
                     "stand-in that sends a reference sequence every 10 ms and reads the status, on a "
                     "python-can bus at about 1 ms (a Python loop: not real time).")
     p.add_argument("--node", choices=("controller", "plant", "tcu"), required=True)
-    p.add_argument("--interface", default="socketcan", help="python-can interface (virtual, socketcan, ...)")
-    p.add_argument("--channel", default="vcan0", help="python-can channel (default vcan0)")
+    bus = p.add_argument_group("bus, as python-can's tools take it (unset: CAN_INTERFACE, CAN_CHANNEL, "
+                               "CAN_BITRATE or python-can's configuration file, ~/.canrc)")
+    bus.add_argument("-i", "--interface", default=None, help="python-can interface (socketcan, virtual, ...)")
+    bus.add_argument("-c", "--channel", default=None, help="python-can channel (vcan0, can0, ...)")
+    bus.add_argument("-b", "--bitrate", type=_positive_int, default=None, help="bit rate [bit/s]")
+    bus.add_argument("--bus-kwargs", nargs="+", metavar="KEY=VALUE",
+                     help="keyword arguments of the bus class, e.g. --bus-kwargs receive_own_messages=True")
     p.add_argument("--config", help="controller: clutchd's TOML configuration (docs/DEPLOY.md)")
     p.add_argument("--valveset", type=int, choices=(1, 2), default=1)
     p.add_argument("--controller", default="III", help=f"controller: {controller_list('III')} (without --config)")
@@ -485,5 +541,10 @@ def register_cli(subparsers: Any) -> None:
     p.add_argument("--repeats", type=_positive_int, default=1, help="tcu: times the sequence is played (default 1)")
     p.add_argument("--duration", type=positive_seconds, default=None, metavar="S",
                    help="stop after S seconds (default: the sequence for tcu, else until Ctrl-C)")
-    p.add_argument("--log", metavar="FILE", help="record every frame: .asc, .blf or .log (candump)")
+    p.add_argument("--log", metavar="FILE", help="record every frame in any format python-can writes, by the "
+                                                "suffix: .asc .blf .csv .db .log (candump) .mf4 .trc .txt, the "
+                                                "text ones also .gz; time stamps: the wall clock")
+    p.add_argument("-s", "--file-size", type=_positive_int, default=None, metavar="BYTES",
+                   help="rotate --log at about BYTES (python-can's SizedRotatingLogger: .asc .blf .csv .log "
+                        ".txt): the full file becomes FILE-STEM_<time>_#NNN.SUFFIX")
     p.set_defaults(fn=_cmd_bridge)
