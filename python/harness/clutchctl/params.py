@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import functools
 import numbers
-from typing import Any, Dict, Literal, Optional, Union, get_args
+from typing import Any, Dict, Literal, Optional, Union
 
 import numpy as np
 
@@ -17,6 +17,7 @@ from . import _core
 
 # The names the API documents (the functions also take 'local', 'global', ..., any case, 1-6).
 ControllerName = Literal["I", "II", "III", "IV", "PID", "SMC"]
+CONTROLLER_NAMES = ControllerName.__args__  # typing.get_args(ControllerName): every help's list
 Valveset = Literal[1, 2]
 PlantName = Literal["paper", "realistic", "truck"]
 ControllerKind = Union[ControllerName, "_core.ControllerType"]
@@ -45,7 +46,7 @@ def controller_type(kind: ControllerKind) -> _core.ControllerType:
         return kind
     key = str(kind).strip().lower()
     if key not in _KINDS:
-        names = get_args(ControllerName)
+        names = CONTROLLER_NAMES
         raise ValueError(f"controller must be {_one_of(names)} "
                          f"({', '.join(_KINDS[n.lower()].name.lower() for n in names)}), got {kind!r}")
     return _KINDS[key]
@@ -60,7 +61,7 @@ def controller_list(default: Optional[str] = None) -> str:
     'I (local), II (global), III (combined), IV (robust), PID or SMC', and '; default III' when a
     default is given. The one list every --controller help shows."""
     names = [n if controller_type(n).name == n else f"{n} ({controller_type(n).name.lower()})"
-             for n in get_args(ControllerName)]
+             for n in CONTROLLER_NAMES]
     return _one_of(names) + (f"; default {default}" if default else "")
 
 
