@@ -1,12 +1,17 @@
 """The clutchctl command line: output, files, exit codes, one-line errors, subcommand plugins."""
+import argparse
 import csv
 import importlib.machinery
 import io
 import json
+import logging
 import pathlib
+import re
+import signal
 import subprocess
 import sys
 import types
+import typing
 
 import numpy as np
 import pytest
@@ -150,6 +155,47 @@ def test_the_installed_command_exits_2_without_traceback(tmp_path):
     assert p.returncode == 0 and "simulate" in p.stdout and "compare" in p.stdout
 
 
+@pytest.mark.parametrize("argv", [["simulate", "--repeats", "1"], ["compare", "--repeats", "1", "--json"]])
+def test_a_reader_that_goes_away_ends_the_command_quietly_as_sigpipe_would(into_closed_pipe, argv):
+    # As `seq 100000 | head -1`: no traceback, no error line, the shell's code for SIGPIPE.
+    rc, err = into_closed_pipe(*argv)
+    assert (rc, err) == (128 + signal.SIGPIPE, "")
+
+
+def test_piping_into_head_prints_the_first_line_and_nothing_on_stderr():
+    p = subprocess.run(f"'{sys.executable}' -m clutchctl simulate | head -1", shell=True, capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 0 and len(p.stdout.splitlines()) == 1 and "valveset 1" in p.stdout
+    assert p.stderr == ""
+
+
+def _controller_options(parser, path=()):
+    """(subcommand path, the --controller action) of every parser under ``parser``."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _controller_options(sub, path + (name,))
+        elif "--controller" in action.option_strings:
+            yield " ".join(path), action
+
+
+def test_every_controller_option_lists_every_controller_the_core_has():
+    # simulate's help listed I, II, III; replay's and bridge's I-IV; all six work everywhere.
+    names = typing.get_args(cc.ControllerName)
+    assert {cc.controller_type(n) for n in names} == set(cc.ControllerType.__members__.values())
+    options = dict(_controller_options(cli.build_parser()))
+    assert {"simulate", "compare", "replay", "bridge", "fmu export", "montecarlo", "evaluate"} <= set(options)
+    for cmd, action in options.items():
+        listed = re.findall(r"\b[A-Z]+\b", action.help)
+        assert [n for n in names if n not in listed] == [], (cmd, action.help)
+
+
+@pytest.mark.parametrize("controller", typing.get_args(cc.ControllerName))
+def test_simulate_runs_every_controller_its_help_lists(capsys, controller):
+    rc, out, err = run_cli(capsys, "simulate", "--repeats", "1", "--controller", controller, "--json")
+    assert rc == 0 and json.loads(out)["controller"] == controller, err
+
+
 def test_compare_table_json_and_figure(tmp_path, capsys, simulated):
     fig = tmp_path / "cmp.svg"
     rc, out, err = run_cli(capsys, "compare", "--repeats", "1", "--config", "valveset=1,controller=II",
@@ -218,6 +264,39 @@ def test_a_plugin_value_error_is_a_user_error_and_a_bug_is_not_hidden(monkeypatc
     monkeypatch.delenv("CLUTCHCTL_TRACEBACK")
     with pytest.raises(RuntimeError, match="genuine bug"):
         cli.main(["fake-cmd", "--what", "x"])
+
+
+def _chatty(args):
+    for name in ("clutchctl.chatty", "can.interfaces.chatty"):  # ours and python-can's
+        for level in (logging.DEBUG, logging.INFO, logging.WARNING, logging.ERROR):
+            logging.getLogger(name).log(level, "%s at %s", name.split(".")[0], logging.getLevelName(level))
+    return 0
+
+
+@pytest.mark.parametrize("flags, shown", [
+    ([], ["clutchctl at INFO", "warning: clutchctl at WARNING", "error: clutchctl at ERROR",
+          "warning: can.interfaces.chatty: can at WARNING", "error: can.interfaces.chatty: can at ERROR"]),
+    (["-q"], ["warning: clutchctl at WARNING", "error: clutchctl at ERROR",
+              "warning: can.interfaces.chatty: can at WARNING", "error: can.interfaces.chatty: can at ERROR"]),
+    (["-qq"], ["error: clutchctl at ERROR", "error: can.interfaces.chatty: can at ERROR"]),
+    (["-v"], ["debug: clutchctl at DEBUG", "clutchctl at INFO", "warning: clutchctl at WARNING",
+              "error: clutchctl at ERROR", "can.interfaces.chatty: can at INFO",
+              "warning: can.interfaces.chatty: can at WARNING", "error: can.interfaces.chatty: can at ERROR"]),
+    (["-vv"], ["debug: clutchctl at DEBUG", "clutchctl at INFO", "warning: clutchctl at WARNING",
+               "error: clutchctl at ERROR", "debug: can.interfaces.chatty: can at DEBUG",
+               "can.interfaces.chatty: can at INFO", "warning: can.interfaces.chatty: can at WARNING",
+               "error: can.interfaces.chatty: can at ERROR"]),
+])
+def test_diagnostics_go_through_logging_with_v_and_q(monkeypatch, capsys, flags, shown):
+    # python-can's convention: modules log to their logger; the command line's -v / -q choose
+    # what reaches stderr (ours at INFO and python-can's at WARNING by default).
+    monkeypatch.setitem(sys.modules, "clutchctl.chatty", types.ModuleType("clutchctl.chatty"))
+    monkeypatch.setattr(sys.modules["clutchctl.chatty"], "register_cli", _registrar(_chatty), raising=False)
+    monkeypatch.setattr(cli, "PLUGIN_MODULES", ("chatty",))
+    for argv in ([*flags, "fake-cmd"], ["fake-cmd", *flags]):  # before or after the command
+        rc, out, err = run_cli(capsys, *argv)
+        assert rc == 0 and out == ""
+        assert err.splitlines() == [f"clutchctl fake-cmd: {line}" for line in shown], argv
 
 
 def _registrar(fn):

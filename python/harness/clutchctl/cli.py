@@ -16,21 +16,31 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import contextlib
 import json
+import logging
 import math
 import os
+import select
+import signal
 import sys
-from typing import Any, Dict, List, NoReturn, Optional, Tuple
+from typing import Any, Dict, Iterator, List, NoReturn, Optional, Tuple
 
-from . import __version__, interop, metrics, sequences
+from . import __version__, interop, metrics, sequences, tune_malloc
 from ._extras import MissingExtra
-from .params import PLANTS, _plant_choice, controller_params, plant_argument, plant_params, split_overrides
+from .params import (PLANTS, _plant_choice, controller_list, controller_params, plant_argument, plant_params,
+                     split_overrides)
 from .progress import Progress
 from .sim import simulate
 
 EXIT_USAGE = 2
+# The reader of stdout went away (`clutchctl simulate | head -1`): what a shell reports for a
+# tool that SIGPIPE ended.
+EXIT_PIPE = 128 + signal.SIGPIPE
 EXIT_TEXT = ("exit status: 0 done; 1 a runtime failure or a negative result (replay: the commands "
-             "differ); 2 a usage, configuration or input error (one line on stderr); 130 interrupted")
+             "differ); 2 a usage, configuration or input error (one line on stderr); 3 replay: the log "
+             "holds no clutchctl traffic; 130 interrupted; "
+             f"{EXIT_PIPE} the reader of stdout went away (as SIGPIPE: nothing printed)")
 # The modules of this package that add subcommands.
 PLUGIN_MODULES = ("stability", "fitting", "canbridge", "replay", "evaluate", "fmu", "montecarlo",
                   "calibration.cli")
@@ -504,6 +514,73 @@ def _add_common(p: argparse.ArgumentParser) -> Any:
     return out
 
 
+# ---------------------------------------------------------------------------------------------
+# Diagnostics: every module logs to its logger (logging.getLogger(__name__), as python-can's do
+# under "can"); -v / -q choose what of it reaches stderr, for our loggers and python-can's.
+
+# verbosity (-v count minus -q count) -> the level of clutchctl's loggers, of python-can's.
+_LEVELS = {-2: (logging.ERROR, logging.ERROR), -1: (logging.WARNING, logging.WARNING),
+           0: (logging.INFO, logging.WARNING), 1: (logging.DEBUG, logging.INFO), 2: (logging.DEBUG, logging.DEBUG)}
+
+
+def _add_verbosity(parser: argparse.ArgumentParser) -> None:
+    """-v / -q on ``parser`` and every subcommand under it, so they go before or after it."""
+    parser.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS,
+                        help="more diagnostics on stderr: -v clutchctl's debug messages and python-can's "
+                             "info, -vv python-can's debug too")
+    parser.add_argument("-q", "--quiet", action="count", default=argparse.SUPPRESS,
+                        help="fewer diagnostics on stderr: -q warnings and errors only, -qq errors only")
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in set(action.choices.values()):
+                _add_verbosity(sub)
+
+
+class _Stderr(logging.StreamHandler):  # type: ignore[type-arg]
+    """A handler on sys.stderr as it is at each message (a caller or a test may replace it)."""
+
+    @property  # type: ignore[override]
+    def stream(self) -> Any:
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, _: Any) -> None:
+        pass
+
+
+class _Format(logging.Formatter):
+    """'clutchctl simulate: warning: text'; info without its level; python-can's with its logger."""
+
+    def __init__(self, prog: str) -> None:
+        super().__init__()
+        self.prog = prog
+
+    def format(self, record: logging.LogRecord) -> str:
+        level = "" if record.levelno == logging.INFO else f"{record.levelname.lower()}: "
+        name = "" if record.name.split(".")[0] == __package__ else f"{record.name}: "
+        return f"{self.prog}: {level}{name}{record.getMessage()}"
+
+
+@contextlib.contextmanager
+def _diagnostics(args: argparse.Namespace) -> Iterator[None]:
+    """Our loggers' and python-can's messages on stderr at the levels of -v / -q while the
+    command runs; the handler and the levels as they were afterwards."""
+    verbosity = max(-2, min(2, getattr(args, "verbose", 0) - getattr(args, "quiet", 0)))
+    handler = _Stderr()
+    handler.setFormatter(_Format(f"clutchctl {args.cmd}"))
+    loggers = [logging.getLogger(n) for n in (__package__, "can")]
+    before = [lg.level for lg in loggers]
+    for lg, level in zip(loggers, _LEVELS[verbosity]):
+        lg.setLevel(level)
+        lg.addHandler(handler)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, before):
+            lg.removeHandler(handler)
+            lg.setLevel(level)
+
+
 def build_parser(plugins: Optional[Tuple[str, ...]] = None) -> argparse.ArgumentParser:
     """The parser, with the subcommands of the ``plugins`` modules (default PLUGIN_MODULES)."""
     ap = _Parser(prog="clutchctl", description=__doc__.split("\n\n")[0], epilog=EXIT_TEXT,
@@ -515,7 +592,7 @@ def build_parser(plugins: Optional[Tuple[str, ...]] = None) -> argparse.Argument
                        description="Runs a reference sequence (default: the benchmark, a reconstruction of "
                                    "Fig. 2, played twice) in closed loop and prints the metrics per step.")
     s.add_argument("--valveset", type=int, choices=(1, 2), default=1, help="Appendix A preset (default 1)")
-    s.add_argument("--controller", default="III", help="I (local), II (global), III (dual mode; default)")
+    s.add_argument("--controller", default="III", help=controller_list("III"))
     out = _add_common(s)
     out.add_argument("--plot", nargs="?", const="", default=None, metavar="FILE",
                      help="figure like Figs. 5-7, .png, .svg or .pdf (default name: clutchctl-<sequence>.png)")
@@ -535,7 +612,7 @@ def build_parser(plugins: Optional[Tuple[str, ...]] = None) -> argparse.Argument
                         "(keys: valveset, controller, plant, realistic, full_state, label, noise_x1_um, noise_p_pa, "
                         "or any parameter in SI units)")
     c.add_argument("--valveset", type=int, choices=(1, 2), nargs="+", help="valvesets to combine")
-    c.add_argument("--controller", nargs="+", help="controllers to combine (I, II, III)")
+    c.add_argument("--controller", nargs="+", help=f"controllers to combine: {controller_list()}")
     out = _add_common(c)
     out.add_argument("--plot", nargs="?", const="", default=None, metavar="FILE",
                    help="comparison figure, .png, .svg or .pdf (default name: clutchctl-compare.png)")
@@ -546,12 +623,42 @@ def build_parser(plugins: Optional[Tuple[str, ...]] = None) -> argparse.Argument
         importlib.import_module(f"{__package__}.{name}").register_cli(sub)
         for cmd in set(sub.choices) - before:
             sub.choices[cmd].set_defaults(_plugin=True)
+    _add_verbosity(ap)
     return ap
+
+
+def _stdout_reader_gone() -> bool:
+    """Whether stdout is a pipe whose reading end is closed (Linux reports POLLERR for it)."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # replaced by a non-file (captured output)
+        return False
+    poll = select.poll()
+    poll.register(fd, 0)  # POLLERR and POLLHUP are reported whatever the mask
+    return any(events & select.POLLERR for _, events in poll.poll(0))
 
 
 def main(argv: Optional[List[str]] = None) -> int:
     """Runs one command; returns the exit code (argparse's own exits included, so callers and
-    tests get a code rather than SystemExit)."""
+    tests get a code rather than SystemExit). Output into a pipe whose reader went away (``|
+    head``) ends the command quietly with EXIT_PIPE, as SIGPIPE ends a C tool (Python ignores
+    the signal, so the write fails instead; the signal itself would also end the process in
+    the middle of a socket write). The command is a program of its own, so it takes glibc's
+    malloc settings that keep a run's freed log for the next (clutchctl.tune_malloc)."""
+    tune_malloc()
+    try:
+        rc = _main(argv)
+        sys.stdout.flush()  # what the interpreter would flush at exit, while we can still catch
+        return rc
+    except BrokenPipeError:
+        if not _stdout_reader_gone():
+            raise
+        # The unwritten rest goes nowhere, so the interpreter's last flush fails no more.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_PIPE
+
+
+def _main(argv: Optional[List[str]]) -> int:
     ap = build_parser()
     try:
         args = ap.parse_args(argv)
@@ -567,8 +674,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     if getattr(args, "_plugin", False) and os.environ.get("CLUTCHCTL_TRACEBACK") != "1":
         expected = (UserError, MissingExtra, ValueError, OSError)
     try:
-        rc = fn(args)
+        with _diagnostics(args):
+            rc = fn(args)
     except expected as e:
+        if isinstance(e, BrokenPipeError) and _stdout_reader_gone():
+            raise  # not the input's fault: main() ends quietly
         # One line, whatever the message underneath looks like.
         text = " ".join(str(e).split("\n")[0].split()) or type(e).__name__
         print(f"clutchctl {args.cmd}: error: {text}", file=sys.stderr)

@@ -32,6 +32,7 @@ from __future__ import annotations
 import argparse
 import functools
 import json
+import logging
 import math
 import os
 import time
@@ -42,8 +43,10 @@ import numpy as np
 
 from . import _core, batch, metrics, sequences
 from .calibration.result import read_clutch_toml
-from .params import controller_params, plant_argument, plant_params
+from .params import controller_list, controller_params, plant_argument, plant_params
 from .sim import simulate
+
+log = logging.getLogger(__name__)
 
 __all__ = ["ABLATIONS", "CONTROLLERS", "FULL", "LOADS", "Matrix", "REDUCED", "SEQUENCES", "Target",
            "check_targets", "fill_time", "reference", "report", "run", "run_cell", "summary"]
@@ -686,7 +689,6 @@ def _positive_int(text: str) -> int:
 
 
 def _cmd(args: argparse.Namespace) -> int:
-    import sys
     matrix = REDUCED if args.reduced else FULL
     if args.controller:
         matrix = replace(matrix, controllers=tuple(args.controller))
@@ -722,7 +724,7 @@ def _cmd(args: argparse.Namespace) -> int:
     if args.json:
         with open(args.json, "w") as f:
             json.dump(to_json(table), f, indent=1)
-    print(f"evaluate: {len(matrix)} cells in {wall:.1f} s", file=sys.stderr)
+    log.info("%d cells in %.1f s", len(matrix), wall)
     return 0
 
 
@@ -737,7 +739,8 @@ def register_cli(subparsers: Any) -> None:
                         "`clutchctl calibrate` (clutch.toml) runs on its own valveset, its loads perturbed as a "
                         "preset's")
     s.add_argument("--controller", nargs="+", metavar="NAME",
-                   help=f"controllers instead of the matrix's (default: {' '.join(CONTROLLERS)})")
+                   help=f"controllers instead of the matrix's (default: {' '.join(CONTROLLERS)}): "
+                        f"{controller_list()}")
     s.add_argument("--executor", choices=("process", "serial", "dask"), default="process",
                    help="process pool (default), in this process, or a local dask.distributed cluster")
     s.add_argument("--workers", type=_positive_int, default=None, help="worker processes (default: the CPU count)")

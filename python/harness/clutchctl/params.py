@@ -18,6 +18,7 @@ from . import _core
 
 # The names the API documents (the functions also take 'local', 'global', ..., any case, 1-6).
 ControllerName = Literal["I", "II", "III", "IV", "PID", "SMC"]
+CONTROLLER_NAMES = ControllerName.__args__  # typing.get_args(ControllerName): every help's list
 Valveset = Literal[1, 2]
 PlantName = Literal["paper", "realistic", "truck"]
 ControllerKind = Union[ControllerName, "_core.ControllerType"]
@@ -46,9 +47,23 @@ def controller_type(kind: ControllerKind) -> _core.ControllerType:
         return kind
     key = str(kind).strip().lower()
     if key not in _KINDS:
-        raise ValueError(f"controller must be I, II, III, IV, PID or SMC (local, global, combined, "
-                         f"robust, pid, smc), got {kind!r}")
+        names = CONTROLLER_NAMES
+        raise ValueError(f"controller must be {_one_of(names)} "
+                         f"({', '.join(_KINDS[n.lower()].name.lower() for n in names)}), got {kind!r}")
     return _KINDS[key]
+
+
+def _one_of(items: Any) -> str:
+    return ", ".join(items[:-1]) + " or " + items[-1]
+
+
+def controller_list(default: Optional[str] = None) -> str:
+    """Every controller name, from ControllerName, with the core's enum name where it differs:
+    'I (local), II (global), III (combined), IV (robust), PID or SMC', and '; default III' when a
+    default is given. The one list every --controller help shows."""
+    names = [n if controller_type(n).name == n else f"{n} ({controller_type(n).name.lower()})"
+             for n in CONTROLLER_NAMES]
+    return _one_of(names) + (f"; default {default}" if default else "")
 
 
 def _check_valveset(valveset: Any) -> int:
