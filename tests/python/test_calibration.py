@@ -278,3 +278,13 @@ def test_clutch_plant_takes_the_calibration(clutch_toml, tmp_path):
     # A good file is taken: the daemon goes on to open the bus (none here), exit 1, not 2.
     r = run("clutch-plant", "--can", "vcan-none", "--plant", clutch_toml, "--duration", "0.1")
     assert r.returncode == 1 and "calibrat" not in r.stderr, r.stderr
+
+
+def test_the_plant_fmu_carries_the_calibration(clutch_toml, tmp_path):
+    pytest.importorskip("fmpy")
+    from clutchctl import fmu
+    from test_fmu import _assert_same
+    c = fmu.export_fmu(tmp_path / "c.fmu", valveset=2, controller="IV")
+    p = fmu.export_fmu(tmp_path / "p.fmu", "plant", valveset=2, preset=str(clutch_toml))
+    ref = cc.sequences.benchmark(1)
+    _assert_same(fmu.cosimulate(c, p, ref), cc.simulate(ref, "IV", 2, plant=str(clutch_toml)))

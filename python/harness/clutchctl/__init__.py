@@ -28,18 +28,24 @@ __version__ = _version()
 
 # The submodules not imported above, imported on first use as attributes (PEP 562), so that
 # `import clutchctl` stays light and `cc.fmu`, `cc.replay`, ... work without an import of their own.
-_LAZY = ("batch", "canbridge", "cli", "evaluate", "fitting", "fmu", "interop", "model", "montecarlo",
-         "plots", "progress", "regression", "replay", "stability")
+_LAZY = ("batch", "calibration", "canbridge", "cli", "evaluate", "fitting", "fmu", "interop", "model",
+         "montecarlo", "plots", "progress", "regression", "replay", "stability")
+# Functions of lazy submodules that are the package's own API: name -> submodule.
+_LAZY_FUNCTIONS = {"calibrate": "calibration"}
 
 
 def __getattr__(name: str) -> _Any:
     if name in _LAZY:
         return _importlib.import_module(f"{__name__}.{name}")  # which also sets the attribute
+    if name in _LAZY_FUNCTIONS:
+        fn = getattr(_importlib.import_module(f"{__name__}.{_LAZY_FUNCTIONS[name]}"), name)
+        globals()[name] = fn
+        return fn
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def __dir__() -> _List[str]:
-    return sorted(set(globals()) | set(_LAZY))
+    return sorted(set(globals()) | set(_LAZY) | set(_LAZY_FUNCTIONS))
 
 
 def dbc_path() -> _Path:

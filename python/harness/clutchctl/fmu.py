@@ -28,8 +28,9 @@ import numpy as np
 
 from . import _core, sequences
 from ._extras import require
-from .params import (ControllerKind, ControllerName, PlantKind, Valveset, _flat_fields, controller_list,
-                     controller_params, controller_type, plant_params, plant_preset)
+from .params import (ControllerKind, ControllerName, PlantKind, Valveset, _flat_fields, _is_clutch_file,
+                     controller_list, controller_params, controller_type, plant_argument, plant_params,
+                     plant_preset)
 
 LIBRARY = "clutchctl_fmu.so"
 MODEL_IDENTIFIERS = {"controller": "clutchctl_controller", "plant": "clutchctl_plant"}
@@ -138,8 +139,14 @@ def controller_config(valveset: Valveset = 1, controller: ControllerKind = "III"
 def plant_config(valveset: Valveset = 1, preset: PlantKind = "paper", **overrides: Any) -> Dict[str, float]:
     """The plant FMU's parameter start values: the preset ('paper', 'realistic', 'truck'), then
     overrides as for :func:`clutchctl.plant_params`."""
-    choice = plant_preset(preset)
-    pp = plant_params(valveset, plant=choice, **overrides)
+    if _is_clutch_file(preset):
+        # A calibration: its base preset, and every calibrated field as a start value.
+        from .calibration.result import read_clutch_toml
+        choice = plant_preset(read_clutch_toml(preset)["base"])
+        pp = plant_params(valveset, plant=preset, **overrides)
+    else:
+        choice = plant_preset(preset)
+        pp = plant_params(valveset, plant=choice, **overrides)
     return {"valveset": float(valveset), "preset": float(int(choice)),
             **_changed(pp, _core.valveset_plant(int(valveset), choice))}
 
@@ -308,7 +315,9 @@ def export_fmu(path: Union[str, Path], kind: str = "controller", valveset: Valve
         if full_state:
             raise ValueError("full_state is a controller parameter")
         values = plant_config(valveset, preset, **overrides)
-        name = f"clutchctl plant {plant_preset(preset).name.lower()} (valveset {valveset})"
+        label = (f"calibrated {Path(preset).name}" if _is_clutch_file(preset)
+                 else plant_preset(preset).name.lower())
+        name = f"clutchctl plant {label} (valveset {valveset})"
         text = ("The simulated electropneumatic clutch actuator of clutchctl (model (1), RK4): valve "
                 "commands held over each step")
     else:
@@ -470,8 +479,8 @@ def register_cli(subparsers: Any) -> None:
     e.add_argument("--plant", action="store_true", help="the plant instead of the controller")
     e.add_argument("--valveset", type=int, choices=(1, 2), default=1, help="Appendix A preset (default 1)")
     e.add_argument("--controller", default=None, help=controller_list("III"))
-    e.add_argument("--preset", default=None, choices=("paper", "realistic", "truck"),
-                   help="plant preset with --plant (default paper)")
+    e.add_argument("--preset", default=None, type=plant_argument, metavar="{paper,realistic,truck,FILE.toml}",
+                   help="plant preset with --plant (default paper), or a calibration of `clutchctl calibrate`")
     e.add_argument("--full-state", action="store_true",
                    help="controller: use the input x2 instead of the velocity filter")
     e.add_argument("--set", action="append", metavar="KEY=VALUE",
