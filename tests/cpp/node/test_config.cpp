@@ -251,7 +251,7 @@ TEST_CASE("the controller.* keys are the ControllerParams fields, each setting i
         fields.count("controller.smc.phi"));
   std::set<std::string> keys;
   for (const std::string& k : config_keys())
-    if (k.rfind("controller.", 0) == 0 && k != "controller.valveset") keys.insert(k);
+    if (k.rfind("controller.", 0) == 0 && k != "controller.valveset" && k != "controller.belief") keys.insert(k);
   CHECK(keys == fields);
   CHECK(!keys.count("controller.umax"));  // not a parameter of the tick
   const DaemonConfig c = parse_config(

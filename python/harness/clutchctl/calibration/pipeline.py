@@ -144,7 +144,9 @@ def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Opt
     # load, friction and dynamics with those valves, the valves again with that load (a joint
     # fit from the preset can settle in a valley where latency, capacity and V0 trade off).
     evals = 0
-    for block in (F.VALVES, F.LOAD + F.FRICTION + F.DYNAMICS, F.VALVES):
+    # Mass and damping stay at the preset until the last stage: freed with friction, damping can
+    # stand in for Coulomb friction (a valley seen with Fc 11 % low and D 24 % high).
+    for block in (F.VALVES, F.LOAD + F.FRICTION, F.VALVES):
         stuck = block is F.VALVES
         prob = F.Problem(recs, fit_segs, F.set_values(preset, start, dead_time), block, noise, dead_time,
                          window=F.EVENT_WINDOW if stuck else None, stuck_only=stuck)
