@@ -49,6 +49,8 @@ def _cmd(args: argparse.Namespace) -> int:
     if fitp is not None:
         print(f"held-out segments: position fit {fitp:.1f} %, pressure fit {fitq:.1f} % "
               f"({cal.fit['segments_held_out']} segments)")
+    print(f"fit in {cal.fit['seconds']:.1f} s; cost per residual {cal.fit['cost_per_residual']:.2f} "
+          "(about 0.5 when the model explains the data down to the sensor noise)")
     print(f"wrote {args.out}")
     if args.report:
         print(f"wrote {cal.report(args.report)}")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import time
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -109,6 +110,7 @@ def calibrate(sources: Union[Any, Sequence[Any]], valveset: int = 2, *, base: st
 def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Optional[float], bootstrap: int,
                workers: int, max_iterations: int, bar: Any) -> Calibration:
     from .. import __version__
+    t_start = time.perf_counter()
     recs: List[Record] = [load_record(s) for s in srcs]
     for r in recs:
         if r.kind == "can" and r.frames is not None:
@@ -201,7 +203,11 @@ def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Opt
                                 "noise_x1_m": noise.x1, "noise_p_pa": noise.p,
                                 "stage_a_friction_n": A.F, "stage_a_rms_n": A.residual_n,
                                 "stage_b_evaluations": evals, "stage_c_evaluations": C.evaluations,
-                                "stage_c_cost": C.cost, "seconds": B.seconds + C.seconds}
+                                "stage_c_cost": C.cost,
+                                # ~0.5 when the model explains the data down to the noise; far
+                                # above it: a model that does not fit, or a fit that did not converge.
+                                "cost_per_residual": C.cost / max(stage_c.n_residuals, 1),
+                                }
     validation = None
     if val is not None:
         xs, ps = val.simulate(calibrated)
@@ -212,6 +218,7 @@ def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Opt
         fitstats["pressure_rms_pa"] = float(np.sqrt(np.nanmean((val.p[m] - ps[m]) ** 2)))
         validation = {"x1": val.x1, "p": val.p, "x1_sim": xs, "p_sim": ps, "begin": val.begin, "end": val.end,
                       "cmd": val.cmd}
+    fitstats["seconds"] = time.perf_counter() - t_start
     corr = C.cov / np.outer(np.where(sd > 0, sd, 1.0), np.where(sd > 0, sd, 1.0))
     rest_arr = np.array([(r.x1, preset.model.A * (r.p - preset.model.P0), r.direction) for r in rests], float)
     fields = {n: F.get_value(calibrated, n) for n in F.PARAMS if n not in F.LATENCY_EDGES}
