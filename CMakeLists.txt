@@ -43,6 +43,9 @@ endfunction()
 add_library(clutchctl_core STATIC
   cpp/controller/controller.cpp
   cpp/controller/robust.cpp
+  cpp/controller/robust/params.cpp
+  cpp/controller/robust/valve_air.cpp
+  cpp/controller/robust/load_estimator.cpp
   cpp/controller/baselines.cpp
   cpp/plant/plant.cpp
   cpp/plant/truck.cpp

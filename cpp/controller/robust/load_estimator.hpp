@@ -1,0 +1,73 @@
+// IV's estimate of the load: Kl, Ml, Ll and the Coulomb friction Fc from the static balance at
+// each rest (recursive least squares with forgetting, projected onto load_range; docs/
+// EQUATIONS.md, eqs (IV.1), (IV.3)-(IV.4)), and the estimate's error along the current motion
+// from the dynamic balance while the piston slides (the path correction, eqs (IV.2), (IV.5)).
+// From these, the air IV aims at: x3*(x1) of the estimate (eq (IV.1)) and its slope.
+// Real-time safe: fixed-size state, no allocation, no throw.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "controller/robust/params.hpp"
+#include "model/actuator.hpp"
+
+namespace clutchctl {
+
+class LoadEstimator {
+ public:
+  LoadEstimator() = default;
+  LoadEstimator(const ActuatorModel& m, const RobustParams& p) noexcept;
+  // The preset and its prior; no path correction.
+  void reset() noexcept;
+
+  // fl of the estimate at x1 [N].
+  double fl_hat(double x1) const noexcept;
+  // Air at rest at x1 approached in direction d (+1 up, -1 down), with the friction and, in
+  // the direction of the current motion, the path correction: x3*(x1) of eq (IV.1) [J].
+  double x3_target(double x1, int d) const noexcept;
+  // d x3_target / d x1 [J/m], never below 0.3 A P0 (a flat load fixes the position poorly).
+  double slope(double x1, int d) const noexcept;
+  // The friction estimate [N] and its variance [N^2].
+  double friction() const noexcept { return th_(3); }
+  double friction_var() const noexcept { return P_(3, 3); }
+
+  // A rest at (x1, p) after a motion in direction d: one RLS step, eqs (IV.3)-(IV.4), with the
+  // balance's std `noise` [N]. The path correction is left as it is (path_end ends it).
+  void rest(double x1, double p, int d, double noise) noexcept;
+  // A dynamic balance sample while sliding (eq (IV.2)): at x1, pressure p, velocity v and
+  // acceleration a (the Savitzky-Golay fit), into the path correction of eq (IV.5).
+  void path_sample(double x1, double p, double v, double a) noexcept;
+  // No path correction from here on (a rest, a reversal).
+  void path_end() noexcept;
+
+  // The estimate, with the std of the equilibrium pressure it gives at x1_ref.
+  LoadEstimate load(double x1_ref) const noexcept;
+  // Kl, Ml, Ll, Fc clamped into load_range (non-finite ones keep their value), updates as
+  // given; the covariance stays.
+  void set_load(const LoadEstimate& L) noexcept;
+
+ private:
+  using Vec4 = Eigen::Matrix<double, 4, 1>;
+  using Mat4 = Eigen::Matrix<double, 4, 4>;
+  void path_shape(double x1, double& f0, double& f1) const noexcept;
+  void path_reset() noexcept;
+  // Sets the estimate to v (Kl, Ml, Ll, Fc) projected into load_range; non-finite entries keep
+  // the current value.
+  void project(const double (&v)[4]) noexcept;
+
+  ActuatorModel m_;
+  bool friction_ = true;
+  double friction_prior_ = 0.0, forgetting_ = 1.0, dyn_noise_ = 1.0;
+  double lo_[4] = {0.0, 0.0, 0.0, 0.0}, hi_[4] = {0.0, 0.0, 0.0, 0.0};  // load_range
+  // State.
+  Vec4 th_ = Vec4::Zero();  // Kl, Ml, Ll, Fc
+  Mat4 P_ = Mat4::Zero();
+  int updates_ = 0;
+  // The estimate's error along the current motion (direction bias_dir_, 0: none yet):
+  // fl + Fc is off by bk_ (1 - exp(-Ll x1)) + bl_ Kl x1 exp(-Ll x1); pc_: its covariance
+  // (00, 01, 11).
+  double bk_ = 0.0, bl_ = 0.0, pc_[3] = {0.0, 0.0, 0.0};
+  int bias_dir_ = 0;
+};
+
+}  // namespace clutchctl

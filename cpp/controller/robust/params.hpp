@@ -1,0 +1,143 @@
+// Controller IV's parameters, its modes and its load estimate: what every part of IV
+// (controller/robust/*.hpp) and the mode machine over them (controller/robust.hpp) share.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "model/actuator.hpp"
+#include "model/fields.hpp"
+#include "model/valve_model.hpp"
+
+namespace clutchctl {
+
+struct RobustParams {
+  bool adapt_load = true;
+  bool adapt_valves = true;
+  bool predict_delays = true;
+  bool fine = true;
+  bool friction = true;
+  bool learn_moving = true;
+  ValveBelief valves;  // valveset_controller: Table II
+  double fine_tol = 0.05e-3;
+  double coarse_tol = 0.3e-3;
+  double fine_min = 2.0e-3;
+  double fine_max = 8.0e-3;
+  int rest_window = 10;
+  double rest_band_x = 30e-6;
+  double rest_band_p = 3000.0;
+  // Without it 814 of 2128 rests on the tuning matrix were followed by a drift above 20 um
+  // (turning points of a swing pass the spread test), with it 363. Its statistic's noise is
+  // about 1.3x the position noise (4/3 for 10 samples): at 5 um about a quarter of a still
+  // piston's windows fail it (the rest is found a tick later); raise it for a noisier sensor.
+  double rest_curve = 8e-6;
+  double rest_quiet = 2e-3;
+  double forgetting = 0.98;
+  double force_noise = 30.0;
+  // A rest after a pulse that did not move the piston lies anywhere inside the stick band, not
+  // at its edge as the balance assumes. Weighted like the others, such rests drove Ml onto its
+  // bound and Fc to 400 N in truck cells of a validation matrix (up to 4.8 mm end errors).
+  double stuck_noise = 75.0;
+  double friction_max = 400.0;
+  double valve_gain_rate = 0.5;
+  double valve_gain_min = 0.6, valve_gain_max = 1.5;
+  int max_pulse = 40;
+  int max_fine_pulses = 6;
+  // Of the order of a truck clutch's seal friction (150 N): with a prior std of 30 N the
+  // estimate needed 5 or more rests to get there, and reversals meanwhile ignored the stick band.
+  double friction_prior = 100.0;
+  int dyn_half = 4;
+  double dyn_noise = 100.0;
+  int dyn_every = 2;
+  double dyn_v_min = 40e-3;
+  double pair_reach = 0.8e-3;
+  double sec_reach = 0.5e-3;
+  double pair_gain = 0.5;
+  bool stick_seen = true;
+  double land_rate = 0.3;
+  double land_min = 1e-3;
+  double land_max = 0.5e-3;
+
+  static constexpr int kMaxWindow = 32;
+
+  // The first six are ablation switches.
+  template <class F> static void for_each_field(F&& fn) {
+    using namespace field;
+    using S = RobustParams;
+    fn(plain("adapt_load", "RLS estimate of the load (else the model's Kl, Ml, Ll)"), &S::adapt_load);
+    fn(plain("adapt_valves", "rated flows scaled by the air each fine pulse moved"), &S::adapt_valves);
+    fn(plain("predict_delays", "close early by the air the valve still passes (else: at target)"),
+       &S::predict_delays);
+    fn(plain("fine", "fine pulses from rest (else: move and settle only)"), &S::fine);
+    fn(plain("friction", "Coulomb friction in the estimate and the air targets"), &S::friction);
+    fn(plain("learn_moving", "air targets corrected by the dynamic balance while the piston slides"),
+       &S::learn_moving);
+    fn(plain("valves", "the datasheet's valves"), &S::valves);
+    fn(positive("fine_tol", "m", "fine pulses while |x1 - x1_ref| exceeds this, in the fine area"),
+       &S::fine_tol);
+    fn(positive("coarse_tol", "m", "the same outside the fine area"), &S::coarse_tol);
+    fn(nonneg("fine_min", "m", "fine area: targets in [fine_min, fine_max]"), &S::fine_min);
+    fn(range("fine_max", "m", 0.0, kNoLimit, "fine area, upper end", 0, "at least fine_min"), &S::fine_max);
+    fn(range("rest_window", "periods", 2.0, kMaxWindow, "rest: the last n samples"), &S::rest_window);
+    fn(positive("rest_band_x", "m", "rest: spread in position below this"), &S::rest_band_x);
+    fn(positive("rest_band_p", "Pa", "rest: spread in pressure below this"), &S::rest_band_p);
+    fn(nonneg("rest_curve", "m", "rest: ends minus middle of the window below this (no turning point); 0: off"),
+       &S::rest_curve);
+    fn(nonneg("rest_quiet", "s", "rest: no valve action for this long"), &S::rest_quiet);
+    fn(range("forgetting", "", 0.5, 1.0, "RLS forgetting factor per rest point", FieldInfo::kMinOpen),
+       &S::forgetting);
+    fn(positive("force_noise", "N", "RLS: std of the static force balance at rest"), &S::force_noise);
+    fn(positive("stuck_noise", "N", "RLS: the same at a rest after a pulse that did not move the piston"),
+       &S::stuck_noise);
+    fn(nonneg("friction_max", "N", "projection bound of the Coulomb friction estimate"), &S::friction_max);
+    fn(nonneg("valve_gain_rate", "", "step of the rated-flow correction per pulse"), &S::valve_gain_rate);
+    fn(range("valve_gain_min", "", 0.0, 1.0, "rated-flow correction, lower bound", FieldInfo::kMinOpen),
+       &S::valve_gain_min);
+    fn(range("valve_gain_max", "", 1.0, kNoLimit, "rated-flow correction, upper bound"), &S::valve_gain_max);
+    fn(range("max_pulse", "periods", 1.0, 1000.0, "longest fine pulse"), &S::max_pulse);
+    fn(range("max_fine_pulses", "", 0.0, 1000.0, "then only pulses that halve the error: no hunting"),
+       &S::max_fine_pulses);
+    fn(nonneg("friction_prior", "N", "prior std of the Coulomb friction estimate"), &S::friction_prior);
+    fn(range("dyn_half", "periods", 2.0, (kMaxWindow - 1) / 2, "moving: half width of the velocity fit"),
+       &S::dyn_half);
+    fn(positive("dyn_noise", "N", "moving: std of one dynamic balance sample in the path's correction"),
+       &S::dyn_noise);
+    fn(range("dyn_every", "periods", 1.0, 1000.0, "moving: one dynamic balance sample per this many periods"),
+       &S::dyn_every);
+    fn(positive("dyn_v_min", "m/s", "moving: samples only above this speed (sliding friction)"),
+       &S::dyn_v_min);
+    fn(positive("pair_reach", "m", "fine: the first pulse of a pair goes at most this far past the target"),
+       &S::pair_reach);
+    fn(plain("stick_seen", "a reversal crosses the friction band only once a pulse was seen to stick"), &S::stick_seen);
+    fn(range("pair_gain", "", 0.0, 1.0, "fine: no pair within the tolerance: the nearest if its residual is below this share of the error; 0: off"),
+       &S::pair_gain);
+    fn(range("land_rate", "", 0.0, 1.0, "sticking piston: share of a move's overshoot its direction's aim learns per move; 0: off"),
+       &S::land_rate);
+    fn(nonneg("land_min", "m", "sticking piston: moves longer than this learn and use the aim"), &S::land_min);
+    fn(range("land_max", "m", 0.0, kNoLimit, "sticking piston: largest aim short of (or past) the target", 0,
+             "at most land_min"), &S::land_max);
+    fn(nonneg("sec_reach", "m", "fine: the last pulse's measured air per position sizes the next within this distance"),
+       &S::sec_reach);
+  }
+
+  std::string validate() const;
+};
+
+enum class RobustMode : std::uint8_t { Settle = 0, Move = 1, Pulse = 2, Hold = 3, Release = 4 };
+const char* to_string(RobustMode m) noexcept;
+
+// The load estimate and its confidence.
+struct LoadEstimate {
+  double Kl = 0.0, Ml = 0.0, Ll = 0.0, Fc = 0.0;  // [N], [N/m], [1/m], [N]
+  double p_std = 0.0;  // std of the equilibrium pressure it gives at the reference [Pa]
+  int updates = 0;     // rest points used
+};
+
+// The ranges RobustCore projects its estimate of Kl, Ml, Ll, Fc onto (p_std and updates unused),
+// from the model and the parameters: what a saved estimate must lie within to be restored.
+struct LoadRange {
+  LoadEstimate lo, hi;
+};
+LoadRange load_range(const ActuatorModel& m, const RobustParams& p) noexcept;
+
+}  // namespace clutchctl
