@@ -93,14 +93,33 @@ ControllerParams valveset_controller(int valveset, ControllerType type) {
   return p;
 }
 
+namespace {
+ControllerCore make_core(const ControllerParams& p) noexcept {
+  switch (p.type) {
+    case ControllerType::Robust: return RobustCore(p.model, p.robust, p.period, p.near_zero);
+    case ControllerType::Pid: return PidCore(p.model, p.pid, p.period);
+    case ControllerType::Smc: return SmcCore(p.model, p.smc);
+    default: return PaperLawsCore{};
+  }
+}
+
+// f(core) on whichever core c holds; std::get_if rather than std::visit, which may throw.
+template <class F>
+void on_core(ControllerCore& c, F&& f) noexcept {
+  if (auto* r = std::get_if<RobustCore>(&c)) f(*r);
+  else if (auto* pid = std::get_if<PidCore>(&c)) f(*pid);
+  else if (auto* smc = std::get_if<SmcCore>(&c)) f(*smc);
+  else if (auto* laws = std::get_if<PaperLawsCore>(&c)) f(*laws);
+}
+}  // namespace
+
+// The parameters are validated before any core is built from them.
 Controller::Controller(const ControllerParams& p) : p_(p) {
   const std::string e = p.validate();
   if (!e.empty()) throw std::invalid_argument(e);
   filter_ = VelocityFilter(p.filter_pole, p.period);
   timing_ = ValveTiming(p.timing, p.period);
-  robust_ = RobustCore(p.model, p.robust, p.period, p.near_zero);
-  pid_ = PidCore(p.model, p.pid, p.period);
-  smc_ = SmcCore(p.model, p.smc);
+  core_ = make_core(p);
   reset();
 }
 
@@ -109,10 +128,28 @@ Controller::Controller(const ControllerParams& p) : p_(p) {
 // (valveset II: once per 20 ms). A new Controller starts with every limit satisfied.
 void Controller::reset() noexcept {
   filter_ = VelocityFilter(p_.filter_pole, p_.period);
-  robust_.reset();
-  pid_.reset();
-  smc_.reset();
+  on_core(core_, [](auto& c) noexcept { c.reset(); });
   missed_ = 0;
+}
+
+void Controller::refuse_law() noexcept {
+  on_core(core_, [](auto& c) noexcept { c.refuse(); });
+}
+
+LoadEstimate Controller::load_estimate(double x1_ref) const noexcept {
+  const RobustCore* r = std::get_if<RobustCore>(&core_);
+  return r ? r->load(x1_ref) : LoadEstimate{};
+}
+
+void Controller::set_load_estimate(const LoadEstimate& L) noexcept {
+  if (RobustCore* r = std::get_if<RobustCore>(&core_)) r->set_load(L);
+}
+
+void Controller::mirror(const Controller& live) noexcept {
+  filter_ = live.filter_;
+  timing_ = live.timing_;
+  missed_ = live.missed_;
+  core_ = live.core_;  // the same alternative (same parameters): a plain copy of its state
 }
 
 namespace {
@@ -158,27 +195,32 @@ ControllerOutput Controller::step(const ControllerInput& in) noexcept {
     refuse_law();
     return o;
   }
-  if (p_.type == ControllerType::Robust) return step_robust(in, in.has_x2 ? in.x2 : x2_filt);
-  if (p_.type == ControllerType::Pid || p_.type == ControllerType::Smc)
-    return step_baseline(in, in.has_x2 ? in.x2 : x2_filt);
+  const double x2_hat = in.has_x2 ? in.x2 : x2_filt;
+  if (auto* r = std::get_if<RobustCore>(&core_)) return step_robust(*r, in, x2_hat);
+  if (auto* laws = std::get_if<PaperLawsCore>(&core_)) return step_paper(*laws, in, x2_hat);
+  return step_baseline(in, x2_hat);
+}
 
+ControllerOutput Controller::step_paper(PaperLawsCore& c, const ControllerInput& in, double x2_hat) noexcept {
+  const ActuatorModel& m = p_.model;
+  ReferenceTerms& ref = c.ref;
   ControllerOutput o;
   const double x1 = in.x1, x1s = in.x1_ref;
-  o.x2_hat = in.has_x2 ? in.x2 : x2_filt;
+  o.x2_hat = x2_hat;
   // The reference's terms (3 exps) only when x1* changed, bit for bit (so the outputs are those
   // of the laws computed afresh); one exp and one log per tick at the position.
-  if (std::memcmp(&x1s, &ref_.x1s, sizeof x1s) != 0) ref_ = reference_terms(m, x1s);
+  if (std::memcmp(&x1s, &ref.x1s, sizeof x1s) != 0) ref = reference_terms(m, x1s);
   const PositionTerms at = position_terms(m, x1);
-  const double log_v = log_volume_ratio(at, ref_);
+  const double log_v = log_volume_ratio(at, ref);
   o.x3 = in.p * at.V;  // eq (21)
-  o.x3_err = o.x3 - ref_.x3_star;
+  o.x3_err = o.x3 - ref.x3_star;
   const BacksteppingZ z = backstepping_z(m, p_.gains, at, o.x2_hat, o.x3, x1s);
   o.z1 = z.z1;
   o.z2 = z.z2;
   o.z3 = z.z3;
   o.V1 = V1(p_.gains, z);
-  o.s = s_of(m, p_.gains, o.x3, log_v, ref_);
-  o.V2 = V2(m, p_.gains, at, o.x2_hat, o.x3, log_v, ref_);
+  o.s = s_of(m, p_.gains, o.x3, log_v, ref);
+  o.V2 = V2(m, p_.gains, at, o.x2_hat, o.x3, log_v, ref);
 
   // The dual-mode switch, eq (20): the local law w1 inside Omega1 (here V1 <= eps, the invariant
   // level of eqs (12)-(13)), the global law w2 elsewhere.
@@ -206,47 +248,42 @@ ControllerOutput Controller::step(const ControllerInput& in) noexcept {
   return o;
 }
 
-ControllerOutput Controller::step_robust(const ControllerInput& in, double x2_hat) noexcept {
+ControllerOutput Controller::step_robust(RobustCore& robust, const ControllerInput& in, double x2_hat) noexcept {
   const ActuatorModel& m = p_.model;
   ControllerOutput o;
   o.x2_hat = x2_hat;
   o.x3 = in.p * m.V(in.x1);  // eq (21)
-  o.x3_err = o.x3 - robust_.x3_target(in.x1_ref, in.x1_ref > in.x1 ? 1 : -1);
+  o.x3_err = o.x3 - robust.x3_target(in.x1_ref, in.x1_ref > in.x1 ? 1 : -1);
   o.z1 = in.x1 - in.x1_ref;
   o.z2 = o.z3 = o.V1 = o.V2 = o.s = kNaN;  // the backstepping and energy coordinates are not used
-  o.w_law = robust_.want(in.x1, in.p, in.x1_ref);
-  o.mode = robust_.mode();
+  o.w_law = robust.want(in.x1, in.p, in.x1_ref);
+  o.mode = robust.mode();
   const ValveCommand want = command_from_w(o.w_law);
   o.cmd = timing_.apply(want);
   o.timing_limited = !(o.cmd == want);
-  robust_.commit(o.cmd.w());
+  robust.commit(o.cmd.w());
   if (o.w_law != 0)
     o.law = o.mode == RobustMode::Pulse ? Law::Local : Law::Global;
   else
     o.reason = o.mode == RobustMode::Hold ? OffReason::Holding : OffReason::Settling;
-  const LoadEstimate L = robust_.load(in.x1_ref);
+  const LoadEstimate L = robust.load(in.x1_ref);
   o.Kl_hat = L.Kl;
   o.Ml_hat = L.Ml;
   o.Ll_hat = L.Ll;
   o.Fc_hat = L.Fc;
   o.p_eq_std = L.p_std;
   o.load_updates = L.updates;
-  o.valve_gain_supply = robust_.valve_gain(0);
-  o.valve_gain_exhaust = robust_.valve_gain(1);
+  o.valve_gain_supply = robust.valve_gain(0);
+  o.valve_gain_exhaust = robust.valve_gain(1);
   return o;
-}
-
-void Controller::refuse_law() noexcept {
-  if (p_.type == ControllerType::Robust) robust_.refuse();
-  if (p_.type == ControllerType::Pid) pid_.refuse();
-  if (p_.type == ControllerType::Smc) smc_.refuse();
 }
 
 ControllerOutput Controller::step_baseline(const ControllerInput& in, double x2_hat) noexcept {
   const ActuatorModel& m = p_.model;
-  const bool pid = p_.type == ControllerType::Pid;
-  const BaselineWant b = pid ? pid_.want(in.x1, x2_hat, in.p, in.x1_ref)
-                             : smc_.want(in.x1, x2_hat, in.p, in.x1_ref);
+  PidCore* pid = std::get_if<PidCore>(&core_);
+  SmcCore* smc = std::get_if<SmcCore>(&core_);
+  const BaselineWant b = pid ? pid->want(in.x1, x2_hat, in.p, in.x1_ref)
+                             : smc ? smc->want(in.x1, x2_hat, in.p, in.x1_ref) : BaselineWant{};
   ControllerOutput o;
   o.x2_hat = x2_hat;
   o.x3 = in.p * m.V(in.x1);  // eq (21)

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <variant>
 
 #include "controller/baselines.hpp"
 #include "controller/laws.hpp"
@@ -135,6 +136,17 @@ struct ControllerOutput {
   int load_updates = 0;
 };
 
+// Controllers I, II, III: the paper's laws are pure functions (laws.hpp); their only state is
+// the terms of the last reference, a cache (NaN at first: no x1* compares equal bitwise to it).
+struct PaperLawsCore {
+  ReferenceTerms ref{kNaNOut, kNaNOut, kNaNOut, kNaNOut};
+  void reset() noexcept {}   // a cache of the reference: nothing to forget
+  void refuse() noexcept {}
+};
+
+// The state of the one law a Controller runs, by its type: I/II/III, IV, PID or SMC.
+using ControllerCore = std::variant<PaperLawsCore, RobustCore, PidCore, SmcCore>;
+
 class Controller {
  public:
   // Throws std::invalid_argument with the validate() message (configure time).
@@ -147,9 +159,13 @@ class Controller {
   void reset() noexcept;
   const ControllerParams& params() const noexcept { return p_; }
   // Controller IV's load estimate (p_std at x1_ref), and a saved one to start from
-  // (RobustCore::set_load). Real-time safe; meaningless for the other types.
-  LoadEstimate load_estimate(double x1_ref) const noexcept { return robust_.load(x1_ref); }
-  void set_load_estimate(const LoadEstimate& L) noexcept { robust_.set_load(L); }
+  // (RobustCore::set_load). Real-time safe; for the other types an empty estimate (all 0)
+  // and no effect.
+  LoadEstimate load_estimate(double x1_ref) const noexcept;
+  void set_load_estimate(const LoadEstimate& L) noexcept;
+  // The state of `live`, a controller of the same parameters, without its parameters (the
+  // loop's warm-up: ControllerNode::mirror). Real-time safe: no heap member to copy.
+  void mirror(const Controller& live) noexcept;
 
  private:
   static constexpr int kMaxMissed = 2;  // refused samples the filter may bridge
@@ -157,12 +173,9 @@ class Controller {
   VelocityFilter filter_;
   ValveTiming timing_;
   int missed_ = 0;  // consecutive refused measurements
-  // The laws' terms of the last reference (NaN at first: no x1* compares equal bitwise to it).
-  ReferenceTerms ref_{kNaNOut, kNaNOut, kNaNOut, kNaNOut};
-  RobustCore robust_;
-  ControllerOutput step_robust(const ControllerInput& in, double x2_hat) noexcept;
-  PidCore pid_;
-  SmcCore smc_;
+  ControllerCore core_;
+  ControllerOutput step_paper(PaperLawsCore& c, const ControllerInput& in, double x2_hat) noexcept;
+  ControllerOutput step_robust(RobustCore& c, const ControllerInput& in, double x2_hat) noexcept;
   ControllerOutput step_baseline(const ControllerInput& in, double x2_hat) noexcept;
   void refuse_law() noexcept;  // a refused period, for the laws with their own state
 };
