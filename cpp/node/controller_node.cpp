@@ -187,6 +187,41 @@ LoadEstimate ControllerNode::load_estimate() const noexcept {
 
 void ControllerNode::set_load_estimate(const LoadEstimate& L) noexcept { ctrl_[kRobust].set_load_estimate(L); }
 
+void ControllerNode::mirror(const ControllerNode& live) noexcept {
+  // Every member but cfg_ and the idle controllers (keep in step with the class).
+  const auto copy = [&](int i) {
+    ctrl_[static_cast<std::size_t>(i)].mirror(live.ctrl_[static_cast<std::size_t>(i)]);
+  };
+  copy(live.active_);
+  if (live.ref_.type_request != can::TypeCode::Unspecified) {
+    const int want = static_cast<int>(live.ref_.type_request) - 1;  // the decoder admits 1..6 only
+    if (want != live.active_) copy(want);
+  }
+  active_ = live.active_;
+  guard_ = live.guard_;
+  supervisor_ = live.supervisor_;
+  counter_[0] = live.counter_[0];
+  counter_[1] = live.counter_[1];
+  sample_ = live.sample_;
+  fresh_sample_ = live.fresh_sample_;
+  stale_run_ = live.stale_run_;
+  gap_pending_ = live.gap_pending_;
+  ref_ = live.ref_;
+  max_late_ns_ = live.max_late_ns_;
+  overruns_ = live.overruns_;
+  status_phase_ = live.status_phase_;
+  valve_counter_ = live.valve_counter_;
+  status_counter_ = live.status_counter_;
+  load_counter_ = live.load_counter_;
+  supervisor_counter_ = live.supervisor_counter_;
+  last_ = live.last_;
+  stats_ = live.stats_;
+  mac_ = live.mac_;
+  secoc_rx_[0] = live.secoc_rx_[0];
+  secoc_rx_[1] = live.secoc_rx_[1];
+  secoc_tx_ = live.secoc_tx_;
+}
+
 void ControllerNode::restart(Controller& c) noexcept {
   const LoadEstimate L = c.load_estimate(0.0);
   c.reset();

@@ -154,6 +154,12 @@ class ControllerNode {
     fresh_sample_ = true;
     return tick(now_ns);
   }
+  // The warm-up's copy: everything the next tick reads or writes from `live`, a node built from
+  // the same configuration (a copy of it once, at configure time), except what it does not
+  // need: the configuration and the controllers that are neither active nor requested by the
+  // reference (their state stays as it was). A rehearsal on the mirror runs the live node's
+  // next tick as a full copy would. Real-time safe: fixed-size state, no allocation.
+  void mirror(const ControllerNode& live) noexcept;
 
   const ControllerNodeConfig& config() const noexcept { return cfg_; }
   const ControllerNodeStats& stats() const noexcept { return stats_; }

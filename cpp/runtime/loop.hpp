@@ -163,7 +163,8 @@ void plant_period(PlantNode& node, Port& port, LoopStats& st, std::int64_t now, 
 // The warm-up before each deadline (rt.warm_us; 0 = off). After a 1 ms sleep the period's code
 // and data are out of the caches (other tasks or the idle loop ran), and the first tick costs
 // about 10x a hot one (benchmarks/cold_tick.cpp, docs/PERFORMANCE.md). So the loop wakes warm_ns
-// early, copies the live node into a shadow made at start-up and runs the coming tick on it
+// early, mirrors the live node into a shadow made at start-up (ControllerNode::mirror: the state
+// the tick uses, not the configuration nor the idle controllers) and runs the coming tick on it
 // (ControllerNode::rehearse: the same code on the same data, the result dropped), then spins
 // on the clock to the deadline: the CPU also stays out of idle states, and a wake-up up to
 // warm_ns late no longer delays the tick. The live node is only read, so its outputs are
@@ -177,7 +178,7 @@ class WarmUp {
     if (ns_ == 0) return;
     const std::int64_t deadline = dl.next();
     rt::sleep_until(deadline - ns_);
-    shadow_ = live;  // no heap members: a copy of fixed-size state (test_runtime_no_alloc)
+    shadow_.mirror(live);  // the state the tick needs, not the whole node (test_runtime_no_alloc)
     shadow_.rehearse(node_next);
     while (rt::now_ns() < deadline) {
     }

@@ -372,8 +372,8 @@ TEST_CASE("the controller node's tick with SecOC allocates nothing") {
   CHECK(alloc_counter::count() == new0);
 }
 
-// The loop's warm-up (runtime/loop.hpp, WarmUp) copies the live node and rehearses the coming
-// tick on the copy. The copy holds its own SecOC receivers and sender (fixed-size members) and
+// The loop's warm-up (runtime/loop.hpp, WarmUp) mirrors the live node into a copy made once and
+// rehearses the coming tick on the copy. The copy holds its own SecOC receivers and sender (fixed-size members) and
 // the same keyed CMAC context: the rehearsal signs a valve command on the copy, which advances
 // only the copy's freshness, and every MAC re-initialises the shared context from its key, so
 // nothing of the rehearsal reaches the live node's frames. Bit-identical with and without it.
@@ -386,7 +386,7 @@ TEST_CASE("the warm-up's rehearsal on a copy: the live SecOC frames are bit-iden
   for (int k = 0; k < 1500; ++k) {
     if (k == 100) ssl0 = g_ssl_allocs.load(), new0 = alloc_counter::count();
     const double ref = k < 700 ? 10e-3 : 4e-3;
-    shadow = warmed.ctrl;                 // WarmUp::before: the copy, then the rehearsal
+    shadow.mirror(warmed.ctrl);           // WarmUp::before: the mirror, then the rehearsal
     const std::uint64_t fresh = warmed.ctrl.stats().secoc_authenticated;
     (void)shadow.rehearse(warmed.now);
     same = same && warmed.ctrl.stats().secoc_authenticated == fresh;

@@ -302,4 +302,46 @@ TEST_CASE("the warm-up rehearses on a shadow: the live node's frames are bit-ide
   }
 }
 
+// The warm-up mirrors the live node (ControllerNode::mirror) instead of copying all of it: the
+// rehearsal on the mirror must be the rehearsal on a full copy, bit for bit, through gaps in
+// the sensor stream and a type switch the reference requests.
+TEST_CASE("the warm-up's mirror rehearses the next tick exactly as a full copy of the node does") {
+  const auto same_frame = [](const TxFrame& a, const TxFrame& b) {
+    return a.id == b.id && a.dlc == b.dlc && std::memcmp(a.data, b.data, 8) == 0;
+  };
+  const auto same_bits = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  for (ControllerType type : {ControllerType::Combined, ControllerType::Robust}) {
+    ControllerNodeConfig c;
+    c.controller = valveset_controller(2, type);
+    Bench* b = new Bench(c, plant_config(2, true));
+    b->record = false;
+    auto* full = new ControllerNode(b->ctrl);
+    auto* mirror = new ControllerNode(b->ctrl);
+    int differ = 0, compared = 0, loads = 0;
+    for (int k = 0; k < 3000; ++k) {
+      const double ref = (k / 700) % 2 ? 14e-3 : 5e-3;
+      b->sensor_link = k % 1500 < 1450;
+      // A type request (IV from III, the PID from IV), heard between two periodic references.
+      if (k == 1005) feed(b->ctrl, b->tcu.reference(ref, true, type == ControllerType::Robust ? can::TypeCode(5) : can::TypeCode(4)), b->now);
+      *full = b->ctrl;
+      mirror->mirror(b->ctrl);
+      const ControllerTick x = full->rehearse(b->now), y = mirror->rehearse(b->now);
+      differ += !same_frame(x.valve, y.valve) || x.has_status != y.has_status || x.has_load != y.has_load ||
+                (x.has_status && (!same_frame(x.status, y.status) || !same_frame(x.supervisor, y.supervisor))) ||
+                (x.has_load && !same_frame(x.load, y.load)) || x.ctrl.w_law != y.ctrl.w_law ||
+                !same_bits(x.ctrl.x3, y.ctrl.x3) || !same_bits(x.ctrl.x3_err, y.ctrl.x3_err) ||
+                !same_bits(x.ctrl.Kl_hat, y.ctrl.Kl_hat) || x.safe != y.safe || x.active != y.active;
+      loads += x.has_load;
+      ++compared;
+      b->step(ref);
+    }
+    CHECK(differ == 0);
+    CHECK(compared == 3000 && loads > 50);  // IV ran, before or after the switch
+    CHECK(b->ctrl.stats().trips >= 1);       // the outage was seen
+    delete mirror;
+    delete full;
+    delete b;
+  }
+}
+
 TEST_MAIN()
