@@ -107,3 +107,12 @@ def test_pybind11_only_in_the_bindings():
     bad = [f"{p.relative_to(ROOT)}: <{h}>" for p in sources() for kind, h in includes(p)
            if h.startswith("pybind11/") and folder_of(p) != "cpp/bindings"]
     assert not bad, "\n".join(bad)
+
+
+def test_the_parts_of_iv_include_only_the_model_and_each_other():
+    """docs/ARCHITECTURE.md: cpp/controller/robust/ never includes the mode machine or the tick."""
+    parts = CPP / "controller" / "robust"
+    assert parts.is_dir()
+    bad = [f"{p.relative_to(ROOT)}: {h}" for p in sources(parts) for kind, h in includes(p)
+           if kind == '"' and not h.startswith(("model/", "controller/robust/"))]
+    assert not bad, "\n".join(bad)
