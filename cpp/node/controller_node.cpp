@@ -147,14 +147,12 @@ std::string ControllerNodeConfig::validate() const {
   return {};
 }
 
-// checked() first: every member below is built from a validated configuration (a NaN or huge
-// timeout must not reach the float -> int64 conversion of seconds_to_ns).
-ControllerNode::ControllerNode(const ControllerNodeConfig& cfg)
-    : cfg_(checked(cfg)),
-      ctrl_{Controller(with_type(cfg.controller, kTypes[0])), Controller(with_type(cfg.controller, kTypes[1])),
-            Controller(with_type(cfg.controller, kTypes[2])), Controller(with_type(cfg.controller, kTypes[3])),
-            Controller(with_type(cfg.controller, kTypes[4])), Controller(with_type(cfg.controller, kTypes[5]))},
-      active_(type_index(cfg.controller.type)),
+// checked() first (in the state base, built before any member): everything is built from a
+// validated configuration (a NaN or huge timeout must not reach the float -> int64 conversion of
+// seconds_to_ns).
+namespace detail {
+ControllerNodeState::ControllerNodeState(const ControllerNodeConfig& cfg)
+    : active_(type_index(cfg.controller.type)),
       guard_(cfg.controller.timing, cfg.controller.period),
       supervisor_(cfg),
       counter_{can::CounterTracker(static_cast<std::uint8_t>(cfg.sensor_max_delta)),
@@ -163,6 +161,14 @@ ControllerNode::ControllerNode(const ControllerNodeConfig& cfg)
   sample_ = can::SensorFrame{kNaN, kNaN, can::kCounterInvalid};
   ref_ = can::ReferenceFrame{kNaN, false, can::TypeCode::Unspecified, can::kCounterInvalid};
 }
+}  // namespace detail
+
+ControllerNode::ControllerNode(const ControllerNodeConfig& cfg)
+    : detail::ControllerNodeState(checked(cfg)),
+      cfg_(cfg),
+      ctrl_{Controller(with_type(cfg.controller, kTypes[0])), Controller(with_type(cfg.controller, kTypes[1])),
+            Controller(with_type(cfg.controller, kTypes[2])), Controller(with_type(cfg.controller, kTypes[3])),
+            Controller(with_type(cfg.controller, kTypes[4])), Controller(with_type(cfg.controller, kTypes[5]))} {}
 
 ControllerNode::ControllerNode(const ControllerNodeConfig& cfg, can::secoc::Mac& mac,
                                std::uint64_t freshness_start, std::uint64_t reference)
@@ -188,7 +194,7 @@ LoadEstimate ControllerNode::load_estimate() const noexcept {
 void ControllerNode::set_load_estimate(const LoadEstimate& L) noexcept { ctrl_[kRobust].set_load_estimate(L); }
 
 void ControllerNode::mirror(const ControllerNode& live) noexcept {
-  // Every member but cfg_ and the idle controllers (keep in step with the class).
+  // The state base whole; of the controllers the one the tick runs and one it may switch to.
   const auto copy = [&](int i) {
     ctrl_[static_cast<std::size_t>(i)].mirror(live.ctrl_[static_cast<std::size_t>(i)]);
   };
@@ -197,29 +203,7 @@ void ControllerNode::mirror(const ControllerNode& live) noexcept {
     const int want = static_cast<int>(live.ref_.type_request) - 1;  // the decoder admits 1..6 only
     if (want != live.active_) copy(want);
   }
-  active_ = live.active_;
-  guard_ = live.guard_;
-  supervisor_ = live.supervisor_;
-  counter_[0] = live.counter_[0];
-  counter_[1] = live.counter_[1];
-  sample_ = live.sample_;
-  fresh_sample_ = live.fresh_sample_;
-  stale_run_ = live.stale_run_;
-  gap_pending_ = live.gap_pending_;
-  ref_ = live.ref_;
-  max_late_ns_ = live.max_late_ns_;
-  overruns_ = live.overruns_;
-  status_phase_ = live.status_phase_;
-  valve_counter_ = live.valve_counter_;
-  status_counter_ = live.status_counter_;
-  load_counter_ = live.load_counter_;
-  supervisor_counter_ = live.supervisor_counter_;
-  last_ = live.last_;
-  stats_ = live.stats_;
-  mac_ = live.mac_;
-  secoc_rx_[0] = live.secoc_rx_[0];
-  secoc_rx_[1] = live.secoc_rx_[1];
-  secoc_tx_ = live.secoc_tx_;
+  static_cast<detail::ControllerNodeState&>(*this) = live;
 }
 
 void ControllerNode::restart(Controller& c) noexcept {

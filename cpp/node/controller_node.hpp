@@ -112,7 +112,37 @@ struct ControllerNodeStats {
   std::uint64_t secoc_bad_mac = 0, secoc_replayed = 0, secoc_unpaired = 0;
 };
 
-class ControllerNode {
+namespace detail {
+// Everything of a ControllerNode that its ticks change, apart from the controllers: what the
+// warm-up's mirror copies (ControllerNode::mirror). The node's base, so that these are the
+// node's own members and a member added here cannot be left out of the mirror.
+struct ControllerNodeState {
+  explicit ControllerNodeState(const ControllerNodeConfig& cfg);
+
+  int active_ = 2;                  // index into ControllerNode::ctrl_
+  ValveTiming guard_;               // the last word on what is sent (same limits)
+  Supervisor supervisor_;
+
+  can::CounterTracker counter_[2];  // per Input: the E2E counter check
+  can::SensorFrame sample_{};
+  bool fresh_sample_ = false;       // a sample arrived since the previous tick
+  int stale_run_ = 0;               // ticks in a row without one (saturating)
+  bool gap_pending_ = false;        // the next tick follows an overrun or a read backlog
+  can::ReferenceFrame ref_{};
+
+  std::int64_t max_late_ns_ = 0;    // since the previous status frame
+  std::uint64_t overruns_ = 0;
+  int status_phase_ = 0;
+  std::uint8_t valve_counter_ = 0, status_counter_ = 0, load_counter_ = 0, supervisor_counter_ = 0;
+  ControllerTick last_{};
+  ControllerNodeStats stats_;
+  can::secoc::Mac* mac_ = nullptr;     // SecOC's key (null: frames are not authenticated)
+  can::secoc::Receiver secoc_rx_[2];   // per Input
+  can::secoc::Sender secoc_tx_;        // the valve commands
+};
+}  // namespace detail
+
+class ControllerNode : private detail::ControllerNodeState {
  public:
   // Throws std::invalid_argument with validate()'s message (configure time), before any
   // member is built from the configuration.
@@ -155,10 +185,10 @@ class ControllerNode {
     return tick(now_ns);
   }
   // The warm-up's copy: everything the next tick reads or writes from `live`, a node built from
-  // the same configuration (a copy of it once, at configure time), except what it does not
-  // need: the configuration and the controllers that are neither active nor requested by the
-  // reference (their state stays as it was). A rehearsal on the mirror runs the live node's
-  // next tick as a full copy would. Real-time safe: fixed-size state, no allocation.
+  // the same configuration (a copy of it, at configure time), except what it does not need: the
+  // configuration and the controllers that are neither active nor requested by the reference
+  // (their state stays as it was). A rehearsal on the mirror runs the live node's next tick as a
+  // full copy would. Real-time safe: fixed-size state, no allocation.
   void mirror(const ControllerNode& live) noexcept;
 
   const ControllerNodeConfig& config() const noexcept { return cfg_; }
@@ -210,26 +240,6 @@ class ControllerNode {
   // I, II, III, IV, PID, SMC (index = ControllerType - 1), built at configure time from the one
   // configuration, so that a type request can switch between them.
   std::array<Controller, 6> ctrl_;
-  int active_ = 2;                  // index into ctrl_
-  ValveTiming guard_;               // the last word on what is sent (same limits)
-  Supervisor supervisor_;
-
-  can::CounterTracker counter_[2];  // per Input: the E2E counter check
-  can::SensorFrame sample_{};
-  bool fresh_sample_ = false;       // a sample arrived since the previous tick
-  int stale_run_ = 0;               // ticks in a row without one (saturating)
-  bool gap_pending_ = false;        // the next tick follows an overrun or a read backlog
-  can::ReferenceFrame ref_{};
-
-  std::int64_t max_late_ns_ = 0;    // since the previous status frame
-  std::uint64_t overruns_ = 0;
-  int status_phase_ = 0;
-  std::uint8_t valve_counter_ = 0, status_counter_ = 0, load_counter_ = 0, supervisor_counter_ = 0;
-  ControllerTick last_{};
-  ControllerNodeStats stats_;
-  can::secoc::Mac* mac_ = nullptr;     // SecOC's key (null: frames are not authenticated)
-  can::secoc::Receiver secoc_rx_[2];   // per Input
-  can::secoc::Sender secoc_tx_;        // the valve commands
 };
 
 }  // namespace clutchctl::runtime
