@@ -7,8 +7,6 @@ namespace clutchctl {
 
 namespace {
 inline int sgn_int(double v) noexcept { return (v > 0.0) - (v < 0.0); }
-// A friction estimate below this [N] is not taken for friction (noise, a fitted offset).
-constexpr double kFrictionSure = 20.0;
 // Rest to rest, a piston that moved less than this [m] did not move (position noise).
 constexpr double kMoved = 20e-6;
 }  // namespace
@@ -16,7 +14,7 @@ constexpr double kMoved = 20e-6;
 RobustCore::RobustCore(const ActuatorModel& m, const RobustParams& p, double period,
                        double near_zero) noexcept
     : m_(m), p_(p), near_zero_(near_zero), rest_(p), velocity_(p.dyn_half), air_(m, p, period), est_(m, p),
-      planner_(p) {
+      planner_(p), lessons_(m, p, near_zero), landing_(p) {
   reset();
 }
 
@@ -32,11 +30,8 @@ void RobustCore::reset() noexcept {
   pulse_pred_ = 0.0;
   have_rest_ = false;
   rest_x3_ = rest_x_ = 0.0;
-  sec_ = sec_x_ = 0.0;
-  stuck_seen_ = sec_on_ = false;
-  land_[0] = land_[1] = 0.0;
-  land_dir_ = 0;
-  long_move_ = false;
+  lessons_.reset();
+  landing_.reset();
   window_.reset();
   est_.reset();
 }
@@ -62,10 +57,6 @@ void RobustCore::learn_moving() noexcept {
   dyn_wait_ = p_.dyn_every - 1;
 }
 
-bool RobustCore::land_on() const noexcept {
-  return p_.friction && p_.land_rate > 0.0 && stuck_seen_;
-}
-
 double RobustCore::tol(double x1_ref) const noexcept {
   return (x1_ref >= p_.fine_min && x1_ref <= p_.fine_max) ? p_.fine_tol : p_.coarse_tol;
 }
@@ -73,20 +64,17 @@ double RobustCore::tol(double x1_ref) const noexcept {
 void RobustCore::plan(double xa, double pa, double e) noexcept {
   const int d = e > 0.0 ? 1 : -1;
   const int i = valve_of(d), j = 1 - i;
-  double S = est_.slope(xa, d);
-  // Near the last fine pulse, its measured air per position: two rests of the same plant a
-  // fraction of a millimetre apart say more about the slope there than the estimate does (its
-  // error is what made the pulse miss).
-  if (sec_on_ && sec_ > 0.0 && std::fabs(xa - sec_x_) < p_.sec_reach)
-    S = std::clamp(sec_, 0.3 * m_.A * m_.P0, 3.0 * S);  // within 3x of the estimate's
+  // The estimate's slope, or near the last fine pulse its measured one.
+  const double S = lessons_.slope(xa, est_.slope(xa, d));
   // Air to the target, eq (IV.8). On a reversal with friction, from the air measured at this
   // rest to the target's air approached in direction d: the piston also has to cross its stick
   // band (2 Fc), which the slope alone does not see.
   double need = S * std::fabs(e);
   // Only for a friction the estimate is sure of (above twice its own std and 20 N).
-  const bool sticky = p_.friction &&
-                      est_.friction() > std::max(kFrictionSure, 2.0 * std::sqrt(std::max(0.0, est_.friction_var()))) &&
-                      (stuck_seen_ || !p_.stick_seen);
+  const bool sticky =
+      p_.friction &&
+      est_.friction() > std::max(LoadEstimator::kFrictionSure, 2.0 * std::sqrt(std::max(0.0, est_.friction_var()))) &&
+      (lessons_.stuck() || !p_.stick_seen);
   if (sticky && d != dir_) {
     const double across = double(d) * (est_.x3_target(ref_prev_, d) - pa * m_.V(xa));
     if (across > 0.0) need = std::max(need, across);
@@ -126,32 +114,9 @@ void RobustCore::on_rest(double xa, double pa) noexcept {
       const double r = std::fabs(dx3) / pulse_pred_;
       if (r > 0.5 && r < 2.0) air_.learn_gain(pulse_valve_, r, p_.valve_gain_rate, p_.valve_gain_min, p_.valve_gain_max);
     }
-    // Its air went in but moved the piston by less than a quarter of what that air moves it on
-    // the estimate's slope, off both stops: the piston sticks (for good).
-    const bool off_stops = xa > 2.0 * near_zero_ && xa < m_.x1_max - 2.0 * near_zero_;
-    if (off_stops && std::fabs(dx3) > 0.5 * pulse_pred_ &&
-        std::fabs(dx) < 0.25 * std::fabs(dx3) / est_.slope(xa, pulse_dir_))
-      stuck_seen_ = true;
-    // The measured slope only from a pulse that moved the piston clearly, with the air, on a
-    // piston that does not stick: with friction the air between two rests is also the change
-    // of the friction's share (a stuck pulse's air comes out in the next one).
-    if (stuck_seen_ || (p_.friction && est_.friction() > kFrictionSure)) {
-      sec_ = 0.0;
-    } else if (std::fabs(dx) > 2.0 * p_.rest_band_x && dx * dx3 > 0.0) {
-      sec_ = dx3 / dx;
-      sec_x_ = 0.5 * (xa + rest_x_);
-      // The estimate's slope sized a pulse that made the error worse: from here on to this
-      // target the measured one sizes them (else the two rests about the target alternate).
-      // Not the first pulse of a pair: that one goes past the target on purpose.
-      if (!pair_pending_ && std::fabs(ref_prev_ - xa) > std::fabs(ref_prev_ - rest_x_)) sec_on_ = true;
-    }
+    lessons_.learn(rest_x_, xa, dx3, pulse_pred_, pulse_dir_, est_, ref_prev_, pair_pending_);
   }
-  if (land_dir_ != 0 && land_on()) {
-    // The first rest after a move: how far past its target it froze (integral action on aim).
-    double& l = land_[valve_of(land_dir_)];
-    l = std::clamp(l + p_.land_rate * double(land_dir_) * (xa - ref_prev_), -p_.land_max, p_.land_max);
-  }
-  land_dir_ = 0;
+  landing_.rest(xa, ref_prev_, lessons_.stuck());
   pulse_pred_ = 0.0;
   if (moved) dir_ = dx > 0.0 ? 1 : -1;
   // Off the rest stop only: there the stop carries the load. A rest after a pulse that did not
@@ -176,9 +141,8 @@ int RobustCore::want(double x1, double p, double x1_ref) noexcept {
     pulse_pred_ = 0.0;  // a pulse interrupted by a new target teaches nothing
     fine_count_ = 0;
     pair_pending_ = false;
-    sec_on_ = false;
-    land_dir_ = 0;
-    long_move_ = std::fabs(x1_ref - x1) > p_.land_min;  // counted from where the target was set
+    lessons_.new_target();
+    landing_.new_target(x1_ref, x1);
     if (x1_ref < near_zero_) {
       mode_ = RobustMode::Release;
     } else {
@@ -206,7 +170,7 @@ int RobustCore::want(double x1, double p, double x1_ref) noexcept {
     case RobustMode::Move: {
       const int d = move_dir_, i = valve_of(d);
       // On a piston that sticks, aim short by the overshoot the last moves this way froze in.
-      const double aim = land_on() && long_move_ ? land_[i] : 0.0;
+      const double aim = landing_.aim(d, lessons_.stuck());
       const double tgt = est_.x3_target(x1_ref - double(d) * aim, x1_ref > x1 ? 1 : -1);
       const double now_c = x3 + double(d) * air_.in_flight(i, p);  // air at rest if closed now
       if (double(d) * (x1 - x1_ref) >= 0.0) {
@@ -226,7 +190,7 @@ int RobustCore::want(double x1, double p, double x1_ref) noexcept {
         w = d;
       }
       dir_ = d;
-      if (mode_ == RobustMode::Settle) land_dir_ = long_move_ ? d : 0;
+      if (mode_ == RobustMode::Settle) landing_.move_ended(d);
       break;
     }
     case RobustMode::Pulse:

@@ -28,15 +28,18 @@
 //    the move's close decision already uses the load it is passing through.
 // Each part can be switched off for an ablation. The jobs are parts of their own under
 // controller/robust/ (the sample window, the rest test, the velocity fit, the valves' air, the
-// load estimate, the pulse decision); this class is the mode machine over them. Its
+// load estimate, the pulse decision, the pulses' lessons, the landing aim); this class is the
+// mode machine over them. Its
 // mathematics: docs/EQUATIONS.md, eqs (IV.1)-(IV.9). Real-time safe: fixed-size state, no
 // allocation, no throw.
 #pragma once
 
 #include <cstdint>
 
+#include "controller/robust/landing_aim.hpp"
 #include "controller/robust/load_estimator.hpp"
 #include "controller/robust/params.hpp"
+#include "controller/robust/pulse_lessons.hpp"
 #include "controller/robust/pulse_planner.hpp"
 #include "controller/robust/rest_detector.hpp"
 #include "controller/robust/sample_window.hpp"
@@ -77,7 +80,6 @@ class RobustCore {
   void plan(double xa, double pa, double e) noexcept;
   void learn_moving() noexcept;     // a dynamic balance sample from the window, if sliding
   double tol(double x1_ref) const noexcept;
-  bool land_on() const noexcept;  // learn and use the moves' aim (a piston that sticks)
 
   ActuatorModel m_;
   RobustParams p_;
@@ -89,6 +91,8 @@ class RobustCore {
   ValveAir air_;
   LoadEstimator est_;
   PulsePlanner planner_;
+  PulseLessons lessons_;
+  LandingAim landing_;
 
   // The mode machine's state.
   RobustMode mode_ = RobustMode::Settle;
@@ -102,18 +106,6 @@ class RobustCore {
   double pulse_pred_ = 0.0;           // air the last fine pulse was to move [J]; 0: none
   double rest_x3_ = 0.0, rest_x_ = 0.0;
   bool have_rest_ = false;
-  // The last fine pulse's measured air per position, rest to rest [J/m] (0: none) and where
-  // (midpoint of its two rests): the next pulse nearby is sized on it, not on the estimate's
-  // slope; only on a piston that has not been seen to stick (stuck_seen_), as a stuck pulse's
-  // air comes out in the next one's move.
-  double sec_ = 0.0, sec_x_ = 0.0;
-  bool stuck_seen_ = false;
-  bool sec_on_ = false;  // a pulse to this target made the error worse: size by sec_
-  // A piston that sticks freezes a move's overshoot (it stops where its swing turns, not at
-  // the balance): per direction (up, down) how far short of the target moves aim [m].
-  double land_[2] = {0.0, 0.0};
-  bool long_move_ = false;  // the current target is more than land_min from where it was set
-  int land_dir_ = 0;        // direction of the move whose first rest is pending (0: none)
 };
 
 }  // namespace clutchctl

@@ -15,6 +15,9 @@ namespace clutchctl {
 
 class LoadEstimator {
  public:
+  // A friction estimate below this [N] is not taken for friction (noise, a fitted offset).
+  static constexpr double kFrictionSure = 20.0;
+
   LoadEstimator() = default;
   LoadEstimator(const ActuatorModel& m, const RobustParams& p) noexcept;
   // The preset and its prior; no path correction.
