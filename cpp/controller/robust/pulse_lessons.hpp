@@ -1,7 +1,8 @@
 // What a fine pulse's two rests tell besides the valves' rated flow (valve_air.hpp): whether the
 // piston sticks (its air went in but hardly moved it), and the air per position the pulse
 // really moved, which sizes the next pulses to the same target once the estimate's slope made
-// one miss (no alternating between two rests about the target). Real-time safe, pure state.
+// one miss (no alternating between two rests about the target; the S of docs/EQUATIONS.md,
+// eq (IV.8)). Real-time safe, pure state.
 #pragma once
 
 #include <algorithm>
