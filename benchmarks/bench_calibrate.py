@@ -134,7 +134,7 @@ def one(seed: int, valveset: int, tmp: str) -> dict:
                            random_ref(seed + 6000, 21.0)])
     orun = cc.simulate(oref, "IV", valveset, plant=truth)
     try:
-        ocal = calibrate(orun, valveset)
+        ocal = calibrate(orun, valveset, bootstrap=0)  # only its load curve is scored
         out["ordinary_fl_error"] = fl_error(ocal.plant_params, truth)
     except ValueError as e:
         out["ordinary_fl_error"] = None
@@ -158,6 +158,9 @@ def main() -> int:
         for s in range(args.first_seed, args.first_seed + args.clutches):
             r = one(s, args.valveset, tmp)
             rows.append(r)
+            if args.json:  # after every clutch, so that a stopped run keeps what it measured
+                with open(args.json, "w") as f:
+                    json.dump({"rows": rows}, f, indent=2)
             print(f"seed {s}: fl {100 * r['fl_error']:.2f} %, Fc {r['Fc_error_n']:+.1f} N, "
                   f"lat max {1e3 * max(abs(v) for v in r['lat_error_s'].values()):.3f} ms, "
                   f"cap max {100 * max(abs(v) for v in r['cap_error'].values()):.2f} %, "

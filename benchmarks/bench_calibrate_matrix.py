@@ -44,13 +44,14 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--json", default=None)
     ap.add_argument("--valvesets", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--loads", nargs="+", default=list(ev.LOADS), help="load errors (default all of evaluate.LOADS)")
     args = ap.parse_args()
     rows = {"calibrated": [], "truth": []}
     by_seed = {s: [] for s in ev.SEEDS}
     cal_s = []
     for vs in args.valvesets:
         ref = plan.plan_reference(vs, 120.0)
-        for load in ev.LOADS:
+        for load in args.loads:
             bench = ev.plant_for("truck", vs, load, 7)
             bench.supply_tank.enabled = False
             run = cc.simulate(ref, "IV", vs, plant=bench)

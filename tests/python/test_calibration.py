@@ -288,3 +288,38 @@ def test_the_plant_fmu_carries_the_calibration(clutch_toml, tmp_path):
     p = fmu.export_fmu(tmp_path / "p.fmu", "plant", valveset=2, preset=str(clutch_toml))
     ref = cc.sequences.benchmark(1)
     _assert_same(fmu.cosimulate(c, p, ref), cc.simulate(ref, "IV", 2, plant=str(clutch_toml)))
+
+
+def test_a_valve_the_log_never_opens_is_not_identified_and_stays_at_the_preset():
+    # Open loop, supply pulses only: nothing in the data depends on the exhaust valve.
+    base = cc.plant_params(2, plant="truck", x1_noise=5e-6, p_noise=200.0, seed=3)
+    base.supply_tank.enabled = False
+    plant = cc._core.Plant(base)
+    cols = {k: [] for k in ("x1_meas", "p_meas", "supply_cmd", "exhaust_cmd")}
+    for k in range(40000):
+        m = plant.measure()
+        s = 500 < k < 36000 and k % 400 < 2 + (k // 400) % 3
+        for key, v in (("x1_meas", m.x1), ("p_meas", m.p), ("supply_cmd", int(s)), ("exhaust_cmd", 0)):
+            cols[key].append(v)
+        plant.step(cc._core.ValveCommand(s, False))
+    cal = calibrate(cc.Signals({k: np.array(v) for k, v in cols.items()}), 2, bootstrap=0)
+    for n in ("umax_exhaust", "latency.exhaust_open", "latency.exhaust_close"):
+        e = cal.estimates[n]
+        assert e.verdict == "not identified" and e.value == e.preset and math.isnan(e.low), e
+        assert fit.get_value(cal.plant_params, n) == pytest.approx(e.preset, rel=1e-12)
+    for n in ("umax_supply", "latency.supply_open", "model.Kl"):
+        assert cal.estimates[n].verdict == "identified"
+
+
+def test_a_command_after_a_lost_sensor_frame_belongs_to_the_tick_it_was_held_over():
+    canc, ids = cc._core.can, cc._core.node.CanIds()
+    spec = []
+    for k in range(8):
+        if k != 5:  # sensor frame 5 lost; the valve command of that period opens the supply
+            spec.append((k * 1e-3, ids.sensor, canc.encode(canc.SensorFrame(0.005, 3e5, k % 15))))
+        spec.append((k * 1e-3 + 1e-4, ids.valve_cmd, canc.encode(canc.ValveCmdFrame(k == 5, False, k % 15))))
+    rec = record_from_messages(_frames(spec))
+    assert len(rec) == 8 and np.isnan(rec.x1[5])
+    # Tick 5's command was sent in tick 5's period (by its time), though its sensor frame never
+    # came: tick 5 holds the supply command, tick 4 keeps its own (closed).
+    assert rec.cmd_known.all() and rec.cmd[5] == 1 and rec.cmd[4] == 0 == rec.cmd[6]

@@ -251,7 +251,8 @@ def plant_argument(text: str) -> str:
 
 def _is_clutch_file(plant: Any) -> bool:
     """A plant given as a calibration file (clutch.toml) rather than a preset name."""
-    return isinstance(plant, (str, os.PathLike)) and os.fspath(plant).lower().endswith(".toml")
+    from .calibration.result import is_clutch_file
+    return is_clutch_file(plant)
 
 
 def split_overrides(overrides: dict) -> tuple[dict, dict]:

@@ -32,6 +32,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from .. import _core
+from ..fitting import fl  # the load characteristic of eq (1), written once
 from .record import CalibrationInputError, Record
 
 # Thresholds of the verdicts: the 95 % half-width relative to the value (latencies: absolute).
@@ -160,8 +161,6 @@ def make_segments(recs: Sequence[Record], rests: Sequence[Rest], max_ticks: int 
 
 
 # ----------------------------------------------------------------------------------- stage A
-def fl(x: np.ndarray, Kl: float, Ml: float, Ll: float) -> np.ndarray:
-    return Kl * (1.0 - np.exp(-Ll * x)) - Ml * x
 
 
 @dataclass
@@ -405,14 +404,26 @@ class StageResult:
 
 
 def _sandwich(J: np.ndarray, r: np.ndarray, groups: np.ndarray, n_groups: int) -> np.ndarray:
-    """Cluster-robust covariance (CR1) of least squares with Jacobian J and residuals r."""
-    bread = np.linalg.pinv(J.T @ J)
+    """Cluster-robust covariance (CR1) of least squares with Jacobian J and residuals r. A
+    direction the data do not see (an eigenvalue of J'J below 1e-12 of the largest) gets a huge
+    variance rather than the zero a pseudo-inverse gives it: not identified, never confident."""
+    lam, V = np.linalg.eigh(J.T @ J)
+    floor = max(float(lam.max()), 1e-300) * 1e-12
+    bread = (V / np.maximum(lam, floor)) @ V.T
     score = np.zeros((n_groups, J.shape[1]))
     np.add.at(score, groups, J * r[:, None])
     meat = score.T @ score
     G = max(n_groups, 2)
     c = G / (G - 1) * (r.size - 1) / max(r.size - J.shape[1], 1)
-    return c * bread @ meat @ bread
+    cov = c * bread @ meat @ bread
+    # The sandwich's meat is zero where J is (a direction no sample sees), so it would report
+    # zero variance there: give such directions a huge one instead (finite, so that the
+    # reparametrisation's products stay numbers).
+    null = lam < floor
+    if null.any():
+        loading = np.sum(V[:, null] ** 2, axis=1)
+        cov[np.diag_indices_from(cov)] = np.where(loading > 1e-6, 1e200, np.diag(cov))
+    return cov
 
 
 def fit_stage(problem: Problem, start: Dict[str, float], max_nfev: int = 60, f_scale: float = 3.0, loss: str = "soft_l1") -> StageResult:
@@ -426,9 +437,10 @@ def fit_stage(problem: Problem, start: Dict[str, float], max_nfev: int = 60, f_s
     sol = least_squares(problem.residuals, th0, bounds=(lo, hi), loss=loss, f_scale=f_scale,
                         x_scale="jac", diff_step=2e-3, max_nfev=max_nfev, method="trf")
     r = sol.fun
-    # The loss's weights at the solution make the robust fit a weighted one for the covariance:
-    # scipy's jac is already sqrt(rho') J, so the residuals get the same weight.
-    wt = (1.0 + (r / f_scale) ** 2) ** -0.25 if loss == "soft_l1" else np.ones_like(r)
+    # The robust fit as a weighted one for the covariance: for soft_l1, scipy's jac is
+    # sqrt(rho' + 2 z rho'') J = (1 + z)^-3/4 J, and the score psi(r) J = rho'(z) r J is
+    # (1 + z)^1/4 r times it.
+    wt = (1.0 + (r / f_scale) ** 2) ** 0.25 if loss == "soft_l1" else np.ones_like(r)
     cov_th = _sandwich(sol.jac, r * wt, problem.groups(), problem.n_segments)
     names = problem.names
     scales = np.array([PARAMS[n].scale for n in names])

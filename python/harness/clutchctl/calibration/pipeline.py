@@ -46,8 +46,8 @@ def _compare_fit(y: np.ndarray, yhat: np.ndarray) -> float:
 
 def _verdict(name: str, value: float, hw: float) -> Tuple[str, str]:
     p = F.PARAMS[name]
-    if not math.isfinite(hw):
-        return "not identified", "the data do not determine it (singular information)"
+    if not math.isfinite(hw) or hw > 1e90:
+        return "not identified", "no sample of the data is sensitive to it (singular information)"
     if p.latency:
         if hw <= F.IDENTIFIED_LAT:
             return "identified", ""
@@ -143,8 +143,8 @@ def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Opt
     start.update({"model.Kl": A.Kl, "model.Ml": A.Ml, "model.Ll": A.Ll})
     dead_time = preset.dead_time
     # Block by block before all at once: the valves on the filling of a stuck piston, the
-    # load, friction and dynamics with those valves, the valves again with that load (a joint
-    # fit from the preset can settle in a valley where latency, capacity and V0 trade off).
+    # load and friction with those valves, the valves again with that load (a joint fit from
+    # the preset can settle in a valley where latency, capacity and V0 trade off).
     evals = 0
     # Mass and damping stay at the preset until the last stage: freed with friction, damping can
     # stand in for Coulomb friction (a valley seen with Fc 11 % low and D 24 % high).
@@ -155,7 +155,7 @@ def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Opt
         B = F.fit_stage(prob, start, max_nfev=2 * max_iterations, loss=LOSS)
         start.update(B.values)
         evals += B.evaluations
-        bar.advance(note="valves" if stuck else "load, friction, dynamics")
+        bar.advance(note="valves" if stuck else "load, friction")
     _check_valveset_traffic(start, vs, base)
     stage_c = F.Problem(recs, fit_segs, preset, list(F.PARAMS), noise, dead_time)
     C = F.fit_stage(stage_c, start, max_nfev=max_iterations, loss=LOSS)
@@ -179,6 +179,9 @@ def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Opt
         v = C.values[n]
         hw = float(hw_all[i])
         verdict, reason = _verdict(n, v, hw)
+        lo, hi = F.PARAMS[n].lo, F.PARAMS[n].hi
+        if verdict != "not identified" and (v <= lo + 1e-9 * max(abs(lo), 1.0) or v >= hi * (1 - 1e-9)):
+            verdict, reason = "not identified", "the fit ran onto the bound of its search range"
         pv = F.get_value(preset, n)
         if verdict == "not identified":
             final[n] = pv
@@ -187,15 +190,31 @@ def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Opt
         else:
             final[n] = v
             estimates[n] = Estimate(n, F.PARAMS[n].unit, pv, v, v - hw, v + hw, verdict, reason)
+    unidentified = [n for n in C.names if estimates[n].verdict == "not identified"]
+    if unidentified and len(unidentified) < len(C.names):
+        # The others had compensated for the fitted values of those now held: fit them again.
+        free = [n for n in C.names if n not in unidentified]
+        again = F.Problem(recs, fit_segs, F.set_values(preset, final, dead_time), free, noise, dead_time)
+        R = F.fit_stage(again, final, max_nfev=max_iterations, loss=LOSS)
+        for n in free:
+            shift = R.values[n] - final[n]
+            final[n] = R.values[n]
+            e = estimates[n]
+            estimates[n] = Estimate(n, e.unit, e.preset, R.values[n], e.low + shift, e.high + shift, e.verdict,
+                                    e.reason)
     ps_given = supply_bar is not None
     estimates["model.PS"] = Estimate("model.PS", "Pa", _core.valveset_plant(vs, plant_preset(base)).model.PS,
                                      preset.model.PS, verdict="given",
                                      reason="from --supply-bar" if ps_given else
                                      "the preset's (not in the log: give --supply-bar)")
+    calibrated = F.set_values(preset, final, dead_time)
     for n, (unit, verdict, reason) in STRUCTURAL.items():
         pv = F.get_value(preset, n) if n != "dead_time" else preset.dead_time
-        estimates[n] = Estimate(n, unit, pv, pv, verdict=verdict, reason=reason)
-    calibrated = F.set_values(preset, final, dead_time)
+        v = F.get_value(calibrated, n) if n != "dead_time" else calibrated.dead_time
+        if n == "dead_time" and v != pv:
+            reason = ("only dead time + each valve delay is observable (the latencies above); the preset's, "
+                      "lowered to the shortest latency, which bounds it")
+        estimates[n] = Estimate(n, unit, pv, v, verdict=verdict, reason=reason)
     # The held-out segments with the calibrated model.
     val = F.Problem(recs, held, calibrated, [], noise, dead_time) if held else None
     fitstats: Dict[str, Any] = {"segments_fit": len(fit_segs), "segments_held_out": len(held),

@@ -30,14 +30,24 @@ MAX_PLAN_S = 300.0
 
 
 def plan_points(valveset: int = 2, seconds: float = 120.0) -> List[Tuple[float, float, str]]:
-    """(time [s], position [mm], part) points of the plan, stretched or shortened to about
-    ``seconds`` by the dwell of each rest (30-300 s)."""
+    """(time [s], position [mm], part) points of the plan, ``seconds`` long (30-300 s): every
+    dwell and ramp stretched or shortened alike. The same shape serves both valvesets (their
+    strokes are the same; the valveset is checked, so that a plan is asked for a real one)."""
     if valveset not in (1, 2):
         raise ValueError(f"valveset must be 1 or 2, got {valveset!r}")
     if not (30.0 <= float(seconds) <= MAX_PLAN_S):
         raise ValueError(f"--seconds must be in [30, {MAX_PLAN_S:g}] s, got {seconds!r}")
-    # The shape is fixed; the dwell scales with the length asked for (the nominal plan is 120 s).
-    k = float(seconds) / 120.0
+    # The shape is fixed; every dwell and ramp scales by k, chosen so that the plan lasts
+    # ``seconds`` (its length is linear in k: fixed start and end holds plus k times the rest).
+    fixed, per_k = _length(0.0), _length(1.0) - _length(0.0)
+    return _points(max((float(seconds) - fixed) / per_k, 0.05))
+
+
+def _length(k: float) -> float:
+    return _points(k)[-1][0] if k > 0 else _points(1e-9)[-1][0]
+
+
+def _points(k: float) -> List[Tuple[float, float, str]]:
     dwell = 0.9 * k        # a rest of the staircase and the steps [s]
     pts: List[Tuple[float, float, str]] = []
     t = 0.0
@@ -75,7 +85,6 @@ def plan_points(valveset: int = 2, seconds: float = 120.0) -> List[Tuple[float, 
         hold(x0, 0.8 * k, "ramps")
         ramp(x0, x1, d * k, "ramps")
     hold(0.0, 1.0, "end")
-    assert t <= MAX_DURATION_S
     return pts
 
 

@@ -110,8 +110,18 @@ def record_from_messages(messages: Sequence[Any], name: str = "log", ids: Any = 
     ps: List[float] = []
     cmds: List[int] = []
     known: List[bool] = []
-    last_ts: Optional[float] = None
+    # The tick grid: tick k of the latest sensor frame and its time; a frame's tick is counted
+    # from it in whole periods (jitter below half a period is the next tick).
+    last_k, last_ts = -1, 0.0
     last_ctr: Dict[str, Optional[int]] = {"sensor": None, "valve": None}
+
+    def grow(k: int) -> None:  # ticks up to k exist; new ones unknown (never interpolated)
+        while len(xs) <= k:
+            xs.append(math.nan)
+            ps.append(math.nan)
+            cmds.append(0)
+            known.append(False)
+
     for m in skip_echoes(messages):
         if m.is_error_frame:
             counts.error_frames += 1
@@ -120,6 +130,7 @@ def record_from_messages(messages: Sequence[Any], name: str = "log", ids: Any = 
             counts.other += 1
             continue
         data = bytes(m.data)
+        ts = float(m.timestamp)
         if m.arbitration_id == ids.sensor:
             st, f = canc.decode_sensor(data, None, profile)
             if st != ok:
@@ -135,20 +146,10 @@ def record_from_messages(messages: Sequence[Any], name: str = "log", ids: Any = 
             if lost:
                 counts.lost["sensor"] = counts.lost.get("sensor", 0) + lost
             last_ctr["sensor"] = int(f.counter)
-            ts = float(m.timestamp)
-            # A gap of n periods between sensor frames leaves n - 1 ticks unknown (never
-            # interpolated); jitter below half a period is one tick.
-            step = 1 if last_ts is None else max(1, int(round((ts - last_ts) / PERIOD)))
-            for _ in range(step - 1):
-                xs.append(math.nan)
-                ps.append(math.nan)
-                cmds.append(0)
-                known.append(False)
-            last_ts = ts
-            xs.append(f.x1_m)
-            ps.append(f.p_pa)
-            cmds.append(0)
-            known.append(False)
+            k = 0 if last_k < 0 else last_k + max(1, int(round((ts - last_ts) / PERIOD)))
+            grow(k)
+            xs[k], ps[k] = f.x1_m, f.p_pa
+            last_k, last_ts = k, ts
             counts.sensor_ok += 1
         else:
             st, f = canc.decode_valve_cmd(data, None, profile)
@@ -160,9 +161,13 @@ def record_from_messages(messages: Sequence[Any], name: str = "log", ids: Any = 
                 counts.lost["valve"] = counts.lost.get("valve", 0) + lost
             last_ctr["valve"] = int(f.counter)
             counts.valve_ok += 1
-            if xs:  # a command before the first sensor frame has no tick
-                cmds[-1] = int(bool(f.supply)) | int(bool(f.exhaust)) << 1
-                known[-1] = True
+            if last_k < 0:  # a command before the first sensor frame has no tick
+                continue
+            # The period it was sent in: the latest sensor frame's, or a later one whose sensor
+            # frame was lost (the command then holds over that tick, not the one before it).
+            k = last_k + max(0, int(math.floor((ts - last_ts) / PERIOD + 0.02)))
+            grow(k)
+            cmds[k], known[k] = int(bool(f.supply)) | int(bool(f.exhaust)) << 1, True
     return Record(name=name, x1=np.asarray(xs, float), p=np.asarray(ps, float),
                   cmd=np.asarray(cmds, np.uint8), cmd_known=np.asarray(known, bool), frames=counts)
 

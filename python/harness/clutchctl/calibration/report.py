@@ -14,7 +14,8 @@ from .result import _display
 
 
 def _figures(cal: Any, directory: str) -> list:
-    import matplotlib
+    from .._extras import require
+    matplotlib = require("matplotlib", "the calibration report")
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from .fit import fl
@@ -115,8 +116,8 @@ def write_report(cal: Any, directory: Any) -> str:
 tr.not-identified{{color:#a00}}tr.weak{{color:#a60}}img{{max-width:100%}}table{{border-collapse:collapse}}</style></head><body>
 <h1>Calibration, valveset {cal.valveset} (base preset: {html.escape(cal.base)})</h1>
 <p>clutchctl {html.escape(cal.version)}, {html.escape(cal.date)}. Logs:</p><ul>{logs}</ul>
-<h2>Parameters</h2><p>95 % intervals: cluster-robust (per segment) covariance of the simulation-error fit.
-Not identified: held at the preset.</p>
+<h2>Parameters</h2><p>95 % intervals: the wider of the Jacobian's (cluster-robust, one cluster per segment)
+and a bootstrap's over segments. Not identified: held at the preset.</p>
 <table><tr><th>parameter</th><th>unit</th><th>preset</th><th>estimate</th><th>95 % interval</th><th>verdict</th><th>why</th></tr>
 {''.join(rows)}</table>
 {figs_html}

@@ -71,7 +71,19 @@ def _toml_value(v: Any) -> str:
             return "inf" if f > 0 else "-inf"
         return repr(f)
     if isinstance(v, str):
-        return json.dumps(v)  # a JSON string is a valid TOML basic string
+        # A TOML basic string: backslash, quote and control characters escaped, the rest as is
+        # (JSON's surrogate pairs for characters beyond the BMP are not TOML).
+        out = []
+        for ch in v:
+            o = ord(ch)
+            if ch in '"\\':
+                out.append("\\" + ch)
+            elif o < 0x20 or o == 0x7F:
+                out.append(f"\\u{o:04X}")
+            else:
+                out.append(ch)
+        return '"' + "".join(out) + '"'
+
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     if isinstance(v, dict):
@@ -225,34 +237,22 @@ def is_clutch_file(plant: Any) -> bool:
 
 
 def plant_from_file(path: Any, valveset: Optional[int] = None, **overrides: Any) -> Any:
-    """The PlantParams of a clutch.toml: its base preset with its [plant] table applied, then
+    """The PlantParams of a clutch.toml: its base preset with its [plant] table applied (by the
+    one reader, C++'s ``load_calibrated_plant``, which clutch-plant and clutchd use too), then
     ``overrides``; validated. A valveset given must match the file's."""
-    from ..params import _apply, _validated
     from .. import _core
-    from ..params import plant_preset
-    doc = read_clutch_toml(path)
-    if valveset is not None and int(valveset) != doc["valveset"]:
-        raise ClutchFileError(f"{os.fspath(path)}: calibrated for valveset {doc['valveset']}, "
-                              f"not valveset {valveset}")
+    from ..params import _apply, _validated
+    p = os.fspath(path)
+    if not os.path.isfile(p):
+        raise ClutchFileError(f"{p}: no such file")
     try:
-        p = _core.valveset_plant(doc["valveset"], plant_preset(doc["base"]))
-        for dotted, v in doc["plant"].items():
-            obj = p
-            *parts, last = dotted.split(".")
-            for part in parts:
-                obj = getattr(obj, part)
-            if not hasattr(obj, last) or callable(getattr(obj, last)):
-                raise ClutchFileError(f"{os.fspath(path)}: unknown plant field {dotted!r}")
-            if isinstance(getattr(obj, last), bool):
-                v = bool(v)
-            elif isinstance(getattr(obj, last), float):
-                if isinstance(v, bool) or not isinstance(v, (int, float)):
-                    raise ClutchFileError(f"{os.fspath(path)}: plant.{dotted} must be a number, got {v!r}")
-                v = float(v)
-            setattr(obj, last, v)
-        _apply(p, overrides, ("model",))
-        return _validated(p)
-    except (ValueError, TypeError, AttributeError) as e:
-        if isinstance(e, ClutchFileError):
-            raise
-        raise ClutchFileError(f"{os.fspath(path)}: {e}") from None
+        vs, plant = _core.node.load_calibrated_plant(p)
+    except ValueError as e:
+        raise ClutchFileError(str(e)) from None
+    if valveset is not None and int(valveset) != vs:
+        raise ClutchFileError(f"{p}: calibrated for valveset {vs}, not valveset {valveset}")
+    try:
+        _apply(plant, overrides, ("model",))
+        return _validated(plant)
+    except (ValueError, TypeError) as e:
+        raise ClutchFileError(f"{p}: {e}") from None
