@@ -323,3 +323,10 @@ def test_a_command_after_a_lost_sensor_frame_belongs_to_the_tick_it_was_held_ove
     # Tick 5's command was sent in tick 5's period (by its time), though its sensor frame never
     # came: tick 5 holds the supply command, tick 4 keeps its own (closed).
     assert rec.cmd_known.all() and rec.cmd[5] == 1 and rec.cmd[4] == 0 == rec.cmd[6]
+
+
+def test_evaluate_perturbs_the_calibrated_load_not_the_presets(clutch_toml):
+    from clutchctl import evaluate
+    kl = plant_from_file(clutch_toml).model.Kl
+    assert evaluate.load_overrides("Kl x1.2", 2, str(clutch_toml)) == {"Kl": pytest.approx(1.2 * kl, rel=1e-15)}
+    assert evaluate.plant_for(str(clutch_toml), 2, "Kl x1.2", 1).model.Kl == pytest.approx(1.2 * kl, rel=1e-15)

@@ -160,9 +160,10 @@ def controller_for(name: str, valveset: int, plant: str) -> _core.ControllerPara
     return cp
 
 
-def load_overrides(load: str, valveset: int) -> Dict[str, float]:
-    """The plant's load parameters for a load-error name, against the valveset's preset."""
-    m = _core.valveset_model(valveset)
+def load_overrides(load: str, valveset: int, plant: str = "paper") -> Dict[str, float]:
+    """The plant's load parameters for a load-error name, against the plant's own load (a
+    preset's, or a calibration's: 'Kl x1.2' is 1.2 times the calibrated Kl)."""
+    m = plant_params(valveset, plant=plant).model if plant.lower().endswith(".toml") else _core.valveset_model(valveset)
     if load == "nominal":
         return {}
     if load == "other clutch":
@@ -175,7 +176,7 @@ def load_overrides(load: str, valveset: int) -> Dict[str, float]:
 
 
 def plant_for(plant: str, valveset: int, load: str, seed: int) -> _core.PlantParams:
-    return plant_params(valveset, plant=plant, seed=int(seed), **NOISE, **load_overrides(load, valveset))
+    return plant_params(valveset, plant=plant, seed=int(seed), **NOISE, **load_overrides(load, valveset, plant))
 
 
 def simulate_cell(case: Mapping[str, Any]) -> Any:
@@ -317,7 +318,7 @@ def smallest_moves(valveset: int, plant: str, x1: float, load: str = "nominal", 
     direction) and 'down' (exhaust, a reversal), and the number of pulses each took (a stuck
     piston takes several). Where one such move exceeds twice a tolerance, no single pulse can
     bring the piston within that tolerance from a rest beside the target."""
-    pp = plant_params(valveset, plant=plant, **load_overrides(load, valveset))
+    pp = plant_params(valveset, plant=plant, **load_overrides(load, valveset, plant))
     m = pp.model
     fc = pp.friction.Fc if pp.friction.enabled else 0.0
     closed, wait = _core.ValveCommand(False, False), int(round(gap / pp.period))
