@@ -85,8 +85,8 @@ def test_node_path_log_gives_the_run_files_estimate(tmp_path):
     log = str(tmp_path / "node.log")
     _node_path_log(plan_ref, truth, log)
     run = cc.simulate(plan_ref, "IV", 2, plant=truth)
-    a = calibrate(log, 2)
-    b = calibrate(run, 2)
+    a = calibrate(log, 2, bootstrap=0)
+    b = calibrate(run, 2, bootstrap=0)
     # The same by the measures calibration is judged on (the accuracy targets: the load
     # curve within 1 % of fl(16 mm), Fc within 10 % or 15 N, latencies within 0.3 ms, capacities
     # within 5 %), the others within the 10 % an "identified" verdict claims (fit.IDENTIFIED_REL).
@@ -182,7 +182,7 @@ def test_nan_in_a_run_file_is_missing_data_not_a_number(run36):
     run = run36
     sig = {k: np.array(run[k], copy=True) for k in ("x1_meas", "p_meas", "supply_cmd", "exhaust_cmd")}
     sig["x1_meas"][5000:5300] = np.nan
-    cal = calibrate(cc.Signals(sig), 2)
+    cal = calibrate(cc.Signals(sig), 2, bootstrap=0)
     assert all(math.isfinite(e.value) for e in cal.estimates.values())
 
 
@@ -193,7 +193,7 @@ def test_another_valvesets_traffic_is_refused(run36):
 
 
 def test_toml_report_and_use_everywhere_a_preset_goes(run36, tmp_path, capsys):
-    cal = calibrate(run36, 2)
+    cal = calibrate(run36, 2, bootstrap=0)
     path = str(tmp_path / "clutch.toml")
     cal.to_toml(path)
     doc = read_clutch_toml(path)
