@@ -28,7 +28,8 @@ def _cmd(args: argparse.Namespace) -> int:
         with open(args.out, "w", encoding="utf-8") as f:
             f.write(text)
         print(f"wrote {args.out}: run it with `clutchctl simulate --sequence {args.out} --controller IV "
-              f"--valveset {args.valveset}` or on a bench with `clutchctl bridge --node tcu --sequence {args.out}`")
+              f"--valveset {args.valveset}` or on a bench with `clutchctl bridge --node tcu -i socketcan -c can0 "
+              f"--sequence {args.out} --repeats 1`")
         return 0
     if args.seconds is not None:
         raise UserError("--seconds is an option of `calibrate plan`")
