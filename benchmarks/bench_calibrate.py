@@ -142,6 +142,34 @@ def one(seed: int, valveset: int, tmp: str) -> dict:
     return out
 
 
+def summary(rows) -> dict:
+    cov = [c for r in rows for c in r["covered"].values()]
+    ordinary = [r["ordinary_fl_error"] for r in rows]
+    return {
+        "clutches": len(rows),
+        "fl_error_max": max(r["fl_error"] for r in rows),
+        "Fc_within": sum(abs(r["Fc_error_n"]) <= max(15.0, 0.1 * r["Fc_true"]) for r in rows),
+        "latency_error_max_s": max(abs(v) for r in rows for v in r["lat_error_s"].values()),
+        "capacity_error_max": max(abs(v) for r in rows for v in r["cap_error"].values()),
+        "position_fit_min": min(r["position_fit"] for r in rows),
+        "pressure_fit_min": min(r["pressure_fit"] for r in rows),
+        "pressure_fit_below_95": sum(r["pressure_fit"] < 95.0 for r in rows),
+        "floor_position_fit_min": min(r["floor_position_fit"] for r in rows),
+        "floor_pressure_fit_min": min(r["floor_pressure_fit"] for r in rows),
+        "coverage": sum(cov) / len(cov),
+        "covered": f"{sum(cov)} of {len(cov)}",
+        # A failed ordinary calibration counts as a miss of the 3 % target.
+        "ordinary_fl_error_max": max((v for v in ordinary if v is not None), default=None),
+        "ordinary_failed": sum(v is None for v in ordinary),
+        "first_pulse_error_calibrated_median_m": float(np.median([r["first_pulse_error_calibrated_m"] for r in rows])),
+        "first_pulse_error_preset_median_m": float(np.median([r["first_pulse_error_preset_m"] for r in rows])),
+        "first_move_error_calibrated_max_m": max(r["first_move_error_calibrated_m"] for r in rows),
+        "first_move_error_preset_max_m": max(r["first_move_error_preset_m"] for r in rows),
+        "seconds_max": max(r["seconds"] for r in rows),
+        "seconds_median": float(np.median([r["seconds"] for r in rows])),
+    }
+
+
 def _pct(v) -> str:
     return "-" if v is None else f"{100 * v:.2f} %"
 
@@ -152,7 +180,12 @@ def main() -> int:
     ap.add_argument("--first-seed", type=int, default=2000)
     ap.add_argument("--valveset", type=int, default=2)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--summarise", metavar="JSON", help="only the summary of a run's JSON (also of a stopped run)")
     args = ap.parse_args()
+    if args.summarise:
+        with open(args.summarise) as f:
+            print(json.dumps(summary(json.load(f)["rows"]), indent=2))
+        return 0
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for s in range(args.first_seed, args.first_seed + args.clutches):
@@ -168,32 +201,11 @@ def main() -> int:
                   f"covered {sum(r['covered'].values())}/{len(r['covered'])}, "
                   f"ordinary fl {_pct(r['ordinary_fl_error'])}, "
                   f"{r['seconds']:.1f} s", flush=True)
-    cov = [c for r in rows for c in r["covered"].values()]
-    summary = {
-        "clutches": len(rows),
-        "fl_error_max": max(r["fl_error"] for r in rows),
-        "Fc_within": sum(abs(r["Fc_error_n"]) <= max(15.0, 0.1 * r["Fc_true"]) for r in rows),
-        "latency_error_max_s": max(abs(v) for r in rows for v in r["lat_error_s"].values()),
-        "capacity_error_max": max(abs(v) for r in rows for v in r["cap_error"].values()),
-        "position_fit_min": min(r["position_fit"] for r in rows),
-        "floor_position_fit_min": min(r["floor_position_fit"] for r in rows),
-        "floor_pressure_fit_min": min(r["floor_pressure_fit"] for r in rows),
-        "first_pulse_error_calibrated_median_m": float(np.median([r["first_pulse_error_calibrated_m"] for r in rows])),
-        "first_pulse_error_preset_median_m": float(np.median([r["first_pulse_error_preset_m"] for r in rows])),
-        "first_move_error_calibrated_max_m": max(r["first_move_error_calibrated_m"] for r in rows),
-        "first_move_error_preset_max_m": max(r["first_move_error_preset_m"] for r in rows),
-        "pressure_fit_min": min(r["pressure_fit"] for r in rows),
-        "coverage": sum(cov) / len(cov),
-        "ordinary_fl_error_max": max((r["ordinary_fl_error"] for r in rows if r["ordinary_fl_error"] is not None),
-                                     default=None),
-        "ordinary_failed": sum(r["ordinary_fl_error"] is None for r in rows),
-        "seconds_max": max(r["seconds"] for r in rows),
-        "seconds_median": float(np.median([r["seconds"] for r in rows])),
-    }
-    print(json.dumps(summary, indent=2))
+    out = summary(rows)
+    print(json.dumps(out, indent=2))
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"summary": summary, "rows": rows}, f, indent=2)
+            json.dump({"summary": out, "rows": rows}, f, indent=2)
     return 0
 
 
