@@ -3,11 +3,12 @@
 #                 Python extension: target clutchctl_tomlplusplus
 #   CLI11 2.1     the command lines of clutchd and clutch-plant: clutchctl_cli11
 #   nlohmann-json 3.11  their --stats-json summary: clutchctl_nlohmann_json
-# Debian's packages (libtomlplusplus-dev, libcli11-dev, nlohmann-json3-dev; tools/ensure_libs.sh
-# installs them, `make cpp` runs it), found by find_path. toml++ is used header-only (Debian also
-# builds a shared library: clutchd on the ECU needs none); where no system toml++ is found, and
-# always with CLUTCHCTL_BUNDLED_TOMLPP=ON, the copy of the same version in third_party/: the wheel
-# builds in pip's isolated environment on the user's machine, without apt.
+# CLI11 and nlohmann-json: Debian's packages (libcli11-dev, nlohmann-json3-dev; tools/ensure_libs.sh
+# installs them, `make cpp` runs it), found by find_path. toml++: the copy in third_party/ (upstream
+# after 3.4.0 plus one patch, third_party/tomlplusplus/README.md), header-only, in every build:
+# Debian's 3.3.0 reaches undefined behaviour on some malformed text (docs/SAFETY.md), and the
+# wheel builds in pip's isolated environment on the user's machine, without apt.
+# CLUTCHCTL_BUNDLED_TOMLPP=OFF takes a system toml++ of at least 3.5 instead, if one is found.
 # Each library's own directory (toml++/, CLI/, nlohmann/) is linked into one include directory of
 # the build tree, never the whole /usr/include: a cross build (`make ecu`) takes these
 # architecture-independent headers from the host without the host's libc headers.
@@ -29,16 +30,20 @@ function(clutchctl_header_version out file major minor)
   set(${out} "${_a}.${_b}" PARENT_SCOPE)
 endfunction()
 
-option(CLUTCHCTL_BUNDLED_TOMLPP "Use third_party/tomlplusplus even where a system toml++ exists" OFF)
+option(CLUTCHCTL_BUNDLED_TOMLPP "Use third_party/tomlplusplus (OFF: a system toml++ >= 3.5 where found)" ON)
 set(_tomlpp_dir "${PROJECT_SOURCE_DIR}/third_party/tomlplusplus/include")
 if(NOT CLUTCHCTL_BUNDLED_TOMLPP)
   find_path(CLUTCHCTL_TOMLPP_INCLUDE_DIR toml++/toml.h NO_CMAKE_FIND_ROOT_PATH)
   if(CLUTCHCTL_TOMLPP_INCLUDE_DIR)
-    clutchctl_header_version(_v "${CLUTCHCTL_TOMLPP_INCLUDE_DIR}/toml++/impl/version.h" TOML_LIB_MAJOR TOML_LIB_MINOR)
-    if(_v MATCHES "^3\\.")
+    set(_f "${CLUTCHCTL_TOMLPP_INCLUDE_DIR}/toml++/impl/version.hpp")  # 3.4 on
+    if(NOT EXISTS "${_f}")
+      set(_f "${CLUTCHCTL_TOMLPP_INCLUDE_DIR}/toml++/impl/version.h")
+    endif()
+    clutchctl_header_version(_v "${_f}" TOML_LIB_MAJOR TOML_LIB_MINOR)
+    if(_v MATCHES "^3\\." AND _v VERSION_GREATER_EQUAL 3.5)
       set(_tomlpp_dir "${CLUTCHCTL_TOMLPP_INCLUDE_DIR}")
     else()
-      message(STATUS "toml++ ${_v} in ${CLUTCHCTL_TOMLPP_INCLUDE_DIR} is not version 3: the bundled copy is used")
+      message(STATUS "toml++ ${_v} in ${CLUTCHCTL_TOMLPP_INCLUDE_DIR} lacks the parser fixes: the bundled copy is used")
     endif()
   endif()
 endif()

@@ -9,8 +9,9 @@ gen=$1
 out=fuzz/corpus
 for t in fuzz_sensor fuzz_valve_cmd fuzz_reference fuzz_status fuzz_load_estimate fuzz_supervisor \
          fuzz_config fuzz_controller_node; do
-  rm -rf "$out/$t"
+  # regress_*: inputs that once crashed a target (docs/SAFETY.md), kept.
   mkdir -p "$out/$t"
+  find "$out/$t" -type f ! -name 'regress_*' -delete
 done
 "$gen" "$out"
 cp deploy/clutch.toml "$out/fuzz_config/seed_deploy.toml"

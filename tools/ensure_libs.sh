@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Makes sure the third-party libraries of the C++ tree are installed (cmake/ThirdParty.cmake):
-# the header-only toml++, CLI11 and nlohmann-json, and OpenSSL 3's libcrypto (SecOC in clutchd
-# and clutch-plant, docs/SAFETY.md) from Debian's packages, installed when missing (needs root;
-# `apt-get update` first). The wheel needs none of them (toml++ has a copy in third_party/).
+# the header-only CLI11 and nlohmann-json, and OpenSSL 3's libcrypto (SecOC in clutchd and
+# clutch-plant, docs/SAFETY.md) from Debian's packages, installed when missing (needs root;
+# `apt-get update` first). toml++ is not among them: every build uses the copy in third_party/
+# (Debian's 3.3.0 has undefined behaviour on malformed text, third_party/tomlplusplus/README.md).
 set -euo pipefail
-declare -A header=([libtomlplusplus-dev]=toml++/toml.h [libcli11-dev]=CLI/CLI.hpp
-                   [nlohmann-json3-dev]=nlohmann/json.hpp [libssl-dev]=openssl/core_names.h)
+declare -A header=([libcli11-dev]=CLI/CLI.hpp [nlohmann-json3-dev]=nlohmann/json.hpp
+                   [libssl-dev]=openssl/core_names.h)
 missing=()
-for pkg in libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libssl-dev; do
+for pkg in libcli11-dev nlohmann-json3-dev libssl-dev; do
   [ -f "/usr/include/${header[$pkg]}" ] || missing+=("$pkg")
 done
 [ ${#missing[@]} -eq 0 ] && exit 0

@@ -11,6 +11,12 @@
 // on the ECU, and the wheel builds from the headers alone. Formatters are not used.
 #define TOML_HEADER_ONLY 1
 #define TOML_ENABLE_FORMATTERS 0
+// The bundled toml++ (third_party/tomlplusplus: the fixes after 3.3.0 for the inputs fuzz_config
+// found). Under NDEBUG its TOML_ASSERT_ASSUME is __builtin_assume: a precondition that malformed
+// text breaks would be undefined behaviour. A no-op instead: such a case, should fuzzing find
+// another, still aborts where assertions are on (the fuzz and sanitizer builds) and goes on to
+// toml++'s own error handling in a release build.
+#define TOML_ASSUME(expr) static_cast<void>(0)
 #include <toml++/toml.h>
 
 namespace clutchctl::toml_doc {
@@ -155,55 +161,10 @@ std::string wording(const std::vector<std::string_view>& lines, std::size_t n, s
   return full + ": not a number, boolean or \"string\": " + raw;
 }
 
-// Lines that toml++ 3.3.0 does not survive, refused before it sees them (both found by
-// fuzz_config within minutes; "" or the message):
-// - a non-ASCII byte where it asks whether the code point is whitespace (a [table] header, a
-//   key, after a value, the start of a line continued by "\" in a """string""") reaches
-//   __builtin_unreachable: undefined behaviour (upstream toml++ issues 190 and 295, fixed after
-//   3.3). It is never asked inside a one-line "string" or 'string' or a comment, where such
-//   bytes stay allowed; our keys are ASCII anyway.
-// - a [table] header whose name starts with neither a bare-key character nor a quote ("[#]",
-//   "[=]") fails an assertion in parse_key: abort() where assertions are on (our fuzz and
-//   sanitizer builds), __builtin_assume of a false condition under clang with NDEBUG.
-//   (A line of a multi-line array may look like such a header: no key of ours takes an array.)
-std::string screen(std::string_view line) {
-  char quote = 0;  // the open one-line string's quote
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quote) {
-      if (c == '\\' && quote == '"') ++i;  // an escape: the next byte is the string's
-      else if (c == quote) quote = 0;
-      continue;
-    }
-    if (c == '#') break;  // the comment runs to the end of the line
-    if (c == '"' || c == '\'') {
-      if (line.substr(i, 3) == std::string(3, c)) i += 2;  // """: what follows counts as outside
-      else quote = c;
-      continue;
-    }
-    if (static_cast<unsigned char>(c) >= 0x80) {
-      char b[8];
-      std::snprintf(b, sizeof b, "0x%02X", static_cast<unsigned>(static_cast<unsigned char>(c)));
-      return std::string("non-ASCII byte ") + b + " outside a one-line \"string\" or a comment";
-    }
-  }
-  std::size_t i = line.find_first_not_of(" \t");
-  if (i == std::string_view::npos || line[i] != '[') return "";
-  i += line.substr(i, 2) == "[[" ? 2 : 1;
-  i = line.find_first_not_of(" \t", i);
-  const char c = i == std::string_view::npos ? '\n' : line[i];
-  if (std::isalnum(static_cast<unsigned char>(c)) || (c != 0 && std::strchr("_-\"']", c))) return "";
-  return "bad table name: " + trim(line);
-}
-
 }  // namespace
 
 Document parse(const std::string& text, const std::string& filename) {
   const std::vector<std::string_view> lines = split_lines(text);
-  for (std::size_t n = 0; n < lines.size(); ++n) {
-    const std::string e = screen(lines[n]);
-    if (!e.empty()) throw ParseError(filename + ":" + std::to_string(n + 1) + ": " + e);
-  }
   toml::table t;
   try {
     t = toml::parse(std::string_view(text), std::string_view(filename));

@@ -1,10 +1,12 @@
 // clutchd's configuration: presets and overrides, and one clear error naming key and line.
+#include <filesystem>
 #include <set>
 #include <string>
 #include <type_traits>
 
 #include "check.hpp"
 #include "node/config.hpp"
+#include "node/toml_doc.hpp"
 
 using namespace clutchctl;
 using namespace clutchctl::runtime;
@@ -179,21 +181,47 @@ TEST_CASE("TOML beyond the old subset: toml++ reads it, each key still checks it
   CHECK(has(e, "clutch.toml:2: controller.eps: "));
   e = error_of("[status]\nperiod_ms = 05\n");
   CHECK(has(e, "clutch.toml:2: status.period_ms: not a number"));
-  // Non-ASCII only in a one-line string or a comment (toml++ 3.3 has undefined behaviour on
-  // some code points elsewhere: cpp/node/toml_doc.cpp).
-  e = error_of("# r\xC3\xA9glage\n[contr\xC3\xB4le]\n");
-  CHECK(has(e, "clutch.toml:2: non-ASCII byte 0xC3 outside a one-line \"string\" or a comment"));
-  e = error_of("[rt]\npriority = 5\xCF\xAF\n");
-  CHECK(has(e, "clutch.toml:2: non-ASCII byte 0xCF"));
-  e = error_of("s = \"\"\"\\\n\xC2\xA7\"\"\"\n");  // upstream issue 190's document
-  CHECK(has(e, "clutch.toml:2: non-ASCII byte 0xC2"));
-  // A header whose name starts badly fails an assertion inside toml++ 3.3: refused before.
-  e = error_of("[rt]\npriority = 1\n[#olvIV\"\n");
-  CHECK(has(e, "clutch.toml:3: bad table name: [#olvIV\""));
-  CHECK(has(error_of("[[=]]\n"), "clutch.toml:1: bad table name"));
   CHECK(parse_config("[ \"rt\" ]\npriority = 1\n", "x.toml").rt.priority == 1);
   CHECK(parse_config("[robust]  # \xC3\xBC\nstate_file = \"/tmp/\xC3\xBC.toml\"  # \xC3\xBC\n", "x.toml")
             .robust_state_file == "/tmp/\xC3\xBC.toml");
+}
+
+TEST_CASE("text on which toml++ 3.3.0 has undefined behaviour is a clean ConfigError (issue 22)") {
+  std::string e;
+  // Text on which Debian's toml++ 3.3.0 reaches undefined behaviour (found by fuzz_config; the
+  // bundled toml++ refuses each cleanly, third_party/tomlplusplus/README.md): a non-ASCII byte
+  // where the parser asks whether it is whitespace (__builtin_unreachable), a '}' as an array's
+  // first value and table names that start badly (false assertions).
+  e = error_of("# r\xC3\xA9glage\n[contr\xC3\xB4le]\n");
+  CHECK(has(e, "clutch.toml:2: "));
+  CHECK(has(error_of("[rt]\npriority = 5\xCF\xAF\n"), "clutch.toml:2: "));
+  CHECK(has(error_of("s = \"\"\"\\\n\xC2\xA7\"\"\"\n"), "clutch.toml:"));  // upstream issue 190's document
+  CHECK(has(error_of("a = 1x'\xC3\xA9\n"), "clutch.toml:1: "));
+  CHECK(has(error_of("a = 1x'\xC3\xA9"), "clutch.toml:1: "));
+  CHECK(has(error_of("a = [}"), "clutch.toml:1: "));
+  CHECK(has(error_of("[rt]\na = [ # c\n }\n"), "clutch.toml:3: "));
+  CHECK(has(error_of("[rt]\npriority = 1\n[#olvIV\"\n"), "clutch.toml:3: "));
+  CHECK(has(error_of("[[=]]\n"), "clutch.toml:1: "));
+  CHECK(has(error_of("[[[1]]]\n"), "clutch.toml:1: "));
+}
+
+TEST_CASE("every fuzz_config input that once crashed (fuzz/corpus/fuzz_config/regress_*) is a ConfigError") {
+  // In every ctest build, the sanitizer one included: not only in the fuzz build.
+  const std::string dir = CLUTCHCTL_SOURCE_DIR "/fuzz/corpus/fuzz_config";
+  int n = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("regress_", 0) != 0) continue;
+    ++n;
+    const std::string text = toml_doc::read_file(entry.path().string());
+    try {
+      parse_config(text, name);
+      CHECK(false);  // each one is malformed
+    } catch (const ConfigError& e) {
+      CHECK(std::string(e.what()).rfind(name + ":", 0) == 0);
+    }
+  }
+  CHECK(n >= 4);
 }
 
 TEST_CASE("a file that cannot be read is a ConfigError naming the file") {
