@@ -40,13 +40,16 @@ struct PidParams {
   template <class F> static void for_each_field(F&& fn) {
     using namespace field;
     using S = PidParams;
-    fn(nonneg("kp", "Pa/m", "pressure demand per position error"), &S::kp);
-    fn(nonneg("ki", "Pa/(m s)", "pressure demand per integrated position error"), &S::ki);
-    fn(nonneg("kd", "Pa s/m", "pressure demand per velocity, on the filtered velocity"), &S::kd);
-    fn(nonneg("i_max", "Pa", "clamp of the integral term"), &S::i_max);
+    // Bounds far beyond the presets (1 bar of demand per 1 um of error; pressures up to 100 bar)
+    // that keep every product finite.
+    fn(range("kp", "Pa/m", 0.0, 1e11, "pressure demand per position error"), &S::kp);
+    fn(range("ki", "Pa/(m s)", 0.0, 1e13, "pressure demand per integrated position error"), &S::ki);
+    fn(range("kd", "Pa s/m", 0.0, 1e10, "pressure demand per velocity, on the filtered velocity"), &S::kd);
+    fn(range("i_max", "Pa", 0.0, 1e7, "clamp of the integral term"), &S::i_max);
     fn(range("frame", "periods", 1.0, kMaxFrame, "PWM frame"), &S::frame);
-    fn(positive("duty_gain", "1/Pa", "duty (fraction of a frame) per pressure error"), &S::duty_gain);
-    fn(nonneg("p_dead", "Pa", "no pulse while |p_ref - p| is below this"), &S::p_dead);
+    fn(range("duty_gain", "1/Pa", 0.0, 1e-2, "duty (fraction of a frame) per pressure error", FieldInfo::kMinOpen),
+       &S::duty_gain);
+    fn(range("p_dead", "Pa", 0.0, 1e7, "no pulse while |p_ref - p| is below this"), &S::p_dead);
   }
 
   std::string validate() const { return validate_fields(*this); }
@@ -62,10 +65,11 @@ struct SmcParams {
   template <class F> static void for_each_field(F&& fn) {
     using namespace field;
     using S = SmcParams;
-    fn(positive("lam", "1/s", "surface: weight of the position error"), &S::lam);
-    fn(nonneg("kpress", "m/(s Pa)", "surface: weight of p - p_eq(x1_ref)"), &S::kpress);
-    fn(nonneg("phi", "m/s", "boundary layer: valves closed while |s| <= phi"), &S::phi);
-    fn(range("phi_off", "m/s", 0.0, kNoLimit, "an open valve closes once |s| < phi_off (<= phi)", 0,
+    // Velocities on the surface up to 100 m/s, the plausible |x2| (ControllerParams).
+    fn(range("lam", "1/s", 0.0, 1e6, "surface: weight of the position error", FieldInfo::kMinOpen), &S::lam);
+    fn(range("kpress", "m/(s Pa)", 0.0, 1e-1, "surface: weight of p - p_eq(x1_ref)"), &S::kpress);
+    fn(range("phi", "m/s", 0.0, 100.0, "boundary layer: valves closed while |s| <= phi"), &S::phi);
+    fn(range("phi_off", "m/s", 0.0, 100.0, "an open valve closes once |s| < phi_off (<= phi)", 0,
              "in [0, phi]"),
        &S::phi_off);
   }

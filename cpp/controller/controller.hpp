@@ -74,13 +74,16 @@ struct ControllerParams {
              "local (I), global (II), combined (III), robust (IV), pid or smc"),
        &S::type);
     fn(plain("gains", "tuning of the laws I and II"), &S::gains);
-    fn(nonneg("eps", "J^2", "controller III: the local law inside V1 <= eps"), &S::eps);
-    fn(nonneg("dead_band", "m", "valves closed while |x1 - x1*| is below"), &S::dead_band);
-    fn(nonneg("near_zero", "m", "no exhaust while x1 is below (the rest stop)"), &S::near_zero);
-    fn(positive("filter_pole", "rad/s", "velocity filter double pole (below pi / period)"),
+    // dead_band, near_zero: at most 5 mm, 25 times the paper's 0.2 mm requirement (1e308 ran
+    // with the valves always closed, 10 mm off).
+    fn(range("eps", "J^2", 0.0, 1e3, "controller III: the local law inside V1 <= eps"), &S::eps);
+    fn(range("dead_band", "m", 0.0, 5e-3, "valves closed while |x1 - x1*| is below"), &S::dead_band);
+    fn(range("near_zero", "m", 0.0, 5e-3, "no exhaust while x1 is below (the rest stop)"), &S::near_zero);
+    fn(range("filter_pole", "rad/s", 0.0, 1e7, "velocity filter double pole (below pi / period)",
+             FieldInfo::kMinOpen),
        &S::filter_pole);
     // Tick counts of the valve limits must fit in 64 bits; no ECU ticks faster than 1 us.
-    fn(range("period", "s", 1e-6, kNoLimit, "tick period"), &S::period);
+    fn(range("period", "s", 1e-6, 1.0, "tick period"), &S::period);
     fn(plain("timing", "valve opening limits"), &S::timing);
     // Checked by validate() only for their controller type.
     fn(plain("robust", "controller IV only", FieldInfo::kCheckedByParent), &S::robust);

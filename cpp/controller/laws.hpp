@@ -23,13 +23,16 @@ struct Gains {
   template <class F> static void for_each_field(F&& fn) {
     using namespace field;
     using S = Gains;
-    fn(positive("k", "1/s", "backstepping gain k"), &S::k);
-    fn(nonneg("b", "1/s", "backstepping gain b"), &S::b);
-    fn(positive("alpha1", "", "V1 weight on z1^2, eq (4)"), &S::alpha1);
-    fn(positive("beta1", "", "V1 weight on z2^2, eq (4)"), &S::beta1);
-    fn(positive("lambda1", "", "V1 weight on z3^2, eq (4)"), &S::lambda1);
-    fn(positive("alpha2", "", "V2 weight, eq (14) (beta2 = alpha2)"), &S::alpha2);
-    fn(positive("lambda2", "", "V2 weight on x~3^2, eq (14)"), &S::lambda2);
+    // Tuning, not physics: bounds a thousand times beyond the presets either way, so that no
+    // gain overflows the laws' products (alpha1 = 1e308 would).
+    constexpr unsigned kOpen = FieldInfo::kMinOpen;
+    fn(range("k", "1/s", 0.0, 1e6, "backstepping gain k", kOpen), &S::k);
+    fn(range("b", "1/s", 0.0, 1e6, "backstepping gain b"), &S::b);
+    fn(range("alpha1", "", 0.0, 1e7, "V1 weight on z1^2, eq (4)", kOpen), &S::alpha1);
+    fn(range("beta1", "", 0.0, 1e4, "V1 weight on z2^2, eq (4)", kOpen), &S::beta1);
+    fn(range("lambda1", "", 0.0, 1e4, "V1 weight on z3^2, eq (4)", kOpen), &S::lambda1);
+    fn(range("alpha2", "", 0.0, 1e4, "V2 weight, eq (14) (beta2 = alpha2)", kOpen), &S::alpha2);
+    fn(range("lambda2", "", 0.0, 1e4, "V2 weight on x~3^2, eq (14)", kOpen), &S::lambda2);
   }
 
   std::string validate() const { return validate_fields(*this); }

@@ -37,20 +37,22 @@ struct ActuatorModel {
   template <class F> static void for_each_field(F&& fn) {
     using namespace field;
     using S = ActuatorModel;
-    fn(positive("A", "m^2", "piston area"), &S::A);
-    // Maxima well beyond any clutch actuator (a typo, not a design): 10 bar ambient, 100 bar
-    // supply, a 0.1 m stroke (four times the presets' 25 mm).
-    fn(range("P0", "Pa", 0.0, 1e6, "ambient pressure", FieldInfo::kMinOpen), &S::P0);
-    fn(positive("T0", "K", "air temperature"), &S::T0);
-    fn(positive("R", "J/(kg K)", "gas constant of air"), &S::R);
-    fn(positive("M", "kg", "piston mass"), &S::M);
-    fn(nonneg("D", "N s/m", "viscous damping"), &S::D);
-    fn(positive("V0", "m^3", "chamber volume at x1 = 0"), &S::V0);
-    fn(nonneg("Kl", "N", "load characteristic Kl of fl = Kl (1 - exp(-Ll x1)) - Ml x1"), &S::Kl);
-    fn(nonneg("Ml", "N/m", "load characteristic Ml of fl"), &S::Ml);
-    fn(positive("Ll", "1/m", "load characteristic Ll of fl"), &S::Ll);
+    // Physical limits, each well beyond any clutch actuator (a typo, not a design, and never a
+    // value the integration cannot hold: Kl = 1e308 or A = 5e-324 ran to NaN): a piston of 1 cm^2
+    // to 0.1 m^2, 1 g to 1 t, ambient 0.01-10 bar, 100 bar supply, a 0.1 m stroke (four times
+    // the presets' 25 mm), a load up to 100 kN.
+    fn(range("A", "m^2", 1e-4, 0.1, "piston area"), &S::A);
+    fn(range("P0", "Pa", 1e3, 1e6, "ambient pressure"), &S::P0);
+    fn(range("T0", "K", 150.0, 500.0, "air temperature"), &S::T0);
+    fn(range("R", "J/(kg K)", 50.0, 5000.0, "gas constant of air"), &S::R);
+    fn(range("M", "kg", 1e-3, 1e3, "piston mass"), &S::M);
+    fn(range("D", "N s/m", 0.0, 1e6, "viscous damping"), &S::D);
+    fn(range("V0", "m^3", 1e-7, 0.1, "chamber volume at x1 = 0"), &S::V0);
+    fn(range("Kl", "N", 0.0, 1e5, "load characteristic Kl of fl = Kl (1 - exp(-Ll x1)) - Ml x1"), &S::Kl);
+    fn(range("Ml", "N/m", 0.0, 1e7, "load characteristic Ml of fl"), &S::Ml);
+    fn(range("Ll", "1/m", 1.0, 1e5, "load characteristic Ll of fl"), &S::Ll);
     fn(range("PS", "Pa", 0.0, 1e7, "supply pressure (above P0)", FieldInfo::kMinOpen), &S::PS);
-    fn(range("x1_max", "m", 0.0, 0.1, "upper dead stop (the lower one is at 0)", FieldInfo::kMinOpen), &S::x1_max);
+    fn(range("x1_max", "m", 1e-4, 0.1, "upper dead stop (the lower one is at 0)"), &S::x1_max);
   }
 
   double V(double x1) const noexcept { return V0 + A * x1; }

@@ -75,7 +75,16 @@ template <class V> double as_double(V v) noexcept {
 template <class V> std::string got(V v) {
   if constexpr (std::is_same_v<V, bool>) return v ? "true" : "false";
   else if constexpr (std::is_enum_v<V>) return std::to_string(static_cast<long long>(as_double(v)));
-  else return std::to_string(v);
+  else if constexpr (std::is_floating_point_v<V>) {
+    // %f would print 5e-324 as 0.000000 and 1e308 with 309 digits.
+    const double a = std::fabs(double(v));
+    if (a != 0.0 && (a < 1e-3 || a >= 1e9)) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%.6g", double(v));
+      return b;
+    }
+    return std::to_string(v);
+  } else return std::to_string(v);
 }
 }  // namespace detail
 

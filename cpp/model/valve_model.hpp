@@ -48,15 +48,17 @@ struct ValveBelief {
     using namespace field;
     using S = ValveBelief;
     fn(plain("orifice", "compressible orifice flow (else the ideal +-Umax)"), &S::orifice);
-    fn(nonneg("umax_supply", "kg/s", "rated (choked) supply flow; 0: the model's rated_umax"), &S::umax_supply);
-    fn(nonneg("umax_exhaust", "kg/s", "rated (choked) exhaust flow; 0: as the supply"), &S::umax_exhaust);
+    // The plant's limits (plant/plant.hpp): up to 1 kg/s, delays up to 0.1 s.
+    fn(range("umax_supply", "kg/s", 0.0, 1.0, "rated (choked) supply flow; 0: the model's rated_umax"),
+       &S::umax_supply);
+    fn(range("umax_exhaust", "kg/s", 0.0, 1.0, "rated (choked) exhaust flow; 0: as the supply"), &S::umax_exhaust);
     fn(range("kappa", "", 1.0, 2.0, "ratio of specific heats", FieldInfo::kMinOpen | FieldInfo::kMaxOpen),
        &S::kappa);
-    fn(nonneg("dead_time", "s", "command to valve action, both valves"), &S::dead_time);
-    fn(nonneg("supply_open_delay", "s", "supply valve opening time"), &S::supply_open_delay);
-    fn(nonneg("supply_close_delay", "s", "supply valve closing time"), &S::supply_close_delay);
-    fn(nonneg("exhaust_open_delay", "s", "exhaust valve opening time"), &S::exhaust_open_delay);
-    fn(nonneg("exhaust_close_delay", "s", "exhaust valve closing time"), &S::exhaust_close_delay);
+    fn(range("dead_time", "s", 0.0, 0.1, "command to valve action, both valves"), &S::dead_time);
+    fn(range("supply_open_delay", "s", 0.0, 0.1, "supply valve opening time"), &S::supply_open_delay);
+    fn(range("supply_close_delay", "s", 0.0, 0.1, "supply valve closing time"), &S::supply_close_delay);
+    fn(range("exhaust_open_delay", "s", 0.0, 0.1, "exhaust valve opening time"), &S::exhaust_open_delay);
+    fn(range("exhaust_close_delay", "s", 0.0, 0.1, "exhaust valve closing time"), &S::exhaust_close_delay);
   }
 
   std::string validate() const { return validate_fields(*this); }

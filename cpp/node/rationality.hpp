@@ -46,8 +46,12 @@ struct RationalityParams {
     using namespace field;
     using S = RationalityParams;
     fn(plain("enabled", "rationality monitors on"), &S::enabled);
-    fn(positive("x1_band", "m", "position reading noise + quantisation band"), &S::x1_band);
-    fn(positive("p_band", "Pa", "pressure reading noise + quantisation band"), &S::p_band);
+    // Bands and margins at most the stroke (0.1 m), 10 bar, the load's 100 kN: a wider band
+    // switches the monitor off without saying so (enabled = false says so).
+    fn(range("x1_band", "m", 0.0, 0.1, "position reading noise + quantisation band", FieldInfo::kMinOpen),
+       &S::x1_band);
+    fn(range("p_band", "Pa", 0.0, 1e6, "pressure reading noise + quantisation band", FieldInfo::kMinOpen),
+       &S::p_band);
     fn(range("rate_margin", "", 1.0, 100.0, "factor on the model's largest position and pressure rates"),
        &S::rate_margin);
     fn(range("flow_min_factor", "", 0.0, 1.0, "surest valve flow, of the orifice flow from ps_min",
@@ -61,15 +65,16 @@ struct RationalityParams {
        &S::open_pipeline_ticks);
     fn(range("close_pipeline_ticks", "", 0.0, 30.0, "ticks from a closing command to the end of its air"),
        &S::close_pipeline_ticks);
-    fn(nonneg("friction_band", "N", "force a piston may hold at rest against"), &S::friction_band);
-    fn(nonneg("stop_margin", "m", "distance from a dead stop where the stop may take any force"),
+    fn(range("friction_band", "N", 0.0, 1e5, "force a piston may hold at rest against"), &S::friction_band);
+    fn(range("stop_margin", "m", 0.0, 0.1, "distance from a dead stop where the stop may take any force"),
        &S::stop_margin);
     fn(range("window_ticks", "", 2.0, 64.0, "air balance window (stuck-at)"), &S::window_ticks);
     fn(range("confirm_ticks", "", 1.0, 1000.0, "consecutive violations that set a stuck fault"),
        &S::confirm_ticks);
     fn(range("observer_gain", "", 0.0, 1.0, "x3 observer correction per tick", FieldInfo::kMinOpen),
        &S::observer_gain);
-    fn(positive("observer_threshold", "J", "x3 observer innovation that counts"), &S::observer_threshold);
+    fn(range("observer_threshold", "J", 0.0, 1e6, "x3 observer innovation that counts", FieldInfo::kMinOpen),
+       &S::observer_threshold);
     fn(range("observer_ticks", "", 1.0, 60000.0, "consecutive ticks above it that set the fault"),
        &S::observer_ticks);
   }

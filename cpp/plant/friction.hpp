@@ -29,14 +29,15 @@ struct FrictionParams {
     using namespace field;
     using S = FrictionParams;
     fn(plain("enabled", "friction on (off: the paper's frictionless piston)"), &S::enabled);
-    fn(nonneg("Fc", "N", "Coulomb (sliding) friction"), &S::Fc);
-    fn(range("Fs", "N", 0.0, kNoLimit, "static friction: the largest force held at rest, breakaway",
-             0, ">= friction.Fc and finite"),
+    // Forces up to 100 kN (the load's limit, model.Kl), speeds up to 100 m/s.
+    fn(range("Fc", "N", 0.0, 1e5, "Coulomb (sliding) friction"), &S::Fc);
+    fn(range("Fs", "N", 0.0, 1e5, "static friction: the largest force held at rest, breakaway",
+             0, ">= friction.Fc, at most 1e+05 N"),
        &S::Fs);
-    fn(positive("vs", "m/s", "Stribeck velocity: friction falls from Fs to Fc over ~vs"), &S::vs);
-    fn(nonneg("Fv", "N s/m", "viscous friction on top of model.D"), &S::Fv);
+    fn(range("vs", "m/s", 1e-6, 100.0, "Stribeck velocity: friction falls from Fs to Fc over ~vs"), &S::vs);
+    fn(range("Fv", "N s/m", 0.0, 1e6, "viscous friction on top of model.D"), &S::Fv);
     // Catches approaches to rest without a velocity crossing.
-    fn(range("v_stick", "m/s", 0.0, kNoLimit,
+    fn(range("v_stick", "m/s", 0.0, 100.0,
              "Karnopp band: a decelerating piston slower than this sticks if the force test lets it",
              0, "in [0, friction.vs)"),
        &S::v_stick);
@@ -47,7 +48,7 @@ struct FrictionParams {
     if (!enabled) return {};
     const std::string e = validate_fields(*this, "friction.");
     if (!e.empty()) return e;
-    if (!(Fs >= Fc)) return must_be("friction.Fs", ">= friction.Fc and finite", Fs);
+    if (!(Fs >= Fc)) return must_be("friction.Fs", ">= friction.Fc, at most 1e+05 N", Fs);
     if (!(v_stick < vs)) return must_be("friction.v_stick", "in [0, friction.vs)", v_stick);
     return {};
   }

@@ -79,34 +79,37 @@ struct PlantParams {
     using namespace field;
     using S = PlantParams;
     fn(plain("model", "the simulated actuator"), &S::model);
-    fn(positive("umax_supply", "kg/s", "supply valve's rated flow (orifice: the choked flow from PS)"),
+    // A valve of 1 g/s (0.8 l/s) to 1 kg/s (60 times Table II's), delays up to 0.1 s (Table II's
+    // are milliseconds), noise and quantisation up to the 0.1 m stroke and 100 bar.
+    constexpr double kFlow = 1.0, kDelay = 0.1;
+    fn(range("umax_supply", "kg/s", 1e-6, kFlow, "supply valve's rated flow (orifice: the choked flow from PS)"),
        &S::umax_supply);
-    fn(positive("umax_exhaust", "kg/s", "exhaust valve's rated flow (orifice: the choked flow from PS)"),
+    fn(range("umax_exhaust", "kg/s", 1e-6, kFlow, "exhaust valve's rated flow (orifice: the choked flow from PS)"),
        &S::umax_exhaust);
     fn(range("flow", "", 0.0, 1.0, "valve flow model: ideal (+-Umax) or orifice", 0, "ideal or orifice"),
        &S::flow);
     fn(range("kappa", "", 1.0, 2.0, "ratio of specific heats (orifice flow)",
              FieldInfo::kMinOpen | FieldInfo::kMaxOpen),
        &S::kappa);
-    fn(nonneg("supply_open_delay", "s", "supply valve opening time"), &S::supply_open_delay);
-    fn(nonneg("supply_close_delay", "s", "supply valve closing time"), &S::supply_close_delay);
-    fn(nonneg("exhaust_open_delay", "s", "exhaust valve opening time"), &S::exhaust_open_delay);
-    fn(nonneg("exhaust_close_delay", "s", "exhaust valve closing time"), &S::exhaust_close_delay);
-    fn(nonneg("dead_time", "s", "pure dead time before the valve delays"), &S::dead_time);
+    fn(range("supply_open_delay", "s", 0.0, kDelay, "supply valve opening time"), &S::supply_open_delay);
+    fn(range("supply_close_delay", "s", 0.0, kDelay, "supply valve closing time"), &S::supply_close_delay);
+    fn(range("exhaust_open_delay", "s", 0.0, kDelay, "exhaust valve opening time"), &S::exhaust_open_delay);
+    fn(range("exhaust_close_delay", "s", 0.0, kDelay, "exhaust valve closing time"), &S::exhaust_close_delay);
+    fn(range("dead_time", "s", 0.0, kDelay, "pure dead time before the valve delays"), &S::dead_time);
     fn(range("substeps", "", 1.0, 10000.0, "RK4 steps per period"), &S::substeps);
-    fn(positive("period", "s", "controller period"), &S::period);
-    fn(nonneg("x1_noise", "m", "position noise, standard deviation"), &S::x1_noise);
-    fn(nonneg("x1_quant", "m", "position quantisation step"), &S::x1_quant);
-    fn(nonneg("p_noise", "Pa", "pressure noise, standard deviation"), &S::p_noise);
-    fn(nonneg("p_quant", "Pa", "pressure quantisation step"), &S::p_quant);
+    fn(range("period", "s", 1e-6, 1.0, "controller period"), &S::period);
+    fn(range("x1_noise", "m", 0.0, 0.1, "position noise, standard deviation"), &S::x1_noise);
+    fn(range("x1_quant", "m", 0.0, 0.1, "position quantisation step"), &S::x1_quant);
+    fn(range("p_noise", "Pa", 0.0, 1e7, "pressure noise, standard deviation"), &S::p_noise);
+    fn(range("p_quant", "Pa", 0.0, 1e7, "pressure quantisation step"), &S::p_quant);
     // Every uint64 is a seed: the rule only says so (Python refuses -1 with it).
     fn(range("seed", "", -kNoLimit, kNoLimit, "noise generator seed", 0, "a whole number in [0, 2^64 - 1]"),
        &S::seed);
     fn(range("x1_init", "m", 0.0, kNoLimit, "initial position, at rest", 0, "in [0, model.x1_max]"),
        &S::x1_init);
-    fn(finite("x2_init", "m/s", "initial velocity"), &S::x2_init);
-    fn(range("p_init", "Pa", 0.0, kNoLimit, "initial absolute chamber pressure (NaN: ambient P0)",
-             FieldInfo::kMinOpen | FieldInfo::kNanOk, "positive and finite (or NaN for ambient)"),
+    fn(range("x2_init", "m/s", -100.0, 100.0, "initial velocity"), &S::x2_init);
+    fn(range("p_init", "Pa", 0.0, 1e7, "initial absolute chamber pressure (NaN: ambient P0)",
+             FieldInfo::kMinOpen | FieldInfo::kNanOk, "in (0, 1e+07] Pa (or NaN for ambient)"),
        &S::p_init);
     // Checked by validate() in its own code: the tank's limits depend on model.P0.
     fn(plain("friction", "piston friction of the truck plant (off by default)", FieldInfo::kCheckedByParent),

@@ -25,21 +25,24 @@ struct SupplyTankParams {
   double cut_out = 9.6e5;
   double w_compressor = mass_flow_from_lps(4.0, 288.0, 293.0);
 
+  static constexpr const char* kAboveP0 = "above model.P0, at most 1e+07 Pa";
+
   template <class F> static void for_each_field(F&& fn) {
     using namespace field;
     using S = SupplyTankParams;
-    constexpr const char* kAboveP0 = "above model.P0 and finite";
+    // A tank of 10 cm^3 to 10 m^3, pressures up to 100 bar (model.PS's limit), a compressor up
+    // to 1 kg/s.
     fn(plain("enabled", "tank on (off: the supply is model.PS)"), &S::enabled);
-    fn(positive("V", "m^3", "tank volume"), &S::V);
-    fn(range("p_init", "Pa", 0.0, kNoLimit, "tank pressure at reset, absolute", FieldInfo::kMinOpen, kAboveP0),
+    fn(range("V", "m^3", 1e-5, 10.0, "tank volume"), &S::V);
+    fn(range("p_init", "Pa", 0.0, 1e7, "tank pressure at reset, absolute", FieldInfo::kMinOpen, kAboveP0),
        &S::p_init);
-    fn(range("cut_in", "Pa", 0.0, kNoLimit, "the governor loads the compressor at or below this, absolute",
+    fn(range("cut_in", "Pa", 0.0, 1e7, "the governor loads the compressor at or below this, absolute",
              FieldInfo::kMinOpen, kAboveP0),
        &S::cut_in);
-    fn(range("cut_out", "Pa", 0.0, kNoLimit, "the governor unloads the compressor at or above this, absolute",
-             FieldInfo::kMinOpen, "above supply_tank.cut_in and finite"),
+    fn(range("cut_out", "Pa", 0.0, 1e7, "the governor unloads the compressor at or above this, absolute",
+             FieldInfo::kMinOpen, "above supply_tank.cut_in, at most 1e+07 Pa"),
        &S::cut_out);
-    fn(nonneg("w_compressor", "kg/s", "compressor delivery when loaded"), &S::w_compressor);
+    fn(range("w_compressor", "kg/s", 0.0, 1.0, "compressor delivery when loaded"), &S::w_compressor);
   }
 
   // Empty when valid (or off), else a message naming the field; P0 is the ambient pressure [Pa].
@@ -47,9 +50,9 @@ struct SupplyTankParams {
     if (!enabled) return {};
     const std::string e = validate_fields(*this, "supply_tank.");
     if (!e.empty()) return e;
-    if (!(p_init > P0)) return must_be("supply_tank.p_init", "above model.P0 and finite", p_init);
-    if (!(cut_in > P0)) return must_be("supply_tank.cut_in", "above model.P0 and finite", cut_in);
-    if (!(cut_out > cut_in)) return must_be("supply_tank.cut_out", "above supply_tank.cut_in and finite", cut_out);
+    if (!(p_init > P0)) return must_be("supply_tank.p_init", kAboveP0, p_init);
+    if (!(cut_in > P0)) return must_be("supply_tank.cut_in", kAboveP0, cut_in);
+    if (!(cut_out > cut_in)) return must_be("supply_tank.cut_out", "above supply_tank.cut_in, at most 1e+07 Pa", cut_out);
     return {};
   }
 };

@@ -1,6 +1,8 @@
 #include "sim/closed_loop.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 namespace clutchctl {
@@ -60,14 +62,21 @@ RunLog ClosedLoop::run(const double* ref, std::size_t n) {
   auto logged_before = [this](std::size_t k) { return (k + every_ - 1) / every_; };
   RunLog L;
   size_like(L, shape_, logged_before(ticks_ + n) - logged_before(ticks_));  // all allocation here
-  if (every_ == 1 && logged_.size() == shape_names_)
-    run_into<true>(L, ref, n);
-  else
-    run_into<false>(L, ref, n);
+  const bool finite = every_ == 1 && logged_.size() == shape_names_ ? run_into<true>(L, ref, n)
+                                                                      : run_into<false>(L, ref, n);
+  if (!finite) {
+    const State& x = plant_.state();
+    char b[240];
+    std::snprintf(b, sizeof b,
+                  "the simulated state became non-finite at t = %.3f s (x1 %g m, x2 %g m/s, x3 %g J): "
+                  "parameters beyond what the model can integrate",
+                  plant_.time(), x(0), x(1), x(2));
+    throw std::domain_error(b);
+  }
   return L;
 }
 
-template <bool kAll> void ClosedLoop::run_into(RunLog& L, const double* ref, std::size_t n) noexcept {
+template <bool kAll> bool ClosedLoop::run_into(RunLog& L, const double* ref, std::size_t n) noexcept {
   std::size_t i = 0;
   for (std::size_t j = 0; j < n; ++j, ++ticks_) {
     const bool rec = kAll || ticks_ % every_ == 0;
@@ -116,7 +125,10 @@ template <bool kAll> void ClosedLoop::run_into(RunLog& L, const double* ref, std
       ++i;
     }
     plant_.step(o.cmd);
+    const State& x = plant_.state();
+    if (!std::isfinite(x(0) + x(1) + x(2))) return ++ticks_, false;  // NaN or inf anywhere
   }
+  return true;
 }
 
 RunLog run_closed_loop(const ControllerParams& cp, const PlantParams& pp, const double* ref,

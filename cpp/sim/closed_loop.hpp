@@ -70,6 +70,8 @@ class ClosedLoop {
   // Throws std::invalid_argument for every == 0 or an unknown signal name.
   ClosedLoop(const ControllerParams& cp, const PlantParams& pp, const RunOptions& opt = {},
              const LogOptions& log = {});
+  // Throws std::domain_error (one line: the time and the state) when the plant's state becomes
+  // non-finite: parameters the integration cannot hold, never a log of NaN.
   RunLog run(const double* ref, std::size_t n);
   std::size_t ticks() const { return ticks_; }  // periods run so far
   const std::vector<std::string>& logged() const { return logged_; }  // the kept columns' names
@@ -83,8 +85,9 @@ class ClosedLoop {
   std::vector<std::string> logged_;
   std::size_t shape_names_ = 0;  // columns this run has (logged_ has them all: the full log)
   std::size_t ticks_ = 0;
-  // The loop of run() into L, sized for it; kAll: every period and every column logged.
-  template <bool kAll> void run_into(RunLog& L, const double* ref, std::size_t n) noexcept;
+  // The loop of run() into L, sized for it; kAll: every period and every column logged. False:
+  // it stopped at a non-finite plant state.
+  template <bool kAll> bool run_into(RunLog& L, const double* ref, std::size_t n) noexcept;
 };
 
 // Runs n periods from the plant's initial state with references ref[0..n) [m]. The tick and the

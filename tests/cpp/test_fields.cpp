@@ -11,6 +11,7 @@
 #include "check.hpp"
 #include "controller/controller.hpp"
 #include "plant/plant.hpp"
+#include "node/rationality.hpp"
 #include "plant/truck.hpp"
 
 using namespace clutchctl;
@@ -132,7 +133,7 @@ TEST_CASE("the presets are within every limit") {
 
 TEST_CASE("validate() refuses NaN, infinity and values beyond each limit, naming the field") {
   // NaN, below the minimum, infinity; above the maximum of P0, PS and x1_max.
-  CHECK(check_refusals(ActuatorModel{}) == 12 * 3 + 3);
+  CHECK(check_refusals(ActuatorModel{}) == 12 * 4);  // every field has a physical minimum and maximum
   CHECK(check_refusals(valveset_controller(1)) > 40);
   CHECK(check_refusals(valveset_controller(2)) > 40);
   CHECK(check_refusals(valveset_plant(1, true)) > 50);
@@ -145,13 +146,13 @@ TEST_CASE("validate() refuses NaN, infinity and values beyond each limit, naming
   // The wording of each kind of limit.
   ControllerParams c;
   c.gains.k = 0;
-  CHECK(c.validate() == "gains.k must be positive and finite (got 0.000000)");
+  CHECK(c.validate() == "gains.k must be in (0, 1e+06] 1/s (got 0.000000)");
   c = ControllerParams{};
   c.timing.min_on = 20;
   CHECK(c.validate() == "timing.min_on must be in [0, 10] s (got 20.000000)");
   c = ControllerParams{};
   c.model.D = -1;
-  CHECK(c.validate() == "model.D must be non-negative and finite (got -1.000000)");
+  CHECK(c.validate() == "model.D must be in [0, 1e+06] N s/m (got -1.000000)");
   PlantParams p;
   p.kappa = 2;
   CHECK(p.validate() == "kappa must be in (1, 2) (got 2.000000)");
@@ -160,10 +161,49 @@ TEST_CASE("validate() refuses NaN, infinity and values beyond each limit, naming
   CHECK(p.validate() == "substeps must be in [1, 10000] (got 0)");
   c = ControllerParams{};
   c.x1_meas_max = 1e308;  // no limit at all before it had a maximum
-  CHECK(c.validate() == "x1_meas_max must be in [-0.1, 0.1] m (got " + std::to_string(1e308) + ")");
+  CHECK(c.validate() == "x1_meas_max must be in [-0.1, 0.1] m (got 1e+308)");
   p = PlantParams{};
   p.x1_init = 0.03;  // within its own limit, beyond the model's stroke: the cross-field check
   CHECK(p.validate() == "x1_init must be in [0, model.x1_max] (got 0.030000)");
+}
+
+// Every floating-point field of S with a finite minimum and maximum (a physical range, or for a
+// gain a finite one): "" or the first field without.
+template <class S> std::string unbounded(const std::set<std::string>& cross_field = {}) {
+  std::string out;
+  S::for_each_field([&](const FieldInfo& f, auto mp) {
+    using V = member_t<decltype(mp)>;
+    if constexpr (std::is_floating_point_v<V>)
+      if (out.empty() && !cross_field.count(f.name) && !(std::isfinite(f.min) && std::isfinite(f.max))) out = f.name;
+  });
+  return out;
+}
+
+TEST_CASE("physical limits: every field has a minimum and a maximum; the values of issue 22 are refused") {
+  CHECK(unbounded<ActuatorModel>().empty());
+  CHECK(unbounded<PlantParams>({"x1_init"}).empty());  // x1_init: in [0, model.x1_max]
+  CHECK(unbounded<FrictionParams>().empty());
+  CHECK(unbounded<SupplyTankParams>().empty());
+  CHECK(unbounded<ValveBelief>().empty());
+  CHECK(unbounded<ControllerParams>().empty());
+  CHECK(unbounded<Gains>().empty());
+  CHECK(unbounded<ValveTimingParams>().empty());
+  CHECK(unbounded<PidParams>().empty());
+  CHECK(unbounded<SmcParams>().empty());
+  CHECK(unbounded<runtime::RationalityParams>().empty());
+  // Accepted before: a 10 mm mean error, or a run of NaN.
+  ControllerParams c = valveset_controller(1);
+  c.dead_band = 1e308;
+  CHECK(c.validate() == "dead_band must be in [0, 0.005] m (got 1e+308)");
+  c = valveset_controller(1);
+  c.model.Kl = 1e308;
+  CHECK(c.validate() == "model.Kl must be in [0, 100000] N (got 1e+308)");
+  PlantParams p = valveset_plant(1);
+  p.model.A = 5e-324;
+  CHECK(p.validate() == "model.A must be in [0.0001, 0.1] m^2 (got 4.94066e-324)");
+  p = valveset_plant(1);
+  p.umax_supply = 1e308;
+  CHECK(p.validate() == "umax_supply must be in [1e-06, 1] kg/s (got 1e+308)");
 }
 
 TEST_CASE("the limits in words") {

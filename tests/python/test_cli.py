@@ -125,6 +125,15 @@ BAD = [
     (["compare", "--config", "1/II", "--valveset", "1", "2"], "not both"),
     (["frobnicate"], "invalid choice"),
     ([], "required"),
+    # Issue 22: accepted before (7 mm mean error on the benchmark, or NaN x1, exit 0); refused with
+    # the field's physical limits now.
+    (["simulate", "--set", "dead_band=1e308"], "dead_band must be in [0, 0.005] m (got 1e+308)"),
+    (["simulate", "--set", "Kl=1e308"], "model.Kl must be in [0, 100000] N (got 1e+308)"),
+    (["simulate", "--set", "A=5e-324"], "model.A must be in [0.0001, 0.1] m^2 (got 4.94066e-324)"),
+    (["simulate", "--set", "umax_supply=1e308"], "umax_supply must be in [1e-06, 1] kg/s (got 1e+308)"),
+    # Issue 22: ran a law that was neither III nor IV under the name "controller III".
+    (["simulate", "--set", "type=IV"], "type=IV contradicts controller III"),
+    (["simulate", "--controller", "IV", "--set", "type=III"], "type=III contradicts controller IV"),
 ]
 
 
@@ -135,6 +144,27 @@ def test_user_mistakes_give_one_line_and_exit_2(capsys, argv, words):
     assert len(err.strip().splitlines()) == 1, err
     assert err.startswith("clutchctl") and words in err, err
     assert "Traceback" not in err
+
+
+def test_type_set_to_the_chosen_law_is_that_law_exactly():
+    ref = cc.sequences.benchmark()[:300]
+    iv = cc.simulate(ref, "IV")
+    assert np.array_equal(cc.simulate(ref, "IV", type="IV").x1, iv.x1)
+    with pytest.raises(ValueError, match="type=IV contradicts controller III"):
+        cc.controller_params(1, "III", type="IV")
+
+
+def test_a_run_whose_state_becomes_non_finite_raises_and_the_cli_exits_2(capsys):
+    # Each value within its field's limits, together too stiff for the plant's RK4 step (a
+    # 1 kg/s valve into 0.1 cm^3 behind a 1 g piston of 0.1 m^2): the closed loop stops at the
+    # first non-finite state instead of logging NaN.
+    over = dict(M=1e-3, D=0.0, umax_supply=1.0, umax_exhaust=1.0, V0=1e-7, A=0.1, substeps=1)
+    with pytest.raises(ValueError, match=r"^the simulated state became non-finite at t = 0\.00[0-9] s \(x1 "):
+        cc.simulate(np.full(300, 5e-3), "III", plant=cc.plant_params(1, **over))
+    argv = ["simulate"] + [a for k, v in over.items() for a in ("--plant-set", f"{k}={v}")]
+    rc, out, err = run_cli(capsys, *argv)
+    assert rc == 2 and out == "", (rc, out)
+    assert len(err.strip().splitlines()) == 1 and "the simulated state became non-finite at t = " in err, err
 
 
 def test_bad_sequence_file_error_names_file_and_line(tmp_path, capsys):

@@ -118,7 +118,7 @@ def test_override_types_are_checked_naming_the_field(make, kw, message):
 @pytest.mark.parametrize("make,kw,message", [
     (cc.controller_params, dict(x1_meas_max=1e308), "invalid ControllerParams: x1_meas_max must be in [-0.1, 0.1] m"),
     (cc.controller_params, dict(p_meas_max=1e12), "invalid ControllerParams: p_meas_max must be in (0, 1e+07] Pa"),
-    (cc.controller_params, dict(x1_max=1.0), "invalid ControllerParams: model.x1_max must be in (0, 0.1] m"),
+    (cc.controller_params, dict(x1_max=1.0), "invalid ControllerParams: model.x1_max must be in [0.0001, 0.1] m"),
     (cc.plant_params, dict(PS=1e9), "invalid PlantParams: model.PS must be in (0, 1e+07] Pa"),
     (cc.plant_params, dict(seed=-1), "invalid PlantParams: seed must be a whole number in [0, 2^64 - 1] (got -1)"),
     (cc.plant_params, dict(seed=2 ** 64), "invalid PlantParams: seed must be a whole number in [0, 2^64 - 1]"),

@@ -116,7 +116,7 @@ def test_export_is_deterministic_and_overrides_become_start_values(tmp_path):
 
 
 def test_bad_overrides_are_refused_at_export(tmp_path):
-    with pytest.raises(ValueError, match="Kl must be non-negative"):
+    with pytest.raises(ValueError, match=r"Kl must be in \[0, 100000\] N"):
         fmu.export_fmu(tmp_path / "x.fmu", Kl=-1.0)
     with pytest.raises(TypeError, match="unknown parameter 'nosuch'"):
         fmu.export_fmu(tmp_path / "x.fmu", "plant", nosuch=1.0)
@@ -209,7 +209,7 @@ def test_invalid_parameters_fail_initialisation_with_the_reason(fmus, tmp_path, 
     s.setReal([vr["model.Kl"]], [-1.0])
     with pytest.raises(FMICallException):
         s.exitInitializationMode()
-    assert ("[ERROR] fmi2ExitInitializationMode: invalid parameters: model.Kl must be non-negative"
+    assert ("[ERROR] fmi2ExitInitializationMode: invalid parameters: model.Kl must be in [0, 100000] N"
             in capsys.readouterr().out)
     s.freeInstance()
 
@@ -258,7 +258,7 @@ def test_cli_export(tmp_path, capsys):
 @pytest.mark.parametrize("argv, message", [
     (["--set", "nosuch=1"], "unknown parameter 'nosuch'"),
     (["--preset", "truck"], "--preset is a plant option"),
-    (["--set", "eps=-1"], "eps must be non-negative"),
+    (["--set", "eps=-1"], "eps must be in [0, 1000] J^2"),
 ])
 def test_cli_export_mistakes_are_one_line_exit_2(tmp_path, capsys, argv, message):
     assert cli.main(["fmu", "export", str(tmp_path / "x.fmu"), *argv]) == 2

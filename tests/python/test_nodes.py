@@ -73,7 +73,7 @@ def test_plant_node_drops_stale_commands():
 
 
 def test_config_errors_name_key_and_line(tmp_path):
-    with pytest.raises(ValueError, match=r"c.toml:3: controller.gains.k: must be positive"):
+    with pytest.raises(ValueError, match=r"c.toml:3: controller.gains.k: must be in \(0, 1e\+06\] 1/s"):
         node.parse_config("[controller.gains]\n\nk = -1\n", "c.toml")
     cfg = node.load_config(str(ROOT / "deploy" / "clutch.toml"))
     assert cfg.safe_state == node.SafeState.HOLD and cfg.ids.sensor == 0x100

@@ -54,7 +54,7 @@ def test_config_keys_of_iv_and_the_baselines():
     ('[controller.robust]\nrest_window = 1\n', "x.toml:2: controller.robust.rest_window: must be in [2, 32]"),
     ('[controller.robust.valves]\n\nkappa = 1\n', "x.toml:3: controller.robust.valves.kappa: must be in (1, 2)"),
     ('[controller.pid]\nframe = 0.5\n', "x.toml:2: controller.pid.frame: expected a whole number"),
-    ('[controller.smc]\nlam = -1\n', "x.toml:2: controller.smc.lam: must be positive"),
+    ('[controller.smc]\nlam = -1\n', "x.toml:2: controller.smc.lam: must be in (0, 1e+06] 1/s"),
     ('[can]\nload_estimate_id = 0x101\n', "x.toml: the six CAN IDs must differ"),
     ('[robust]\nstate_file = false\n', 'x.toml:2: robust.state_file: expected a "string"'),
 ])

@@ -160,6 +160,12 @@ def controller_params(valveset: Valveset = 1, controller: ControllerKind = "III"
     """
     vs = _check_valveset(valveset)
     p = _core.valveset_controller(vs, controller_type(controller))
+    if "type" in overrides and controller_type(overrides["type"]) != p.type:
+        # The preset depends on the law (IV's valve belief, the baselines' gains): type set on
+        # another law's preset would run neither, under the other law's name.
+        raise ValueError(f"type={overrides['type']} contradicts controller {controller}: choose the law "
+                         f"as the controller (controller='{overrides['type']}', --controller "
+                         f"{overrides['type']}), which loads its preset")
     if belief is not None:
         _apply_belief(p, belief, vs)
     _apply(p, overrides, _CONTROLLER_PARTS)

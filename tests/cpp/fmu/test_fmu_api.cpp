@@ -147,7 +147,7 @@ TEST_CASE("misuse is fmi2Error with the reason logged") {
   CHECK(fmi2EnterInitializationMode(c) == fmi2OK);
   g_log.clear();
   CHECK(fmi2ExitInitializationMode(c) == fmi2Error);
-  CHECK(g_log.find("model.Kl must be non-negative") != std::string::npos);
+  CHECK(g_log.find("model.Kl must be in [0, 100000] N") != std::string::npos);
   CHECK(fmi2Reset(c) == fmi2OK);  // back to the configured start values
   CHECK(fmi2GetReal(c, &kl, 1, &v) == fmi2OK && v == clutchctl::valveset_plant(1).model.Kl);
   CHECK(start(c));

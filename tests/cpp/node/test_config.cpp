@@ -95,7 +95,7 @@ TEST_CASE("errors name the file, the line and the key") {
 
 TEST_CASE("cross-field checks name the key and its line") {
   std::string e = error_of("[controller.gains]\n# tuned\nk = -3\n");
-  CHECK(has(e, "clutch.toml:3: controller.gains.k: must be positive"));
+  CHECK(has(e, "clutch.toml:3: controller.gains.k: must be in (0, 1e+06] 1/s"));
   e = error_of("[controller.timing]\nmin_on = 20\n");
   CHECK(has(e, "clutch.toml:2: controller.timing.min_on: must be in [0, 10] s"));
   e = error_of("[controller.model]\nA = 0\n");
@@ -334,7 +334,7 @@ TEST_CASE("bad values of IV's and the baselines' keys name the key and its line"
   e = error_of("[controller.robust]\nfine = 1\n");
   CHECK(has(e, "clutch.toml:2: controller.robust.fine: expected true or false"));
   e = error_of("[controller]\ntype = \"PID\"\n[controller.pid]\nkp = -1\n");
-  CHECK(has(e, "clutch.toml:4: controller.pid.kp: must be non-negative"));
+  CHECK(has(e, "clutch.toml:4: controller.pid.kp: must be in [0, 1e+11] Pa/m"));
   e = error_of("[controller.smc]\nphi_off = 0.9\nphi = 0.4\n");
   CHECK(has(e, "clutch.toml:2: controller.smc.phi_off: must be in [0, phi]"));
   e = error_of("[robust]\nstate_file = 3\n");

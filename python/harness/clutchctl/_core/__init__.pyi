@@ -49,7 +49,7 @@ class ActuatorModel:
     @property
     def A(self) -> float:
         """
-        piston area [m^2], positive and finite
+        piston area [m^2], in [0.0001, 0.1] m^2
         """
     @A.setter
     def A(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -57,7 +57,7 @@ class ActuatorModel:
     @property
     def D(self) -> float:
         """
-        viscous damping [N s/m], non-negative and finite
+        viscous damping [N s/m], in [0, 1e+06] N s/m
         """
     @D.setter
     def D(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -65,7 +65,7 @@ class ActuatorModel:
     @property
     def Kl(self) -> float:
         """
-        load characteristic Kl of fl = Kl (1 - exp(-Ll x1)) - Ml x1 [N], non-negative and finite
+        load characteristic Kl of fl = Kl (1 - exp(-Ll x1)) - Ml x1 [N], in [0, 100000] N
         """
     @Kl.setter
     def Kl(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -73,7 +73,7 @@ class ActuatorModel:
     @property
     def Ll(self) -> float:
         """
-        load characteristic Ll of fl [1/m], positive and finite
+        load characteristic Ll of fl [1/m], in [1, 100000] 1/m
         """
     @Ll.setter
     def Ll(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -81,7 +81,7 @@ class ActuatorModel:
     @property
     def M(self) -> float:
         """
-        piston mass [kg], positive and finite
+        piston mass [kg], in [0.001, 1000] kg
         """
     @M.setter
     def M(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -89,7 +89,7 @@ class ActuatorModel:
     @property
     def Ml(self) -> float:
         """
-        load characteristic Ml of fl [N/m], non-negative and finite
+        load characteristic Ml of fl [N/m], in [0, 1e+07] N/m
         """
     @Ml.setter
     def Ml(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -97,7 +97,7 @@ class ActuatorModel:
     @property
     def P0(self) -> float:
         """
-        ambient pressure [Pa], in (0, 1e+06] Pa
+        ambient pressure [Pa], in [1000, 1e+06] Pa
         """
     @P0.setter
     def P0(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -113,7 +113,7 @@ class ActuatorModel:
     @property
     def R(self) -> float:
         """
-        gas constant of air [J/(kg K)], positive and finite
+        gas constant of air [J/(kg K)], in [50, 5000] J/(kg K)
         """
     @R.setter
     def R(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -121,7 +121,7 @@ class ActuatorModel:
     @property
     def T0(self) -> float:
         """
-        air temperature [K], positive and finite
+        air temperature [K], in [150, 500] K
         """
     @T0.setter
     def T0(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -129,7 +129,7 @@ class ActuatorModel:
     @property
     def V0(self) -> float:
         """
-        chamber volume at x1 = 0 [m^3], positive and finite
+        chamber volume at x1 = 0 [m^3], in [1e-07, 0.1] m^3
         """
     @V0.setter
     def V0(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -137,7 +137,7 @@ class ActuatorModel:
     @property
     def x1_max(self) -> float:
         """
-        upper dead stop (the lower one is at 0) [m], in (0, 0.1] m
+        upper dead stop (the lower one is at 0) [m], in [0.0001, 0.1] m
         """
     @x1_max.setter
     def x1_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -162,7 +162,7 @@ class Gains:
     @property
     def alpha1(self) -> float:
         """
-        V1 weight on z1^2, eq (4), positive and finite
+        V1 weight on z1^2, eq (4), in (0, 1e+07]
         """
     @alpha1.setter
     def alpha1(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -170,7 +170,7 @@ class Gains:
     @property
     def alpha2(self) -> float:
         """
-        V2 weight, eq (14) (beta2 = alpha2), positive and finite
+        V2 weight, eq (14) (beta2 = alpha2), in (0, 10000]
         """
     @alpha2.setter
     def alpha2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -178,7 +178,7 @@ class Gains:
     @property
     def b(self) -> float:
         """
-        backstepping gain b [1/s], non-negative and finite
+        backstepping gain b [1/s], in [0, 1e+06] 1/s
         """
     @b.setter
     def b(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -186,7 +186,7 @@ class Gains:
     @property
     def beta1(self) -> float:
         """
-        V1 weight on z2^2, eq (4), positive and finite
+        V1 weight on z2^2, eq (4), in (0, 10000]
         """
     @beta1.setter
     def beta1(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -194,7 +194,7 @@ class Gains:
     @property
     def k(self) -> float:
         """
-        backstepping gain k [1/s], positive and finite
+        backstepping gain k [1/s], in (0, 1e+06] 1/s
         """
     @k.setter
     def k(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -202,7 +202,7 @@ class Gains:
     @property
     def lambda1(self) -> float:
         """
-        V1 weight on z3^2, eq (4), positive and finite
+        V1 weight on z3^2, eq (4), in (0, 10000]
         """
     @lambda1.setter
     def lambda1(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -210,7 +210,7 @@ class Gains:
     @property
     def lambda2(self) -> float:
         """
-        V2 weight on x~3^2, eq (14), positive and finite
+        V2 weight on x~3^2, eq (14), in (0, 10000]
         """
     @lambda2.setter
     def lambda2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -575,7 +575,7 @@ class ValveBelief:
     @property
     def dead_time(self) -> float:
         """
-        command to valve action, both valves [s], non-negative and finite
+        command to valve action, both valves [s], in [0, 0.1] s
         """
     @dead_time.setter
     def dead_time(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -583,7 +583,7 @@ class ValveBelief:
     @property
     def exhaust_close_delay(self) -> float:
         """
-        exhaust valve closing time [s], non-negative and finite
+        exhaust valve closing time [s], in [0, 0.1] s
         """
     @exhaust_close_delay.setter
     def exhaust_close_delay(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -591,7 +591,7 @@ class ValveBelief:
     @property
     def exhaust_open_delay(self) -> float:
         """
-        exhaust valve opening time [s], non-negative and finite
+        exhaust valve opening time [s], in [0, 0.1] s
         """
     @exhaust_open_delay.setter
     def exhaust_open_delay(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -615,7 +615,7 @@ class ValveBelief:
     @property
     def supply_close_delay(self) -> float:
         """
-        supply valve closing time [s], non-negative and finite
+        supply valve closing time [s], in [0, 0.1] s
         """
     @supply_close_delay.setter
     def supply_close_delay(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -623,7 +623,7 @@ class ValveBelief:
     @property
     def supply_open_delay(self) -> float:
         """
-        supply valve opening time [s], non-negative and finite
+        supply valve opening time [s], in [0, 0.1] s
         """
     @supply_open_delay.setter
     def supply_open_delay(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -631,7 +631,7 @@ class ValveBelief:
     @property
     def umax_exhaust(self) -> float:
         """
-        rated (choked) exhaust flow; 0: as the supply [kg/s], non-negative and finite
+        rated (choked) exhaust flow; 0: as the supply [kg/s], in [0, 1] kg/s
         """
     @umax_exhaust.setter
     def umax_exhaust(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -639,7 +639,7 @@ class ValveBelief:
     @property
     def umax_supply(self) -> float:
         """
-        rated (choked) supply flow; 0: the model's rated_umax [kg/s], non-negative and finite
+        rated (choked) supply flow; 0: the model's rated_umax [kg/s], in [0, 1] kg/s
         """
     @umax_supply.setter
     def umax_supply(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -977,7 +977,7 @@ class PidParams:
     @property
     def duty_gain(self) -> float:
         """
-        duty (fraction of a frame) per pressure error [1/Pa], positive and finite
+        duty (fraction of a frame) per pressure error [1/Pa], in (0, 0.01] 1/Pa
         """
     @duty_gain.setter
     def duty_gain(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -993,7 +993,7 @@ class PidParams:
     @property
     def i_max(self) -> float:
         """
-        clamp of the integral term [Pa], non-negative and finite
+        clamp of the integral term [Pa], in [0, 1e+07] Pa
         """
     @i_max.setter
     def i_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1001,7 +1001,7 @@ class PidParams:
     @property
     def kd(self) -> float:
         """
-        pressure demand per velocity, on the filtered velocity [Pa s/m], non-negative and finite
+        pressure demand per velocity, on the filtered velocity [Pa s/m], in [0, 1e+10] Pa s/m
         """
     @kd.setter
     def kd(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1009,7 +1009,7 @@ class PidParams:
     @property
     def ki(self) -> float:
         """
-        pressure demand per integrated position error [Pa/(m s)], non-negative and finite
+        pressure demand per integrated position error [Pa/(m s)], in [0, 1e+13] Pa/(m s)
         """
     @ki.setter
     def ki(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1017,7 +1017,7 @@ class PidParams:
     @property
     def kp(self) -> float:
         """
-        pressure demand per position error [Pa/m], non-negative and finite
+        pressure demand per position error [Pa/m], in [0, 1e+11] Pa/m
         """
     @kp.setter
     def kp(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1025,7 +1025,7 @@ class PidParams:
     @property
     def p_dead(self) -> float:
         """
-        no pulse while |p_ref - p| is below this [Pa], non-negative and finite
+        no pulse while |p_ref - p| is below this [Pa], in [0, 1e+07] Pa
         """
     @p_dead.setter
     def p_dead(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1050,7 +1050,7 @@ class SmcParams:
     @property
     def kpress(self) -> float:
         """
-        surface: weight of p - p_eq(x1_ref) [m/(s Pa)], non-negative and finite
+        surface: weight of p - p_eq(x1_ref) [m/(s Pa)], in [0, 0.1] m/(s Pa)
         """
     @kpress.setter
     def kpress(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1058,7 +1058,7 @@ class SmcParams:
     @property
     def lam(self) -> float:
         """
-        surface: weight of the position error [1/s], positive and finite
+        surface: weight of the position error [1/s], in (0, 1e+06] 1/s
         """
     @lam.setter
     def lam(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1066,7 +1066,7 @@ class SmcParams:
     @property
     def phi(self) -> float:
         """
-        boundary layer: valves closed while |s| <= phi [m/s], non-negative and finite
+        boundary layer: valves closed while |s| <= phi [m/s], in [0, 100] m/s
         """
     @phi.setter
     def phi(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1144,7 +1144,7 @@ class ControllerParams:
     @property
     def dead_band(self) -> float:
         """
-        valves closed while |x1 - x1*| is below [m], non-negative and finite
+        valves closed while |x1 - x1*| is below [m], in [0, 0.005] m
         """
     @dead_band.setter
     def dead_band(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1152,7 +1152,7 @@ class ControllerParams:
     @property
     def eps(self) -> float:
         """
-        controller III: the local law inside V1 <= eps [J^2], non-negative and finite
+        controller III: the local law inside V1 <= eps [J^2], in [0, 1000] J^2
         """
     @eps.setter
     def eps(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1160,7 +1160,7 @@ class ControllerParams:
     @property
     def filter_pole(self) -> float:
         """
-        velocity filter double pole (below pi / period) [rad/s], positive and finite
+        velocity filter double pole (below pi / period) [rad/s], in (0, 1e+07] rad/s
         """
     @filter_pole.setter
     def filter_pole(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1184,7 +1184,7 @@ class ControllerParams:
     @property
     def near_zero(self) -> float:
         """
-        no exhaust while x1 is below (the rest stop) [m], non-negative and finite
+        no exhaust while x1 is below (the rest stop) [m], in [0, 0.005] m
         """
     @near_zero.setter
     def near_zero(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1208,7 +1208,7 @@ class ControllerParams:
     @property
     def period(self) -> float:
         """
-        tick period [s], at least 1e-06 s
+        tick period [s], in [1e-06, 1] s
         """
     @period.setter
     def period(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1297,7 +1297,7 @@ class PlantParams:
     @property
     def dead_time(self) -> float:
         """
-        pure dead time before the valve delays [s], non-negative and finite
+        pure dead time before the valve delays [s], in [0, 0.1] s
         """
     @dead_time.setter
     def dead_time(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1305,7 +1305,7 @@ class PlantParams:
     @property
     def exhaust_close_delay(self) -> float:
         """
-        exhaust valve closing time [s], non-negative and finite
+        exhaust valve closing time [s], in [0, 0.1] s
         """
     @exhaust_close_delay.setter
     def exhaust_close_delay(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1313,7 +1313,7 @@ class PlantParams:
     @property
     def exhaust_open_delay(self) -> float:
         """
-        exhaust valve opening time [s], non-negative and finite
+        exhaust valve opening time [s], in [0, 0.1] s
         """
     @exhaust_open_delay.setter
     def exhaust_open_delay(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1353,7 +1353,7 @@ class PlantParams:
     @property
     def p_init(self) -> float:
         """
-        initial absolute chamber pressure (NaN: ambient P0) [Pa], positive and finite (or NaN for ambient)
+        initial absolute chamber pressure (NaN: ambient P0) [Pa], in (0, 1e+07] Pa (or NaN for ambient)
         """
     @p_init.setter
     def p_init(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1361,7 +1361,7 @@ class PlantParams:
     @property
     def p_noise(self) -> float:
         """
-        pressure noise, standard deviation [Pa], non-negative and finite
+        pressure noise, standard deviation [Pa], in [0, 1e+07] Pa
         """
     @p_noise.setter
     def p_noise(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1369,7 +1369,7 @@ class PlantParams:
     @property
     def p_quant(self) -> float:
         """
-        pressure quantisation step [Pa], non-negative and finite
+        pressure quantisation step [Pa], in [0, 1e+07] Pa
         """
     @p_quant.setter
     def p_quant(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1377,7 +1377,7 @@ class PlantParams:
     @property
     def period(self) -> float:
         """
-        controller period [s], positive and finite
+        controller period [s], in [1e-06, 1] s
         """
     @period.setter
     def period(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1401,7 +1401,7 @@ class PlantParams:
     @property
     def supply_close_delay(self) -> float:
         """
-        supply valve closing time [s], non-negative and finite
+        supply valve closing time [s], in [0, 0.1] s
         """
     @supply_close_delay.setter
     def supply_close_delay(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1409,7 +1409,7 @@ class PlantParams:
     @property
     def supply_open_delay(self) -> float:
         """
-        supply valve opening time [s], non-negative and finite
+        supply valve opening time [s], in [0, 0.1] s
         """
     @supply_open_delay.setter
     def supply_open_delay(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1425,7 +1425,7 @@ class PlantParams:
     @property
     def umax_exhaust(self) -> float:
         """
-        exhaust valve's rated flow (orifice: the choked flow from PS) [kg/s], positive and finite
+        exhaust valve's rated flow (orifice: the choked flow from PS) [kg/s], in [1e-06, 1] kg/s
         """
     @umax_exhaust.setter
     def umax_exhaust(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1433,7 +1433,7 @@ class PlantParams:
     @property
     def umax_supply(self) -> float:
         """
-        supply valve's rated flow (orifice: the choked flow from PS) [kg/s], positive and finite
+        supply valve's rated flow (orifice: the choked flow from PS) [kg/s], in [1e-06, 1] kg/s
         """
     @umax_supply.setter
     def umax_supply(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1449,7 +1449,7 @@ class PlantParams:
     @property
     def x1_noise(self) -> float:
         """
-        position noise, standard deviation [m], non-negative and finite
+        position noise, standard deviation [m], in [0, 0.1] m
         """
     @x1_noise.setter
     def x1_noise(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1457,7 +1457,7 @@ class PlantParams:
     @property
     def x1_quant(self) -> float:
         """
-        position quantisation step [m], non-negative and finite
+        position quantisation step [m], in [0, 0.1] m
         """
     @x1_quant.setter
     def x1_quant(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1465,7 +1465,7 @@ class PlantParams:
     @property
     def x2_init(self) -> float:
         """
-        initial velocity [m/s], finite
+        initial velocity [m/s], in [-100, 100] m/s
         """
     @x2_init.setter
     def x2_init(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1799,7 +1799,7 @@ class FrictionParams:
     @property
     def Fc(self) -> float:
         """
-        Coulomb (sliding) friction [N], non-negative and finite
+        Coulomb (sliding) friction [N], in [0, 100000] N
         """
     @Fc.setter
     def Fc(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1807,7 +1807,7 @@ class FrictionParams:
     @property
     def Fs(self) -> float:
         """
-        static friction: the largest force held at rest, breakaway [N], >= friction.Fc and finite
+        static friction: the largest force held at rest, breakaway [N], >= friction.Fc, at most 1e+05 N
         """
     @Fs.setter
     def Fs(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1815,7 +1815,7 @@ class FrictionParams:
     @property
     def Fv(self) -> float:
         """
-        viscous friction on top of model.D [N s/m], non-negative and finite
+        viscous friction on top of model.D [N s/m], in [0, 1e+06] N s/m
         """
     @Fv.setter
     def Fv(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1839,7 +1839,7 @@ class FrictionParams:
     @property
     def vs(self) -> float:
         """
-        Stribeck velocity: friction falls from Fs to Fc over ~vs [m/s], positive and finite
+        Stribeck velocity: friction falls from Fs to Fc over ~vs [m/s], in [1e-06, 100] m/s
         """
     @vs.setter
     def vs(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1864,7 +1864,7 @@ class SupplyTankParams:
     @property
     def V(self) -> float:
         """
-        tank volume [m^3], positive and finite
+        tank volume [m^3], in [1e-05, 10] m^3
         """
     @V.setter
     def V(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1872,7 +1872,7 @@ class SupplyTankParams:
     @property
     def cut_in(self) -> float:
         """
-        the governor loads the compressor at or below this, absolute [Pa], above model.P0 and finite
+        the governor loads the compressor at or below this, absolute [Pa], above model.P0, at most 1e+07 Pa
         """
     @cut_in.setter
     def cut_in(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1880,7 +1880,7 @@ class SupplyTankParams:
     @property
     def cut_out(self) -> float:
         """
-        the governor unloads the compressor at or above this, absolute [Pa], above supply_tank.cut_in and finite
+        the governor unloads the compressor at or above this, absolute [Pa], above supply_tank.cut_in, at most 1e+07 Pa
         """
     @cut_out.setter
     def cut_out(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1896,7 +1896,7 @@ class SupplyTankParams:
     @property
     def p_init(self) -> float:
         """
-        tank pressure at reset, absolute [Pa], above model.P0 and finite
+        tank pressure at reset, absolute [Pa], above model.P0, at most 1e+07 Pa
         """
     @p_init.setter
     def p_init(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1904,7 +1904,7 @@ class SupplyTankParams:
     @property
     def w_compressor(self) -> float:
         """
-        compressor delivery when loaded [kg/s], non-negative and finite
+        compressor delivery when loaded [kg/s], in [0, 1] kg/s
         """
     @w_compressor.setter
     def w_compressor(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
