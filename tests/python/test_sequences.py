@@ -96,6 +96,12 @@ BAD_FILES = [
     (".csv", "0.5,0\n1.0,3\n", 1, "header with units"),
     (".csv", "time,pos\n0,0\n", 1, "exactly one time and one position"),
     (".csv", "t_end_s,ref_mm\n0.5,0\n1.0,abc\n", 3, "'abc' is not a number"),
+    # float() would take these as 5, 5, 10 and 1 mm, and nan (issue 22): plain ASCII decimals only.
+    (".csv", "t_end_s,ref_mm\n0.5,0\n1.0,\u0665\n", 3, "'\u0665' is not a number"),
+    (".csv", "t_end_s,ref_mm\n0.5,0\n1.0,\uff15\n", 3, "'\uff15' is not a number"),
+    (".csv", "t_end_s,ref_mm\n0.5,0\n1.0,1_0\n", 3, "'1_0' is not a number"),
+    (".csv", "t_end_s,ref_mm\n0.5,0\n\u0661.0,1\n", 3, "'\u0661.0' is not a number"),
+    (".csv", "t_end_s,ref_mm\n0.5,0\n1.0,nan\n", 3, "'nan' is not a number"),
     (".csv", "t_end_s,ref_mm\n0.5,0,7\n", 2, "3 fields, the header has 2"),
     (".csv", "time_s,position_mm\n0,0\n0.5,4\n0.4,4\n", 4, "before the previous point"),
     (".csv", "t_end_s,ref_mm\n-0.5,0\n", 2, "not negative"),
@@ -111,7 +117,7 @@ BAD_FILES = [
 @pytest.mark.parametrize("suffix,text,line,words", BAD_FILES)
 def test_bad_files_name_the_file_and_the_line(tmp_path, suffix, text, line, words):
     path = tmp_path / f"bad{suffix}"
-    path.write_text(text)
+    path.write_text(text, encoding="utf-8")
     with pytest.raises(SequenceError) as info:
         sq.load(path)
     err = info.value

@@ -265,11 +265,17 @@ def _rows_to_sequence(rows: List[Tuple[int, float, float]], kind: str, path: Pat
     return Sequence(from_points(pairs, period), label, None, period)
 
 
+# A plain ASCII decimal (3, -0.5, .5, 1e-3): float() alone also takes other scripts' digits
+# ("\u0665", "\uff15"), '_' separators ("1_0") and nan / inf, none of which a sequence file means.
+_DECIMAL = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+
+
 def _number(text: str, path: PathLike, line: int, col: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise SequenceError(f"{col}: {text.strip()!r} is not a number", path, line) from None
+    plain = text.strip(" \t\r")
+    if not _DECIMAL.fullmatch(plain):
+        raise SequenceError(f"{col}: {text.strip()!r} is not a number (plain ASCII decimals only)",
+                            path, line)
+    return float(plain)
 
 
 def _read_text(path: PathLike) -> str:
