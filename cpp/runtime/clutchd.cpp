@@ -65,11 +65,17 @@ int run_daemon(ControllerNode& node, Port& port, const DaemonConfig& cfg, const 
 }
 
 // Controller IV's saved load estimate (robust.state_file), checked against the projection of
-// this configuration. A missing or bad file is a warning: IV then starts from the preset.
-void restore_load(ControllerNode& node, const DaemonConfig& cfg) {
-  if (cfg.robust_state_file.empty()) return;
+// this configuration. A missing or bad file is a warning: IV then starts from the preset. A
+// path naming something that is not such a file is a configuration error (false): it would be
+// overwritten at shutdown.
+bool restore_load(ControllerNode& node, const DaemonConfig& cfg) {
+  if (cfg.robust_state_file.empty()) return true;
   const ControllerParams& p = cfg.node.controller;
   const LoadStateRead r = read_load_state(cfg.robust_state_file, load_range(p.model, p.robust));
+  if (r.status == LoadStateRead::Status::Foreign) {
+    std::fprintf(stderr, "clutchd: config error: robust.state_file %s\n", r.message.c_str());
+    return false;
+  }
   if (r.status == LoadStateRead::Status::Ok) {
     node.set_load_estimate(r.estimate);
     const LoadEstimate L = node.load_estimate();
@@ -80,6 +86,7 @@ void restore_load(ControllerNode& node, const DaemonConfig& cfg) {
   } else if (r.status == LoadStateRead::Status::Bad || p.type == ControllerType::Robust) {
     std::fprintf(stderr, "clutchd: warning: %s; controller IV starts from the preset load\n", r.message.c_str());
   }
+  return true;
 }
 
 // At shutdown only, and only if IV ran: the file is never touched on the 1 ms path.
@@ -169,7 +176,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "clutchd: config error: %s\n", e.what());
     return 2;
   }
-  restore_load(*node, cfg);
+  if (!restore_load(*node, cfg)) {
+    delete node;
+    return 2;
+  }
   if (o.iface == "sim") {
     SimPort* sim = nullptr;
     try {

@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "node/toml_doc.hpp"
@@ -21,10 +23,35 @@ std::string num(double x) {
   return b;
 }
 
+// "" when path is new or a file of ours (a regular file starting with the magic header; empty
+// too when `empty_ok`: a crash between create and write), else why it is not. Symlinks are not
+// followed: one pointing elsewhere is not ours either.
+std::string foreign(const std::string& path, bool empty_ok) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) return errno == ENOENT ? "" : path + ": " + std::strerror(errno);
+  if (!S_ISREG(st.st_mode))
+    return path + ": not a regular file: not a controller IV state file, left alone";
+  if (empty_ok && st.st_size == 0) return "";
+  const std::string magic = kLoadStateMagic;
+  std::string head(magic.size(), '\0');
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return path + ": cannot open: " + std::strerror(errno);
+  head.resize(std::fread(&head[0], 1, head.size(), f));
+  std::fclose(f);
+  if (head != magic)
+    return path + ": not a controller IV state file (it does not start with \"" + magic + "\"), left alone";
+  return "";
+}
+
 }  // namespace
 
 LoadStateRead read_load_state(const std::string& path, const LoadRange& range) {
   LoadStateRead r;
+  if (std::string e = foreign(path, false); !e.empty()) {
+    r.status = LoadStateRead::Status::Foreign;
+    r.message = std::move(e);
+    return r;
+  }
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) {
     r.status = errno == ENOENT ? LoadStateRead::Status::Missing : LoadStateRead::Status::Bad;
@@ -114,11 +141,21 @@ LoadStateRead read_load_state(const std::string& path, const LoadRange& range) {
 std::string write_load_state(const std::string& path, const LoadEstimate& L) {
   if (!(std::isfinite(L.Kl) && std::isfinite(L.Ml) && std::isfinite(L.Ll) && std::isfinite(L.Fc)))
     return path + ": the estimate is not finite, not saved";
+  if (std::string e = foreign(path, false); !e.empty()) return e;
   const std::string tmp = path + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) return tmp + ": cannot create: " + std::strerror(errno);
+  if (std::string e = foreign(tmp, true); !e.empty()) return e;
+  std::remove(tmp.c_str());  // a leftover of ours, from a crash mid-write
+  // O_EXCL | O_NOFOLLOW: nothing created in between (a symlink, another file) is written through.
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd < 0) return tmp + ": cannot create: " + std::strerror(errno);
+  std::FILE* f = ::fdopen(fd, "wb");
+  if (!f) {
+    ::close(fd);
+    std::remove(tmp.c_str());
+    return tmp + ": cannot create: " + std::strerror(errno);
+  }
   const std::string text =
-      "# clutchd: controller IV's load estimate at shutdown, restored at the next start\n"
+      std::string(kLoadStateMagic) + " at shutdown, restored at the next start\n"
       "# (docs/DEPLOY.md). fl(x1) = Kl (1 - exp(-Ll x1)) - Ml x1, Coulomb friction Fc. SI units.\n"
       "format = " + std::to_string(kFormat) + "\n"
       "Kl = " + num(L.Kl) + "  # [N]\n"

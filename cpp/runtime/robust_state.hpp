@@ -9,8 +9,13 @@
 
 namespace clutchctl::runtime {
 
+// The first bytes of every file write_load_state writes: a file without them is not ours.
+inline constexpr const char* kLoadStateMagic = "# clutchd: controller IV's load estimate";
+
 struct LoadStateRead {
-  enum class Status { Ok, Missing, Bad } status = Status::Missing;
+  // Foreign: the path names something else (not a regular file, or one without the magic
+  // header): neither used nor ever overwritten.
+  enum class Status { Ok, Missing, Bad, Foreign } status = Status::Missing;
   LoadEstimate estimate;  // when Ok: Kl, Ml, Ll, Fc, updates (p_std is not stored)
   std::string message;    // when not Ok: why, naming the file (and the key and line)
 };
@@ -21,7 +26,8 @@ struct LoadStateRead {
 LoadStateRead read_load_state(const std::string& path, const LoadRange& range);
 
 // Writes the estimate (to path + ".tmp", then renamed over path, so that a crash mid-write
-// leaves the previous file). "" on success, else why. Never throws.
+// leaves the previous file). Refuses to replace a path (or a leftover .tmp) that is not new or
+// not of our format. "" on success, else why. Never throws.
 std::string write_load_state(const std::string& path, const LoadEstimate& L);
 
 }  // namespace clutchctl::runtime

@@ -153,15 +153,18 @@ def test_clutchd_saves_ivs_estimate_at_shutdown_and_starts_from_it(tmp_path):
     assert d2["updates"] >= d["updates"]  # counted on from the restored estimate
 
 
+MAGIC = "# clutchd: controller IV's load estimate"  # runtime/robust_state.hpp, kLoadStateMagic
+
+
 @pytest.mark.parametrize("text, why", [
-    ("garbage\n", ":1: expected key = value"),
-    ("format = 1\nKl = 99999\nMl = 20000\nLl = 500\nFc = 0\nupdates = 3\n", ":2: Kl: must be in [2000, 6400] N"),
+    ("garbage\n", ":2: expected key = value"),
+    ("format = 1\nKl = 99999\nMl = 20000\nLl = 500\nFc = 0\nupdates = 3\n", ":3: Kl: must be in [2000, 6400] N"),
     ("format = 1\nKl = 4000\n", "updates: missing"),
     ("", "format: missing"),
 ])
 def test_a_bad_state_file_is_a_warning_and_iv_starts_from_the_preset(tmp_path, text, why):
     state = tmp_path / "robust_state.toml"
-    state.write_text(text, encoding="utf-8")
+    state.write_text(f"{MAGIC}\n{text}", encoding="utf-8")  # a file of ours, bad content
     cfg = tmp_path / "iv.toml"
     cfg.write_text(f'[controller]\ntype = "IV"\n[robust]\nstate_file = "{state}"\n', encoding="utf-8")
     r = clutchd("--can", "sim", "--config", cfg, "--duration", "0.5", "--quiet")
@@ -170,6 +173,22 @@ def test_a_bad_state_file_is_a_warning_and_iv_starts_from_the_preset(tmp_path, t
     assert len(warn) == 1 and why in warn[0] and warn[0].endswith("controller IV starts from the preset load"), r.stderr
     assert "starts from the saved" not in r.stderr
     assert parse_state(state)["format"] == 1  # replaced by a good one at shutdown
+
+
+@pytest.mark.parametrize("text", ["", "garbage\n", "format = 1\nKl = 4000\n", "[server]\nport = 22\n"])
+def test_a_state_file_of_another_kind_refuses_the_start_and_is_left_alone(tmp_path, text):
+    state = tmp_path / "notes.toml"
+    state.write_text(text, encoding="utf-8")
+    cfg = tmp_path / "iv.toml"
+    cfg.write_text(f'[controller]\ntype = "IV"\n[robust]\nstate_file = "{state}"\n', encoding="utf-8")
+    r = clutchd("--can", "sim", "--config", cfg, "--duration", "0.3", "--quiet")
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.strip() == (f"clutchd: config error: robust.state_file {state}: not a controller IV state "
+                                f"file (it does not start with \"{MAGIC}\"), left alone"), r.stderr
+    assert state.read_text(encoding="utf-8") == text
+    cfg.write_text(f'[controller]\ntype = "IV"\n[robust]\nstate_file = "{tmp_path}"\n', encoding="utf-8")
+    r = clutchd("--can", "sim", "--config", cfg, "--duration", "0.3", "--quiet")
+    assert r.returncode == 2 and "not a regular file" in r.stderr, r.stderr
 
 
 def test_no_state_file_for_iii_and_none_when_disabled(tmp_path):
