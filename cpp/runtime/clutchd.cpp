@@ -153,8 +153,14 @@ int main(int argc, char** argv) {
     std::printf("controller IV state file: %s\n",
                 cfg.robust_state_file.empty() ? "(none)" : cfg.robust_state_file.c_str());
     std::printf("SecOC: %s\n", cfg.secoc_key_file.empty() ? "off" : ("key " + cfg.secoc_key_file).c_str());
+    std::printf("rationality monitors: %s\n",
+                n.rationality.enabled ? "on" : "OFF (safety.rationality.enabled = false)");
     return 0;
   }
+  // A safety function switched off is said where the journal keeps it, at every start.
+  if (!cfg.node.rationality.enabled)
+    std::fprintf(stderr, "clutchd: warning: the rationality monitors are OFF (safety.rationality.enabled = "
+                         "false): a reading that is valid but physically impossible is not detected\n");
   if (!cfg.secoc_key_file.empty() && o.iface == "sim") {
     std::fprintf(stderr, "clutchd: error: --can sim has no SecOC: its simulated sensor does not sign\n");
     return 2;

@@ -58,6 +58,21 @@ def test_the_shipped_config_checks():
     assert r.stdout.startswith("valveset 1, controller type 3")
 
 
+def test_rationality_off_is_shown_by_check_config_and_warned_at_start(tmp_path):
+    r = run("clutchd", "--check-config", "--config", ROOT / "deploy" / "clutch.toml")
+    assert "rationality monitors: on" in r.stdout.splitlines(), r.stdout
+    cfg = tmp_path / "clutch.toml"
+    cfg.write_text("[safety.rationality]\nenabled = false\n", encoding="utf-8")
+    r = run("clutchd", "--check-config", "--config", cfg)
+    assert r.returncode == 0, r.stderr
+    assert "rationality monitors: OFF (safety.rationality.enabled = false)" in r.stdout.splitlines(), r.stdout
+    r = run("clutchd", "--can", "null", "--duration", "0.05", "--quiet", "--config", cfg)
+    assert r.returncode == 0, r.stderr
+    assert "clutchd: warning: the rationality monitors are OFF" in r.stderr, r.stderr
+    r = run("clutchd", "--can", "null", "--duration", "0.05", "--quiet")
+    assert "rationality" not in r.stderr, r.stderr
+
+
 def test_clutchd_on_the_in_process_plant_writes_its_summary(tmp_path):
     out = tmp_path / "s.json"
     r = run("clutchd", "--can", "sim", "--duration", "1.0", "--stats-json", out, "--stats-histogram", "--quiet")
