@@ -118,7 +118,7 @@ int main(int argc, char** argv) {
   cl.flag("--check-config", check_only, "parse the configuration, print the effective settings, exit");
   cl.text("--secoc-key", secoc_key, "FILE",
           "authenticate frames (SecOC, CMAC-AES-128; overrides secoc.key_file):\n"
-          "FILE holds 32 hex digits, owned by root, mode 0600 or 0400");
+          "FILE holds 32 hex digits, readable by root and this user only (0600 or 0400)");
   cl.parse(argc, argv);
   if (o.iface.empty() && !check_only) kCli.usage_error("--can IFACE is required");
   if (histogram && o.stats_path.empty()) kCli.usage_error("--stats-histogram needs --stats-json FILE");

@@ -6,6 +6,7 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string.h>  // explicit_bzero (glibc)
 #include <ctime>
@@ -23,6 +24,21 @@ int hex_digit(char c) noexcept {
 constexpr std::size_t kKeyBytes = can::secoc::kKeyBytes;
 }  // namespace
 
+bool key_file_private(const std::string& path, unsigned uid, unsigned mode, unsigned euid, const char* cred_dir) {
+  if (uid != 0 && uid != euid) return false;
+  if ((mode & 077) == 0) return true;
+  // systemd gives the service user its credential by an ACL where the file system has them
+  // (the group bits then show the ACL mask) or by ownership, in a directory of this unit alone.
+  // There: readable, never writable, nothing for others.
+  if (!cred_dir || !*cred_dir) return false;
+  std::string dir = cred_dir;
+  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
+  const bool inside = path.size() > dir.size() + 1 && path.compare(0, dir.size(), dir) == 0 &&
+                      path[dir.size()] == '/' && path.find('/', dir.size() + 1) == std::string::npos &&
+                      path.find("/..", dir.size()) == std::string::npos;
+  return inside && (mode & 0227) == 0;
+}
+
 std::string read_key_file(const std::string& path, can::secoc::Key& key) {
   const std::string head = "SecOC key file " + path + ": ";
   const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
@@ -35,10 +51,12 @@ std::string read_key_file(const std::string& path, can::secoc::Key& key) {
     e = head + std::strerror(errno);
   } else if (!S_ISREG(st.st_mode)) {
     e = head + "not a regular file";
-  } else if (st.st_uid != 0 || (st.st_mode & 077) != 0) {
-    char b[128];
-    std::snprintf(b, sizeof b, "must be owned by root with mode 0600 or 0400 (owner uid %u, mode %04o)",
-                  unsigned(st.st_uid), unsigned(st.st_mode & 07777));
+  } else if (!key_file_private(path, st.st_uid, st.st_mode & 07777, ::geteuid(), std::getenv("CREDENTIALS_DIRECTORY"))) {
+    char b[200];
+    std::snprintf(b, sizeof b,
+                  "must be owned by root or by this user (uid %u) with mode 0600 or 0400, or be a systemd "
+                  "credential (LoadCredential=) (owner uid %u, mode %04o)",
+                  unsigned(::geteuid()), unsigned(st.st_uid), unsigned(st.st_mode & 07777));
     e = head + b;
   } else {
     n = ::read(fd, text, sizeof text);

@@ -12,10 +12,17 @@
 namespace clutchctl::runtime {
 
 // Reads a key file: 32 hex digits (16 bytes; `openssl rand -hex 16`), one optional newline.
-// The file must be a regular file owned by root with no group or other permission (0600 or
-// 0400): a key anyone can read authenticates anyone. "" on success, else what is wrong (one
-// line naming the file).
+// A key anyone else can read authenticates anyone: the file must be a regular file (not a
+// symlink) that only root and this process's user can read (key_file_private). "" on success,
+// else what is wrong (one line naming the file).
 std::string read_key_file(const std::string& path, can::secoc::Key& key);
+
+// Whether a key file of owner `uid` and permission bits `mode` is private to root and the user
+// `euid`: owned by either, with no group or other permission (0600, 0400; under the shipped
+// unit, User=clutchd, the systemd credential or a clutchd-owned file); or a file directly in
+// `cred_dir` ($CREDENTIALS_DIRECTORY of LoadCredential=, which systemd makes the unit's alone),
+// owned by either, not writable and nothing for others (systemd's ACL shows as group bits).
+bool key_file_private(const std::string& path, unsigned uid, unsigned mode, unsigned euid, const char* cred_dir);
 
 struct SecocSetup {
   std::unique_ptr<can::secoc::CmacAes128> mac;  // null: SecOC off

@@ -149,8 +149,9 @@ def test_a_secoc_key_file_others_may_read_refuses_the_start(tmp_path, prog, extr
     assert r.returncode == 2, (r.returncode, r.stderr)
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr
-    assert lines[0] == (f"{prog}: error: SecOC key file {key}: must be owned by root with mode 0600 or 0400 "
-                        f"(owner uid {os.geteuid()}, mode {mode:04o})"), r.stderr
+    assert lines[0] == (f"{prog}: error: SecOC key file {key}: must be owned by root or by this user "
+                        f"(uid {os.geteuid()}) with mode 0600 or 0400, or be a systemd credential "
+                        f"(LoadCredential=) (owner uid {os.geteuid()}, mode {mode:04o})"), r.stderr
 
 
 def test_secoc_key_file_errors_name_the_file(tmp_path):
@@ -172,9 +173,6 @@ def test_clutchd_with_a_root_only_key_runs_and_reports_secoc(tmp_path):
     for mode in (0o600, 0o400):
         key = _key_file(tmp_path, mode)
         r = run("clutchd", "--can", "null", "--duration", "0.2", "--secoc-key", key, "--stats-json", out, "--quiet")
-        if os.geteuid() != 0:  # the file is ours, not root's: refused (CI and the VM run as root)
-            assert r.returncode == 2 and "must be owned by root" in r.stderr, r.stderr
-            return
         assert r.returncode == 0, r.stderr
         s = json.loads(out.read_text(encoding="utf-8"))
         assert s["secoc"] is True and s["secoc_authenticated"] == 0 and s["ticks"] > 0

@@ -56,6 +56,29 @@ TEST_CASE("key file: 32 hex digits in a root-only regular file, else one line na
   rmdir(dir);
 }
 
+TEST_CASE("who may own the key: root or this user, 0600/0400; a systemd credential as systemd leaves it") {
+  const char* cred = "/run/credentials/clutchd.service";
+  const std::string in = std::string(cred) + "/secoc.key";
+  // The shipped unit runs as User=clutchd (say uid 998): its own 0400 file (LoadCredential= on
+  // a file system without ACLs chowns it to the user), or root's 0600 for a root daemon.
+  CHECK(key_file_private("/etc/k", 0, 0600, 0, nullptr));
+  CHECK(key_file_private("/etc/k", 998, 0400, 998, nullptr));
+  CHECK(key_file_private("/etc/k", 0, 0400, 998, nullptr));  // root's, readable only through a credential
+  CHECK(!key_file_private("/etc/k", 1000, 0600, 998, nullptr));  // another user's
+  CHECK(!key_file_private("/etc/k", 998, 0640, 998, nullptr));
+  CHECK(!key_file_private("/etc/k", 998, 0604, 998, nullptr));
+  // In the credentials directory, systemd's ACL for the user shows as group bits (mask r--).
+  CHECK(key_file_private(in, 0, 0440, 998, cred));
+  CHECK(key_file_private(in, 0, 0440, 998, "/run/credentials/clutchd.service/"));
+  CHECK(!key_file_private(in, 0, 0440, 998, nullptr));  // not under systemd: a group may read it
+  CHECK(!key_file_private("/etc/k", 0, 0440, 998, cred));  // outside the directory
+  CHECK(!key_file_private(in + "x/../k", 0, 0440, 998, cred));
+  CHECK(!key_file_private(std::string(cred) + "x/k", 0, 0440, 998, cred));
+  CHECK(!key_file_private(in, 0, 0460, 998, cred));  // writable
+  CHECK(!key_file_private(in, 0, 0444, 998, cred));  // others
+  CHECK(!key_file_private(in, 1000, 0400, 998, cred));
+}
+
 TEST_CASE("freshness from the wall clock: a clock before 2024 (an ECU without RTC or NTP) is refused") {
   SecocSetup s;
   const std::string e = freshness_from_clock(86400000ull, s);  // 1970-01-02
