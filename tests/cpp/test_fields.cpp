@@ -190,6 +190,7 @@ TEST_CASE("physical limits: every field has a minimum and a maximum; the values 
   CHECK(unbounded<ValveTimingParams>().empty());
   CHECK(unbounded<PidParams>().empty());
   CHECK(unbounded<SmcParams>().empty());
+  CHECK(unbounded<RobustParams>().empty());
   CHECK(unbounded<runtime::RationalityParams>().empty());
   // Accepted before: a 10 mm mean error, or a run of NaN.
   ControllerParams c = valveset_controller(1);

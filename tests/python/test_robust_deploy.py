@@ -50,7 +50,7 @@ def test_config_keys_of_iv_and_the_baselines():
 
 @pytest.mark.parametrize("text, message", [
     ('[controller]\ntype = "V"\n', 'x.toml:2: controller.type: must be "I", "II", "III", "IV", "PID" or "SMC"'),
-    ('[controller.robust]\nfine_tol = 0\n', "x.toml:2: controller.robust.fine_tol: must be positive"),
+    ('[controller.robust]\nfine_tol = 0\n', "x.toml:2: controller.robust.fine_tol: must be in (0, 0.1] m"),
     ('[controller.robust]\nrest_window = 1\n', "x.toml:2: controller.robust.rest_window: must be in [2, 32]"),
     ('[controller.robust.valves]\n\nkappa = 1\n', "x.toml:3: controller.robust.valves.kappa: must be in (1, 2)"),
     ('[controller.pid]\nframe = 0.5\n', "x.toml:2: controller.pid.frame: expected a whole number"),

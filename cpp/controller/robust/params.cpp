@@ -16,7 +16,7 @@ const char* to_string(RobustMode m) noexcept {
 std::string RobustParams::validate() const {
   const std::string e = validate_fields(*this);
   if (!e.empty()) return e;
-  if (!(fine_max >= fine_min)) return must_be("fine_max", "at least fine_min", fine_max);
+  if (!(fine_max >= fine_min)) return must_be("fine_max", "at least fine_min, at most 0.1 m", fine_max);
   // An aim longer than the shortest move that uses it would end that move before it starts.
   if (!(land_max <= land_min)) return must_be("land_max", "at most land_min", land_max);
   return {};

@@ -73,50 +73,53 @@ struct RobustParams {
     fn(plain("learn_moving", "air targets corrected by the dynamic balance while the piston slides"),
        &S::learn_moving);
     fn(plain("valves", "the datasheet's valves"), &S::valves);
-    fn(positive("fine_tol", "m", "fine pulses while |x1 - x1_ref| exceeds this, in the fine area"),
+    // Physical limits as for the model's (model/actuator.hpp): lengths within the 0.1 m stroke
+    // limit, 10 bar, 100 kN, 1 s, 100 m/s; a correction step at most 10.
+    constexpr double kX = 0.1, kP = 1e6, kF = 1e5, kT = 1.0, kV = 100.0, kGain = 10.0;
+    fn(range("fine_tol", "m", 0.0, kX, "fine pulses while |x1 - x1_ref| exceeds this, in the fine area", FieldInfo::kMinOpen),
        &S::fine_tol);
-    fn(positive("coarse_tol", "m", "the same outside the fine area"), &S::coarse_tol);
-    fn(nonneg("fine_min", "m", "fine area: targets in [fine_min, fine_max]"), &S::fine_min);
-    fn(range("fine_max", "m", 0.0, kNoLimit, "fine area, upper end", 0, "at least fine_min"), &S::fine_max);
+    fn(range("coarse_tol", "m", 0.0, kX, "the same outside the fine area", FieldInfo::kMinOpen), &S::coarse_tol);
+    fn(range("fine_min", "m", 0.0, kX, "fine area: targets in [fine_min, fine_max]"), &S::fine_min);
+    fn(range("fine_max", "m", 0.0, kX, "fine area, upper end", 0, "at least fine_min, at most 0.1 m"), &S::fine_max);
     fn(range("rest_window", "periods", 2.0, kMaxWindow, "rest: the last n samples"), &S::rest_window);
-    fn(positive("rest_band_x", "m", "rest: spread in position below this"), &S::rest_band_x);
-    fn(positive("rest_band_p", "Pa", "rest: spread in pressure below this"), &S::rest_band_p);
-    fn(nonneg("rest_curve", "m", "rest: ends minus middle of the window below this (no turning point); 0: off"),
+    fn(range("rest_band_x", "m", 0.0, kX, "rest: spread in position below this", FieldInfo::kMinOpen), &S::rest_band_x);
+    fn(range("rest_band_p", "Pa", 0.0, kP, "rest: spread in pressure below this", FieldInfo::kMinOpen), &S::rest_band_p);
+    fn(range("rest_curve", "m", 0.0, kX, "rest: ends minus middle of the window below this (no turning point); 0: off"),
        &S::rest_curve);
-    fn(nonneg("rest_quiet", "s", "rest: no valve action for this long"), &S::rest_quiet);
+    fn(range("rest_quiet", "s", 0.0, kT, "rest: no valve action for this long"), &S::rest_quiet);
     fn(range("forgetting", "", 0.5, 1.0, "RLS forgetting factor per rest point", FieldInfo::kMinOpen),
        &S::forgetting);
-    fn(positive("force_noise", "N", "RLS: std of the static force balance at rest"), &S::force_noise);
-    fn(positive("stuck_noise", "N", "RLS: the same at a rest after a pulse that did not move the piston"),
+    fn(range("force_noise", "N", 0.0, kF, "RLS: std of the static force balance at rest", FieldInfo::kMinOpen), &S::force_noise);
+    fn(range("stuck_noise", "N", 0.0, kF, "RLS: the same at a rest after a pulse that did not move the piston", FieldInfo::kMinOpen),
        &S::stuck_noise);
-    fn(nonneg("friction_max", "N", "projection bound of the Coulomb friction estimate"), &S::friction_max);
-    fn(nonneg("valve_gain_rate", "", "step of the rated-flow correction per pulse"), &S::valve_gain_rate);
+    fn(range("friction_max", "N", 0.0, kF, "projection bound of the Coulomb friction estimate"), &S::friction_max);
+    fn(range("valve_gain_rate", "", 0.0, kGain, "step of the rated-flow correction per pulse"), &S::valve_gain_rate);
     fn(range("valve_gain_min", "", 0.0, 1.0, "rated-flow correction, lower bound", FieldInfo::kMinOpen),
        &S::valve_gain_min);
-    fn(range("valve_gain_max", "", 1.0, kNoLimit, "rated-flow correction, upper bound"), &S::valve_gain_max);
+    fn(range("valve_gain_max", "", 1.0, 100.0, "rated-flow correction, upper bound"), &S::valve_gain_max);
     fn(range("max_pulse", "periods", 1.0, 1000.0, "longest fine pulse"), &S::max_pulse);
     fn(range("max_fine_pulses", "", 0.0, 1000.0, "then only pulses that halve the error: no hunting"),
        &S::max_fine_pulses);
-    fn(nonneg("friction_prior", "N", "prior std of the Coulomb friction estimate"), &S::friction_prior);
+    fn(range("friction_prior", "N", 0.0, kF, "prior std of the Coulomb friction estimate"), &S::friction_prior);
     fn(range("dyn_half", "periods", 2.0, (kMaxWindow - 1) / 2, "moving: half width of the velocity fit"),
        &S::dyn_half);
-    fn(positive("dyn_noise", "N", "moving: std of one dynamic balance sample in the path's correction"),
+    fn(range("dyn_noise", "N", 0.0, kF, "moving: std of one dynamic balance sample in the path's correction", FieldInfo::kMinOpen),
        &S::dyn_noise);
     fn(range("dyn_every", "periods", 1.0, 1000.0, "moving: one dynamic balance sample per this many periods"),
        &S::dyn_every);
-    fn(positive("dyn_v_min", "m/s", "moving: samples only above this speed (sliding friction)"),
+    fn(range("dyn_v_min", "m/s", 0.0, kV, "moving: samples only above this speed (sliding friction)", FieldInfo::kMinOpen),
        &S::dyn_v_min);
-    fn(positive("pair_reach", "m", "fine: the first pulse of a pair goes at most this far past the target"),
+    fn(range("pair_reach", "m", 0.0, kX, "fine: the first pulse of a pair goes at most this far past the target", FieldInfo::kMinOpen),
        &S::pair_reach);
     fn(plain("stick_seen", "a reversal crosses the friction band only once a pulse was seen to stick"), &S::stick_seen);
     fn(range("pair_gain", "", 0.0, 1.0, "fine: no pair within the tolerance: the nearest if its residual is below this share of the error; 0: off"),
        &S::pair_gain);
     fn(range("land_rate", "", 0.0, 1.0, "sticking piston: share of a move's overshoot its direction's aim learns per move; 0: off"),
        &S::land_rate);
-    fn(nonneg("land_min", "m", "sticking piston: moves longer than this learn and use the aim"), &S::land_min);
-    fn(range("land_max", "m", 0.0, kNoLimit, "sticking piston: largest aim short of (or past) the target", 0,
+    fn(range("land_min", "m", 0.0, kX, "sticking piston: moves longer than this learn and use the aim"), &S::land_min);
+    fn(range("land_max", "m", 0.0, kX, "sticking piston: largest aim short of (or past) the target", 0,
              "at most land_min"), &S::land_max);
-    fn(nonneg("sec_reach", "m", "fine: the last pulse's measured air per position sizes the next within this distance"),
+    fn(range("sec_reach", "m", 0.0, kX, "fine: the last pulse's measured air per position sizes the next within this distance"),
        &S::sec_reach);
   }
 

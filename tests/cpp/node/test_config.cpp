@@ -3,6 +3,7 @@
 #include <set>
 #include <string>
 #include <type_traits>
+#include <utility>
 
 #include "check.hpp"
 #include "node/config.hpp"
@@ -187,22 +188,23 @@ TEST_CASE("TOML beyond the old subset: toml++ reads it, each key still checks it
 }
 
 TEST_CASE("text on which toml++ 3.3.0 has undefined behaviour is a clean ConfigError (issue 22)") {
-  std::string e;
   // Text on which Debian's toml++ 3.3.0 reaches undefined behaviour (found by fuzz_config; the
   // bundled toml++ refuses each cleanly, third_party/tomlplusplus/README.md): a non-ASCII byte
   // where the parser asks whether it is whitespace (__builtin_unreachable), a '}' as an array's
-  // first value and table names that start badly (false assertions).
-  e = error_of("# r\xC3\xA9glage\n[contr\xC3\xB4le]\n");
-  CHECK(has(e, "clutch.toml:2: "));
-  CHECK(has(error_of("[rt]\npriority = 5\xCF\xAF\n"), "clutch.toml:2: "));
-  CHECK(has(error_of("s = \"\"\"\\\n\xC2\xA7\"\"\"\n"), "clutch.toml:"));  // upstream issue 190's document
-  CHECK(has(error_of("a = 1x'\xC3\xA9\n"), "clutch.toml:1: "));
-  CHECK(has(error_of("a = 1x'\xC3\xA9"), "clutch.toml:1: "));
-  CHECK(has(error_of("a = [}"), "clutch.toml:1: "));
-  CHECK(has(error_of("[rt]\na = [ # c\n }\n"), "clutch.toml:3: "));
-  CHECK(has(error_of("[rt]\npriority = 1\n[#olvIV\"\n"), "clutch.toml:3: "));
-  CHECK(has(error_of("[[=]]\n"), "clutch.toml:1: "));
-  CHECK(has(error_of("[[[1]]]\n"), "clutch.toml:1: "));
+  // first value and table names that start badly (false assertions). {text, where}:
+  const std::pair<const char*, const char*> cases[] = {
+      {"# r\xC3\xA9glage\n[contr\xC3\xB4le]\n", "clutch.toml:2: "},
+      {"[rt]\npriority = 5\xCF\xAF\n", "clutch.toml:2: "},
+      {"s = \"\"\"\\\n\xC2\xA7\"\"\"\n", "clutch.toml:"},  // upstream issue 190's document
+      {"a = 1x'\xC3\xA9\n", "clutch.toml:1: "},
+      {"a = 1x'\xC3\xA9", "clutch.toml:1: "},
+      {"a = [}", "clutch.toml:1: "},
+      {"[rt]\na = [ # c\n }\n", "clutch.toml:3: "},
+      {"[rt]\npriority = 1\n[#olvIV\"\n", "clutch.toml:3: "},
+      {"[[=]]\n", "clutch.toml:1: "},
+      {"[[[1]]]\n", "clutch.toml:1: "},
+  };
+  for (const auto& [text, where] : cases) CHECK(has(error_of(text), where));
 }
 
 TEST_CASE("every fuzz_config input that once crashed (fuzz/corpus/fuzz_config/regress_*) is a ConfigError") {
@@ -322,7 +324,7 @@ TEST_CASE("controller IV, PID and SMC: the type, their presets and their keys") 
 
 TEST_CASE("bad values of IV's and the baselines' keys name the key and its line") {
   std::string e = error_of("[controller]\ntype = \"IV\"\n[controller.robust]\nfine_tol = -1\n");
-  CHECK(has(e, "clutch.toml:4: controller.robust.fine_tol: must be positive"));
+  CHECK(has(e, "clutch.toml:4: controller.robust.fine_tol: must be in (0, 0.1] m"));
   e = error_of("[controller.robust]\n\nforgetting = 1.5\n");  // checked although III is configured
   CHECK(has(e, "clutch.toml:3: controller.robust.forgetting: must be in (0.5, 1]"));
   e = error_of("[controller.robust.valves]\nkappa = 3\n");

@@ -991,7 +991,7 @@ TEST_CASE("IV's load estimate: set from a saved one, kept across gap ticks, reco
 TEST_CASE("every type's parameters are checked: the node builds all six") {
   ControllerNodeConfig c = default_config();  // III configured
   c.controller.robust.fine_tol = -1.0;
-  CHECK(c.validate().rfind("controller.robust.fine_tol must be positive", 0) == 0);
+  CHECK(c.validate().rfind("controller.robust.fine_tol must be in (0, 0.1] m", 0) == 0);
   c = default_config();
   c.controller.pid.frame = 0;
   CHECK(c.validate().rfind("controller.pid.frame", 0) == 0);
