@@ -680,7 +680,7 @@ class RobustParams:
     @property
     def coarse_tol(self) -> float:
         """
-        the same outside the fine area [m], positive and finite
+        the same outside the fine area [m], in (0, 0.1] m
         """
     @coarse_tol.setter
     def coarse_tol(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -704,7 +704,7 @@ class RobustParams:
     @property
     def dyn_noise(self) -> float:
         """
-        moving: std of one dynamic balance sample in the path's correction [N], positive and finite
+        moving: std of one dynamic balance sample in the path's correction [N], in (0, 100000] N
         """
     @dyn_noise.setter
     def dyn_noise(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -712,7 +712,7 @@ class RobustParams:
     @property
     def dyn_v_min(self) -> float:
         """
-        moving: samples only above this speed (sliding friction) [m/s], positive and finite
+        moving: samples only above this speed (sliding friction) [m/s], in (0, 100] m/s
         """
     @dyn_v_min.setter
     def dyn_v_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -728,7 +728,7 @@ class RobustParams:
     @property
     def fine_max(self) -> float:
         """
-        fine area, upper end [m], at least fine_min
+        fine area, upper end [m], at least fine_min, at most 0.1 m
         """
     @fine_max.setter
     def fine_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -736,7 +736,7 @@ class RobustParams:
     @property
     def fine_min(self) -> float:
         """
-        fine area: targets in [fine_min, fine_max] [m], non-negative and finite
+        fine area: targets in [fine_min, fine_max] [m], in [0, 0.1] m
         """
     @fine_min.setter
     def fine_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -744,7 +744,7 @@ class RobustParams:
     @property
     def fine_tol(self) -> float:
         """
-        fine pulses while |x1 - x1_ref| exceeds this, in the fine area [m], positive and finite
+        fine pulses while |x1 - x1_ref| exceeds this, in the fine area [m], in (0, 0.1] m
         """
     @fine_tol.setter
     def fine_tol(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -752,7 +752,7 @@ class RobustParams:
     @property
     def force_noise(self) -> float:
         """
-        RLS: std of the static force balance at rest [N], positive and finite
+        RLS: std of the static force balance at rest [N], in (0, 100000] N
         """
     @force_noise.setter
     def force_noise(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -776,7 +776,7 @@ class RobustParams:
     @property
     def friction_max(self) -> float:
         """
-        projection bound of the Coulomb friction estimate [N], non-negative and finite
+        projection bound of the Coulomb friction estimate [N], in [0, 100000] N
         """
     @friction_max.setter
     def friction_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -784,7 +784,7 @@ class RobustParams:
     @property
     def friction_prior(self) -> float:
         """
-        prior std of the Coulomb friction estimate [N], non-negative and finite
+        prior std of the Coulomb friction estimate [N], in [0, 100000] N
         """
     @friction_prior.setter
     def friction_prior(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -800,7 +800,7 @@ class RobustParams:
     @property
     def land_min(self) -> float:
         """
-        sticking piston: moves longer than this learn and use the aim [m], non-negative and finite
+        sticking piston: moves longer than this learn and use the aim [m], in [0, 0.1] m
         """
     @land_min.setter
     def land_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -848,7 +848,7 @@ class RobustParams:
     @property
     def pair_reach(self) -> float:
         """
-        fine: the first pulse of a pair goes at most this far past the target [m], positive and finite
+        fine: the first pulse of a pair goes at most this far past the target [m], in (0, 0.1] m
         """
     @pair_reach.setter
     def pair_reach(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -864,7 +864,7 @@ class RobustParams:
     @property
     def rest_band_p(self) -> float:
         """
-        rest: spread in pressure below this [Pa], positive and finite
+        rest: spread in pressure below this [Pa], in (0, 1e+06] Pa
         """
     @rest_band_p.setter
     def rest_band_p(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -872,7 +872,7 @@ class RobustParams:
     @property
     def rest_band_x(self) -> float:
         """
-        rest: spread in position below this [m], positive and finite
+        rest: spread in position below this [m], in (0, 0.1] m
         """
     @rest_band_x.setter
     def rest_band_x(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -880,7 +880,7 @@ class RobustParams:
     @property
     def rest_curve(self) -> float:
         """
-        rest: ends minus middle of the window below this (no turning point); 0: off [m], non-negative and finite
+        rest: ends minus middle of the window below this (no turning point); 0: off [m], in [0, 0.1] m
         """
     @rest_curve.setter
     def rest_curve(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -888,7 +888,7 @@ class RobustParams:
     @property
     def rest_quiet(self) -> float:
         """
-        rest: no valve action for this long [s], non-negative and finite
+        rest: no valve action for this long [s], in [0, 1] s
         """
     @rest_quiet.setter
     def rest_quiet(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -904,7 +904,7 @@ class RobustParams:
     @property
     def sec_reach(self) -> float:
         """
-        fine: the last pulse's measured air per position sizes the next within this distance [m], non-negative and finite
+        fine: the last pulse's measured air per position sizes the next within this distance [m], in [0, 0.1] m
         """
     @sec_reach.setter
     def sec_reach(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -920,7 +920,7 @@ class RobustParams:
     @property
     def stuck_noise(self) -> float:
         """
-        RLS: the same at a rest after a pulse that did not move the piston [N], positive and finite
+        RLS: the same at a rest after a pulse that did not move the piston [N], in (0, 100000] N
         """
     @stuck_noise.setter
     def stuck_noise(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -928,7 +928,7 @@ class RobustParams:
     @property
     def valve_gain_max(self) -> float:
         """
-        rated-flow correction, upper bound, at least 1
+        rated-flow correction, upper bound, in [1, 100]
         """
     @valve_gain_max.setter
     def valve_gain_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -944,7 +944,7 @@ class RobustParams:
     @property
     def valve_gain_rate(self) -> float:
         """
-        step of the rated-flow correction per pulse, non-negative and finite
+        step of the rated-flow correction per pulse, in [0, 10]
         """
     @valve_gain_rate.setter
     def valve_gain_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
