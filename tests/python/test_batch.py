@@ -278,13 +278,14 @@ def test_parameter_plan_makes_the_general_paths_objects():
     cases += [dict(valveset=2, controller="II", k=300.0, Kl=4500, shared_interval=True),
               dict(controller="IV", plant="truck", seed=3), dict(controller="PID", kp=3e7),
               dict(plant="realistic", **{"plant.Kl": 4100.0}, substeps=2),
-              dict(realistic=True, flow="ideal"), dict(controller="PID", type="III")]
+              dict(realistic=True, flow="ideal"), dict(controller="PID", type="PID")]
     for c in cases:
         fast, general = batch._params(c), batch._params_general(dict(c))
         assert [repr(p) for p in fast] == [repr(p) for p in general], c
     for bad in (dict(Kl=-1.0), dict(seed=-1), dict(seed=1.5), dict(shared_interval=1), dict(valveset=None),
                 dict(valveset=3), dict(no_such=1.0), dict(Kl=4000.0, **{"plant.Kl": 4100.0}),
-                dict(plant="realistic", realistic=False), dict(x1_noise="5e-6")):
+                dict(plant="realistic", realistic=False), dict(x1_noise="5e-6"),
+                dict(controller="PID", type="III")):  # neither law: refused (issue 22)
         with pytest.raises((ValueError, TypeError)) as fast:
             batch._params(bad)
         with pytest.raises((ValueError, TypeError)) as general:
