@@ -65,11 +65,17 @@ int run_daemon(ControllerNode& node, Port& port, const DaemonConfig& cfg, const 
 }
 
 // Controller IV's saved load estimate (robust.state_file), checked against the projection of
-// this configuration. A missing or bad file is a warning: IV then starts from the preset.
-void restore_load(ControllerNode& node, const DaemonConfig& cfg) {
-  if (cfg.robust_state_file.empty()) return;
+// this configuration. A missing or bad file is a warning: IV then starts from the preset. A
+// path naming something that is not such a file is a configuration error (false): it would be
+// overwritten at shutdown.
+bool restore_load(ControllerNode& node, const DaemonConfig& cfg) {
+  if (cfg.robust_state_file.empty()) return true;
   const ControllerParams& p = cfg.node.controller;
   const LoadStateRead r = read_load_state(cfg.robust_state_file, load_range(p.model, p.robust));
+  if (r.status == LoadStateRead::Status::Foreign) {
+    std::fprintf(stderr, "clutchd: config error: robust.state_file %s\n", r.message.c_str());
+    return false;
+  }
   if (r.status == LoadStateRead::Status::Ok) {
     node.set_load_estimate(r.estimate);
     const LoadEstimate L = node.load_estimate();
@@ -80,6 +86,7 @@ void restore_load(ControllerNode& node, const DaemonConfig& cfg) {
   } else if (r.status == LoadStateRead::Status::Bad || p.type == ControllerType::Robust) {
     std::fprintf(stderr, "clutchd: warning: %s; controller IV starts from the preset load\n", r.message.c_str());
   }
+  return true;
 }
 
 // At shutdown only, and only if IV ran: the file is never touched on the 1 ms path.
@@ -111,7 +118,7 @@ int main(int argc, char** argv) {
   cl.flag("--check-config", check_only, "parse the configuration, print the effective settings, exit");
   cl.text("--secoc-key", secoc_key, "FILE",
           "authenticate frames (SecOC, CMAC-AES-128; overrides secoc.key_file):\n"
-          "FILE holds 32 hex digits, owned by root, mode 0600 or 0400");
+          "FILE holds 32 hex digits, readable by root and this user only (0600 or 0400)");
   cl.parse(argc, argv);
   if (o.iface.empty() && !check_only) kCli.usage_error("--can IFACE is required");
   if (histogram && o.stats_path.empty()) kCli.usage_error("--stats-histogram needs --stats-json FILE");
@@ -146,8 +153,14 @@ int main(int argc, char** argv) {
     std::printf("controller IV state file: %s\n",
                 cfg.robust_state_file.empty() ? "(none)" : cfg.robust_state_file.c_str());
     std::printf("SecOC: %s\n", cfg.secoc_key_file.empty() ? "off" : ("key " + cfg.secoc_key_file).c_str());
+    std::printf("rationality monitors: %s\n",
+                n.rationality.enabled ? "on" : "OFF (safety.rationality.enabled = false)");
     return 0;
   }
+  // A safety function switched off is said where the journal keeps it, at every start.
+  if (!cfg.node.rationality.enabled)
+    std::fprintf(stderr, "clutchd: warning: the rationality monitors are OFF (safety.rationality.enabled = "
+                         "false): a reading that is valid but physically impossible is not detected\n");
   if (!cfg.secoc_key_file.empty() && o.iface == "sim") {
     std::fprintf(stderr, "clutchd: error: --can sim has no SecOC: its simulated sensor does not sign\n");
     return 2;
@@ -169,7 +182,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "clutchd: config error: %s\n", e.what());
     return 2;
   }
-  restore_load(*node, cfg);
+  if (!restore_load(*node, cfg)) {
+    delete node;
+    return 2;
+  }
   if (o.iface == "sim") {
     SimPort* sim = nullptr;
     try {

@@ -1,10 +1,13 @@
 // clutchd's configuration: presets and overrides, and one clear error naming key and line.
+#include <filesystem>
 #include <set>
 #include <string>
 #include <type_traits>
+#include <utility>
 
 #include "check.hpp"
 #include "node/config.hpp"
+#include "node/toml_doc.hpp"
 
 using namespace clutchctl;
 using namespace clutchctl::runtime;
@@ -93,7 +96,7 @@ TEST_CASE("errors name the file, the line and the key") {
 
 TEST_CASE("cross-field checks name the key and its line") {
   std::string e = error_of("[controller.gains]\n# tuned\nk = -3\n");
-  CHECK(has(e, "clutch.toml:3: controller.gains.k: must be positive"));
+  CHECK(has(e, "clutch.toml:3: controller.gains.k: must be in (0, 1e+06] 1/s"));
   e = error_of("[controller.timing]\nmin_on = 20\n");
   CHECK(has(e, "clutch.toml:2: controller.timing.min_on: must be in [0, 10] s"));
   e = error_of("[controller.model]\nA = 0\n");
@@ -179,21 +182,48 @@ TEST_CASE("TOML beyond the old subset: toml++ reads it, each key still checks it
   CHECK(has(e, "clutch.toml:2: controller.eps: "));
   e = error_of("[status]\nperiod_ms = 05\n");
   CHECK(has(e, "clutch.toml:2: status.period_ms: not a number"));
-  // Non-ASCII only in a one-line string or a comment (toml++ 3.3 has undefined behaviour on
-  // some code points elsewhere: cpp/node/toml_doc.cpp).
-  e = error_of("# r\xC3\xA9glage\n[contr\xC3\xB4le]\n");
-  CHECK(has(e, "clutch.toml:2: non-ASCII byte 0xC3 outside a one-line \"string\" or a comment"));
-  e = error_of("[rt]\npriority = 5\xCF\xAF\n");
-  CHECK(has(e, "clutch.toml:2: non-ASCII byte 0xCF"));
-  e = error_of("s = \"\"\"\\\n\xC2\xA7\"\"\"\n");  // upstream issue 190's document
-  CHECK(has(e, "clutch.toml:2: non-ASCII byte 0xC2"));
-  // A header whose name starts badly fails an assertion inside toml++ 3.3: refused before.
-  e = error_of("[rt]\npriority = 1\n[#olvIV\"\n");
-  CHECK(has(e, "clutch.toml:3: bad table name: [#olvIV\""));
-  CHECK(has(error_of("[[=]]\n"), "clutch.toml:1: bad table name"));
   CHECK(parse_config("[ \"rt\" ]\npriority = 1\n", "x.toml").rt.priority == 1);
   CHECK(parse_config("[robust]  # \xC3\xBC\nstate_file = \"/tmp/\xC3\xBC.toml\"  # \xC3\xBC\n", "x.toml")
             .robust_state_file == "/tmp/\xC3\xBC.toml");
+}
+
+TEST_CASE("text on which toml++ 3.3.0 has undefined behaviour is a clean ConfigError (issue 22)") {
+  // Text on which Debian's toml++ 3.3.0 reaches undefined behaviour (found by fuzz_config; the
+  // bundled toml++ refuses each cleanly, third_party/tomlplusplus/README.md): a non-ASCII byte
+  // where the parser asks whether it is whitespace (__builtin_unreachable), a '}' as an array's
+  // first value and table names that start badly (false assertions). {text, where}:
+  const std::pair<const char*, const char*> cases[] = {
+      {"# r\xC3\xA9glage\n[contr\xC3\xB4le]\n", "clutch.toml:2: "},
+      {"[rt]\npriority = 5\xCF\xAF\n", "clutch.toml:2: "},
+      {"s = \"\"\"\\\n\xC2\xA7\"\"\"\n", "clutch.toml:"},  // upstream issue 190's document
+      {"a = 1x'\xC3\xA9\n", "clutch.toml:1: "},
+      {"a = 1x'\xC3\xA9", "clutch.toml:1: "},
+      {"a = [}", "clutch.toml:1: "},
+      {"[rt]\na = [ # c\n }\n", "clutch.toml:3: "},
+      {"[rt]\npriority = 1\n[#olvIV\"\n", "clutch.toml:3: "},
+      {"[[=]]\n", "clutch.toml:1: "},
+      {"[[[1]]]\n", "clutch.toml:1: "},
+  };
+  for (const auto& [text, where] : cases) CHECK(has(error_of(text), where));
+}
+
+TEST_CASE("every fuzz_config input that once crashed (fuzz/corpus/fuzz_config/regress_*) is a ConfigError") {
+  // In every ctest build, the sanitizer one included: not only in the fuzz build.
+  const std::string dir = CLUTCHCTL_SOURCE_DIR "/fuzz/corpus/fuzz_config";
+  int n = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("regress_", 0) != 0) continue;
+    ++n;
+    const std::string text = toml_doc::read_file(entry.path().string());
+    try {
+      parse_config(text, name);
+      CHECK(false);  // each one is malformed
+    } catch (const ConfigError& e) {
+      CHECK(std::string(e.what()).rfind(name + ":", 0) == 0);
+    }
+  }
+  CHECK(n >= 4);
 }
 
 TEST_CASE("a file that cannot be read is a ConfigError naming the file") {
@@ -294,7 +324,7 @@ TEST_CASE("controller IV, PID and SMC: the type, their presets and their keys") 
 
 TEST_CASE("bad values of IV's and the baselines' keys name the key and its line") {
   std::string e = error_of("[controller]\ntype = \"IV\"\n[controller.robust]\nfine_tol = -1\n");
-  CHECK(has(e, "clutch.toml:4: controller.robust.fine_tol: must be positive"));
+  CHECK(has(e, "clutch.toml:4: controller.robust.fine_tol: must be in (0, 0.1] m"));
   e = error_of("[controller.robust]\n\nforgetting = 1.5\n");  // checked although III is configured
   CHECK(has(e, "clutch.toml:3: controller.robust.forgetting: must be in (0.5, 1]"));
   e = error_of("[controller.robust.valves]\nkappa = 3\n");
@@ -306,7 +336,7 @@ TEST_CASE("bad values of IV's and the baselines' keys name the key and its line"
   e = error_of("[controller.robust]\nfine = 1\n");
   CHECK(has(e, "clutch.toml:2: controller.robust.fine: expected true or false"));
   e = error_of("[controller]\ntype = \"PID\"\n[controller.pid]\nkp = -1\n");
-  CHECK(has(e, "clutch.toml:4: controller.pid.kp: must be non-negative"));
+  CHECK(has(e, "clutch.toml:4: controller.pid.kp: must be in [0, 1e+11] Pa/m"));
   e = error_of("[controller.smc]\nphi_off = 0.9\nphi = 0.4\n");
   CHECK(has(e, "clutch.toml:2: controller.smc.phi_off: must be in [0, phi]"));
   e = error_of("[robust]\nstate_file = 3\n");
