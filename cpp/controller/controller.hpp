@@ -146,6 +146,13 @@ class Controller {
 
   void reset() noexcept;
   const ControllerParams& params() const noexcept { return p_; }
+  // Calibration between ticks (node/xcp.hpp): only fields step() reads from params() on every
+  // tick may differ from the current ones (the caller refuses the others, and validates); the
+  // cached reference terms are dropped so that the next tick recomputes them.
+  void retune(const ControllerParams& p) noexcept {
+    p_ = p;
+    ref_ = ReferenceTerms{kNaNOut, kNaNOut, kNaNOut, kNaNOut};
+  }
   // Controller IV's load estimate (p_std at x1_ref), and a saved one to start from
   // (RobustCore::set_load). Real-time safe; meaningless for the other types.
   LoadEstimate load_estimate(double x1_ref) const noexcept { return robust_.load(x1_ref); }

@@ -2,14 +2,14 @@
 # Pure: no OS, no clock (times come in as arguments), so clutchd, clutch-plant, the Python
 # bindings and the tests run the very same objects.
 add_library(clutchctl_nodes STATIC controller_node.cpp supervisor.cpp e2e.cpp rationality.cpp plant_node.cpp toml_doc.cpp config.cpp
-            calibration_file.cpp)
+            calibration_file.cpp xcp.cpp a2l.cpp)
 target_include_directories(clutchctl_nodes PUBLIC ${PROJECT_SOURCE_DIR}/cpp)
 target_link_libraries(clutchctl_nodes PUBLIC clutchctl_core clutchctl_can PRIVATE clutchctl_tomlplusplus)
 target_compile_options(clutchctl_nodes PRIVATE ${CLUTCHCTL_WARNINGS})
 
 if(NOT SKBUILD AND BUILD_TESTING)
   clutchctl_cpp_tests(node clutchctl_nodes test_controller_node test_plant_node test_config test_rationality test_e2e
-                      test_fault_matrix)
+                      test_fault_matrix test_xcp)
 endif()
 
 # The node's time arithmetic near the int64 wrap, with the node sources compiled again under

@@ -187,6 +187,15 @@ LoadEstimate ControllerNode::load_estimate() const noexcept {
 
 void ControllerNode::set_load_estimate(const LoadEstimate& L) noexcept { ctrl_[kRobust].set_load_estimate(L); }
 
+void ControllerNode::retune(const ControllerParams& p) noexcept {
+  cfg_.controller = p;
+  for (Controller& c : ctrl_) {
+    ControllerParams q = p;
+    q.type = c.params().type;
+    c.retune(q);
+  }
+}
+
 void ControllerNode::restart(Controller& c) noexcept {
   const LoadEstimate L = c.load_estimate(0.0);
   c.reset();

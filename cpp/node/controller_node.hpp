@@ -169,6 +169,12 @@ class ControllerNode {
   // change because the loop missed a period.
   LoadEstimate load_estimate() const noexcept;
   void set_load_estimate(const LoadEstimate& L) noexcept;
+  // XCP (node/xcp.hpp): the latest accepted sample and reference, and calibration between
+  // ticks: `p` (validated, only live-safe fields changed) replaces the controller parameters of
+  // all six controllers, each keeping its own type. Real-time safe.
+  const can::SensorFrame& sample() const noexcept { return sample_; }
+  const can::ReferenceFrame& reference() const noexcept { return ref_; }
+  void retune(const ControllerParams& p) noexcept;
 
  private:
   // The E2E receive path of a data frame (SecOC: once it is authenticated).
