@@ -72,7 +72,7 @@ if(SKBUILD)
   add_subdirectory(cpp/can)
   add_subdirectory(cpp/node)
   pybind11_add_module(_core MODULE cpp/bindings/module.cpp cpp/bindings/laws.cpp cpp/bindings/can.cpp
-                      cpp/bindings/nodes.cpp cpp/bindings/plant_options.cpp)
+                      cpp/bindings/nodes.cpp cpp/bindings/plant_options.cpp cpp/bindings/xcp.cpp)
   target_link_libraries(_core PRIVATE clutchctl_core clutchctl_can clutchctl_nodes)
   install(TARGETS _core DESTINATION clutchctl)
   # The DBC ships in the package from its one source (clutchctl.dbc_path() finds it).

@@ -47,6 +47,8 @@ DaemonConfig parse_or_raise(const std::string& text, const std::string& name) {
 
 }  // namespace
 
+void register_xcp(py::module_& n);  // xcp.cpp
+
 void register_nodes(py::module_& m) {
   py::module_ n = m.def_submodule("node", "deploy node logic: ControllerNode, PlantNode, clutchd's config");
 
@@ -250,4 +252,5 @@ void register_nodes(py::module_& m) {
   for (const auto& b : can::fault::kBits) bits[b.name] = 1u << b.bit;
   n.attr("FAULT_BITS") = bits;
   n.attr("TRIP_FAULTS") = kTripFaults;
+  register_xcp(n);
 }

@@ -128,6 +128,8 @@ class XcpSlave {
   bool daq_running() const noexcept;
   std::uint32_t cro_id() const noexcept { return cro_; }
   std::uint32_t dto_id() const noexcept { return dto_; }
+  // A buffer for the runner's calls (one per slave: no frame array on the loop's stack).
+  Out& tx() noexcept { return tx_; }
 
  private:
   struct Entry { const std::uint8_t* src = nullptr; std::uint8_t size = 0; };
@@ -175,6 +177,7 @@ class XcpSlave {
   std::array<CalWrite, kWriteLog> log_{};
   int log_head_ = 0, log_count_ = 0;
   XcpStats stats_;
+  Out tx_;
 };
 
 }  // namespace clutchctl::runtime::xcp

@@ -4,6 +4,7 @@
 // docs/DEPLOY.md describes the configuration, the fault codes and the systemd unit.
 // --can null / --can sim replace the socket by an in-process port (runtime/sim_port.hpp) for
 // machines without SocketCAN: timing benchmarks (benchmarks/loop_timing.py) and smoke tests.
+// --xcp answers XCP on CAN (docs/XCP.md); --a2l FILE writes its A2L and exits.
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
@@ -11,10 +12,13 @@
 #include <cstring>
 #include <exception>
 #include <memory>
+#include <fstream>
 #include <string>
 
 #include "can/socketcan.hpp"
+#include "node/a2l.hpp"
 #include "node/config.hpp"
+#include "node/xcp.hpp"
 #include "runtime/robust_state.hpp"
 #include "runtime/cli.hpp"
 #include "runtime/loop.hpp"
@@ -30,7 +34,8 @@ namespace {
 
 const char* kAbout =
     "clutchd: the deploy daemon. Runs the clutch controller every 1 ms on CAN.\n"
-    "  clutchd --can IFACE [--config FILE] [--duration S] [--stats-json FILE [--stats-histogram]] [--quiet]";
+    "  clutchd --can IFACE [--config FILE] [--xcp] [--duration S] [--stats-json FILE [--stats-histogram]] [--quiet]\n"
+    "  clutchd --a2l FILE [--config FILE]";
 const char* kExit =
     "exit status: 0 done (the final both-closed frame queued, the summary written); 1 runtime\n"
     "  failure (CAN interface, final frame, --stats-json file); 2 usage or configuration error";
@@ -40,7 +45,7 @@ const Cli kCli{"clutchd"};
 // The loop and the summary, for any port type.
 template <class Port>
 int run_daemon(ControllerNode& node, Port& port, const DaemonConfig& cfg, const std::string& iface,
-               const CommonOptions& o, bool histogram, const SimStats* sim) {
+               const CommonOptions& o, bool histogram, const SimStats* sim, xcp::XcpSlave* slave) {
   SummaryExtra extra;
   extra.interface = iface;
   extra.controller = &node.stats();
@@ -48,8 +53,20 @@ int run_daemon(ControllerNode& node, Port& port, const DaemonConfig& cfg, const 
   // The warm-up's shadow of the node: made here (configure time), locked with the rest.
   const auto warm = std::make_unique<WarmUp>(node, std::int64_t(cfg.rt.warm_us) * 1000);
   const std::unique_ptr<LoopStats> st = kCli.run(cfg.rt, extra, [&](LoopStats& s) {
-    run_controller(node, port, s, &g_stop, o.duration_ns(), o.time_scale, warm.get());
+    run_controller(node, port, s, &g_stop, o.duration_ns(), o.time_scale, warm.get(), slave);
   });
+  if (slave) {
+    xcp::CalWrite w;  // the writes the loop had no period left to log
+    while (slave->pop_write(w))
+      std::fprintf(stderr, "clutchd: xcp: %s %.17g -> %.17g (applied before tick %llu)\n",
+                   slave->params()[std::size_t(w.param)].name.c_str(), w.before, w.after,
+                   static_cast<unsigned long long>(w.tick + 1));
+    const xcp::XcpStats& x = slave->stats();
+    std::fprintf(stderr, "clutchd: xcp: %llu commands (%llu errors), %llu writes accepted, %llu refused, "
+                 "%llu DAQ frames\n", static_cast<unsigned long long>(x.commands),
+                 static_cast<unsigned long long>(x.errors), static_cast<unsigned long long>(x.writes_accepted),
+                 static_cast<unsigned long long>(x.writes_refused), static_cast<unsigned long long>(x.daq_frames));
+  }
 
   std::string text = summary_text(*st, extra);
   if (sim) text += sim_text(*sim);
@@ -98,8 +115,8 @@ void save_load(const ControllerNode& node, const DaemonConfig& cfg) {
 
 int main(int argc, char** argv) {
   CommonOptions o;
-  std::string config_path, secoc_key;
-  bool check_only = false, histogram = false;
+  std::string config_path, secoc_key, a2l_path;
+  bool check_only = false, histogram = false, with_xcp = false;
   CommandLine cl(kCli, kAbout, kExit, o);
   cl.app().get_option("--can")->description(
       "SocketCAN interface (can0, vcan0), or an in-process bus without a kernel CAN:\n"
@@ -112,8 +129,10 @@ int main(int argc, char** argv) {
   cl.text("--secoc-key", secoc_key, "FILE",
           "authenticate frames (SecOC, CMAC-AES-128; overrides secoc.key_file):\n"
           "FILE holds 32 hex digits, owned by root, mode 0600 or 0400");
+  cl.flag("--xcp", with_xcp, "answer XCP on CAN: measurement, DAQ, calibration (docs/XCP.md)");
+  cl.text("--a2l", a2l_path, "FILE", "write the A2L of the XCP slave for this configuration, exit");
   cl.parse(argc, argv);
-  if (o.iface.empty() && !check_only) kCli.usage_error("--can IFACE is required");
+  if (o.iface.empty() && !check_only && a2l_path.empty()) kCli.usage_error("--can IFACE is required");
   if (histogram && o.stats_path.empty()) kCli.usage_error("--stats-histogram needs --stats-json FILE");
 
   DaemonConfig cfg;
@@ -170,6 +189,25 @@ int main(int argc, char** argv) {
     return 2;
   }
   restore_load(*node, cfg);
+  std::unique_ptr<xcp::XcpSlave> slave;
+  if (with_xcp || !a2l_path.empty()) slave = std::make_unique<xcp::XcpSlave>(*node);
+  if (!a2l_path.empty()) {
+    xcp::A2lOptions ao;
+#ifdef CLUTCHCTL_VERSION
+    ao.version = CLUTCHCTL_VERSION;
+#endif
+    std::ofstream f(a2l_path);
+    f << xcp::a2l_text(*slave, ao);
+    f.close();
+    delete node;
+    if (!f) {
+      std::fprintf(stderr, "clutchd: error: cannot write %s\n", a2l_path.c_str());
+      return 1;
+    }
+    std::printf("%s: the A2L of clutchd's XCP slave\n", a2l_path.c_str());
+    return 0;
+  }
+  if (!with_xcp) slave.reset();
   if (o.iface == "sim") {
     SimPort* sim = nullptr;
     try {
@@ -179,7 +217,7 @@ int main(int argc, char** argv) {
       delete node;
       return 2;
     }
-    const int rc = run_daemon(*node, *sim, cfg, "sim (in-process plant)", o, histogram, &sim->stats());
+    const int rc = run_daemon(*node, *sim, cfg, "sim (in-process plant)", o, histogram, &sim->stats(), slave.get());
     save_load(*node, cfg);
     delete sim;
     delete node;
@@ -187,21 +225,24 @@ int main(int argc, char** argv) {
   }
   if (o.iface == "null") {
     NullPort null_port;
-    const int rc = run_daemon(*node, null_port, cfg, "null (no bus)", o, histogram, nullptr);
+    const int rc = run_daemon(*node, null_port, cfg, "null (no bus)", o, histogram, nullptr, slave.get());
     save_load(*node, cfg);
     delete node;
     return rc;
   }
   can::SocketCanPort port;
-  const std::uint32_t rx_ids[] = {cfg.node.ids.sensor, cfg.node.ids.reference, cfg.node.ids.sensor_auth,
-                                  cfg.node.ids.reference_auth};
-  const std::string err = port.open(o.iface, rx_ids, node->secured() ? 4 : 2, cfg.error_frames);
+  // The XCP commands after the frames of the loop: the filter list takes the first n.
+  std::uint32_t rx_ids[] = {cfg.node.ids.sensor, cfg.node.ids.reference, cfg.node.ids.sensor_auth,
+                            cfg.node.ids.reference_auth, xcp::kCroId};
+  int n_ids = node->secured() ? 4 : 2;
+  if (slave) rx_ids[n_ids++] = xcp::kCroId;
+  const std::string err = port.open(o.iface, rx_ids, n_ids, cfg.error_frames);
   if (!err.empty()) {
     std::fprintf(stderr, "clutchd: error: %s\n", err.c_str());
     delete node;
     return 1;
   }
-  const int rc = run_daemon(*node, port, cfg, o.iface, o, histogram, nullptr);
+  const int rc = run_daemon(*node, port, cfg, o.iface, o, histogram, nullptr, slave.get());
   save_load(*node, cfg);
   delete node;
   return rc;

@@ -5,14 +5,18 @@
 // Deadline and stops on the flag a signal handler sets. The end-of-run summary: summary.hpp.
 #pragma once
 
+#include <unistd.h>
+
 #include <climits>
 #include <csignal>
 #include <cstdint>
+#include <cstdio>
 #include <type_traits>
 
 #include "can/socketcan.hpp"
 #include "node/controller_node.hpp"
 #include "node/plant_node.hpp"
+#include "node/xcp.hpp"
 #include "runtime/rt.hpp"
 
 namespace clutchctl::runtime {
@@ -54,8 +58,10 @@ inline BusEvent to_bus_event(can::ErrorKind k) noexcept {
 // port has one (rx_ns, mapped to node time, never later than `now`), else `now`: so timeouts
 // count from the arrival, and frames queued during a stall are as old as they are. Returns
 // true when the read cap was reached (frames may remain queued).
+// xcp (clutchd --xcp): XCP commands go to the slave, not the node.
 template <class Node, class Port>
-bool drain(Node& node, Port& port, LoopStats& st, std::int64_t now, const NodeClock& clock = NodeClock{}) noexcept {
+bool drain(Node& node, Port& port, LoopStats& st, std::int64_t now, const NodeClock& clock = NodeClock{},
+           xcp::XcpSlave* xcp = nullptr) noexcept {
   can::RxFrame f;
   for (int i = 0; i < kMaxReadsPerPeriod; ++i) {
     f.rx_ns = 0;  // a port that does not stamp leaves it so
@@ -78,6 +84,7 @@ bool drain(Node& node, Port& port, LoopStats& st, std::int64_t now, const NodeCl
       continue;
     }
     ++st.rx_frames;
+    if (xcp != nullptr && xcp->on_frame(f.id, f.data, f.dlc)) continue;
     std::int64_t at = now;
     if (f.rx_ns > 0) {
       ++st.rx_stamped;
@@ -100,16 +107,41 @@ can::TxStatus send(Port& port, const TxFrame& f, LoopStats& st) noexcept {
   return s;
 }
 
+template <class Port>
+void send_all(Port& port, const xcp::Out& out, LoopStats& st) noexcept {
+  for (int i = 0; i < out.n; ++i) send(port, out.frame[std::size_t(i)], st);
+}
+
+// One accepted calibration write per period on stderr (the journal): snprintf on the stack and
+// one write(2), no allocation; the slave keeps the rest for the next periods.
+inline void log_xcp_write(xcp::XcpSlave& x) noexcept {
+  xcp::CalWrite w;
+  if (!x.pop_write(w)) return;
+  char line[200];
+  const int n = std::snprintf(line, sizeof line, "clutchd: xcp: %s %.17g -> %.17g (applied before tick %llu)\n",
+                              x.params()[std::size_t(w.param)].name.c_str(), w.before, w.after,
+                              static_cast<unsigned long long>(w.tick + 1));
+  if (n > 0) (void)!::write(2, line, n < int(sizeof line) ? std::size_t(n) : sizeof line - 1);
+}
+
 // One controller period at time `now` (node time, after the deadline wait); `overruns` is the
-// running total (an increase makes this a gap tick, see ControllerNode::on_timing).
+// running total (an increase makes this a gap tick, see ControllerNode::on_timing). With an
+// XCP slave: its commands answered between the read and the tick (so a calibration write lands
+// between two ticks), its DAQ frames sent after the control frames.
 template <class Port>
 ControllerTick controller_period(ControllerNode& node, Port& port, LoopStats& st, std::int64_t now,
                                  std::int64_t lateness, std::uint64_t overruns,
-                                 const NodeClock& clock = NodeClock{}) noexcept {
+                                 const NodeClock& clock = NodeClock{}, xcp::XcpSlave* xcp = nullptr) noexcept {
   node.on_timing(lateness, overruns);
-  if (drain(node, port, st, now, clock)) {
+  if (drain(node, port, st, now, clock, xcp)) {
     ++st.rx_backlog;
     node.on_rx_backlog();
+  }
+  if (xcp != nullptr) {
+    xcp::Out& out = xcp->tx();
+    out.clear();
+    xcp->service(out);
+    send_all(port, out, st);
   }
   const ControllerTick t = node.tick(now);
   node.on_bus_event(send(port, t.valve, st) == can::TxStatus::Ok ? BusEvent::TxOk : BusEvent::TxFailed);
@@ -117,6 +149,12 @@ ControllerTick controller_period(ControllerNode& node, Port& port, LoopStats& st
   if (t.has_status) send(port, t.status, st);
   if (t.has_load) send(port, t.load, st);
   if (t.has_status) send(port, t.supervisor, st);  // lowest priority: the supervisor's state
+  if (xcp != nullptr) {
+    xcp::Out& out = xcp->tx();
+    out.clear();
+    xcp->sample(t, out);
+    send_all(port, out, st);
+  }
   ++st.ticks;
   return t;
 }
@@ -219,14 +257,16 @@ std::int64_t run_periods(std::int64_t period_ns, LoopStats& st, volatile std::si
 
 // clutchd's loop (period: the controller's), then the shutdown frame.
 // warm: the warm-up (made at configure time from this node), or none.
+// xcp: the XCP slave of --xcp (made at configure time), or none.
 template <class Port>
 void run_controller(ControllerNode& node, Port& port, LoopStats& st, volatile std::sig_atomic_t* stop,
                     std::int64_t duration_ns, int time_scale = 1,
-                    WarmUp* warm = nullptr) noexcept {
+                    WarmUp* warm = nullptr, xcp::XcpSlave* xcp = nullptr) noexcept {
   const std::int64_t t0 = run_periods(
       seconds_to_ns(node.config().controller.period), st, stop, duration_ns, time_scale,
       [&](std::int64_t now, std::int64_t late, std::uint64_t overruns, const NodeClock& clock) noexcept {
-        controller_period(node, port, st, now, late, overruns, clock);
+        controller_period(node, port, st, now, late, overruns, clock, xcp);
+        if (xcp != nullptr) log_xcp_write(*xcp);
       },
       [&](const rt::Deadline& dl, const NodeClock& clock) noexcept {
         if (warm) warm->before(dl, node, clock.to_node(dl.next()));
