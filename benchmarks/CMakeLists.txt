@@ -20,3 +20,9 @@ if(TARGET clutchctl_runtime)
   target_link_libraries(cold_tick PRIVATE clutchctl_runtime)
   target_compile_options(cold_tick PRIVATE ${CLUTCHCTL_WARNINGS})
 endif()
+
+# What XCP adds to the controller node's period (benchmarks/callgrind_xcp.sh).
+add_executable(xcp_count xcp_count.cpp)
+target_link_libraries(xcp_count PRIVATE clutchctl_nodes)
+target_include_directories(xcp_count PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)
+target_compile_options(xcp_count PRIVATE ${CLUTCHCTL_WARNINGS})

@@ -2,6 +2,8 @@
 // (what SIGTERM/SIGINT trigger), without sockets or signals.
 #include <csignal>
 #include <cstring>
+#include <algorithm>
+#include <cstddef>
 #include <deque>
 #include <linux/can/error.h>
 #include <vector>
@@ -300,6 +302,49 @@ TEST_CASE("the warm-up rehearses on a shadow: the live node's frames are bit-ide
     delete warmed;
     delete plain;
   }
+}
+
+TEST_CASE("XCP in the loop: the command read, answered before the tick, DAQ after the control frames") {
+  ControllerNode node(fixed_sensor_config());
+  xcp::XcpSlave slave(node);
+  FakePort port;
+  LoopStats st;
+  const auto command = [&](std::initializer_list<std::uint8_t> c) {
+    TxFrame f;
+    f.id = xcp::kCroId;
+    f.dlc = std::uint8_t(c.size());
+    std::size_t i = 0;
+    for (std::uint8_t v : c) f.data[i++] = v;
+    port.push(f);
+  };
+  command({0xFF, 0});  // CONNECT
+  port.push_inputs();
+  controller_period(node, port, st, 0, 0, 0, NodeClock{}, &slave);
+  CHECK(slave.connected());
+  CHECK(port.tx.size() >= 2 && port.tx[0].id == xcp::kDtoId && port.tx[0].data[0] == 0xFF);
+  CHECK(port.tx.size() >= 2 && port.tx[1].id == can::kValveCmdId);
+  CHECK(st.rx_ignored == 0);  // the slave took it, not the node
+  // A DAQ list of one ODT (x1): its frame goes out after the tick's own frames.
+  std::int64_t now = 0;
+  const std::uint32_t a = xcp::kSignalBase + std::uint32_t(offsetof(xcp::Signals, x1));
+  for (auto c : {std::vector<std::uint8_t>{0xD6}, {0xD5, 0, 1, 0}, {0xD4, 0, 0, 0, 1}, {0xD3, 0, 0, 0, 0, 1},
+                 {0xE2, 0, 0, 0, 0, 0},
+                 {0xE1, 0xFF, 4, 0, std::uint8_t(a), std::uint8_t(a >> 8), std::uint8_t(a >> 16), std::uint8_t(a >> 24)},
+                 {0xE0, 0, 0, 0, 0, 0, 1, 0}, {0xDE, 1, 0, 0}}) {
+    TxFrame f;
+    f.id = xcp::kCroId;
+    f.dlc = std::uint8_t(c.size());
+    std::copy(c.begin(), c.end(), f.data);
+    port.push(f);  // one command per period, as a master waits for each response
+    port.tx.clear();
+    controller_period(node, port, st, now += kMs, 0, 0, NodeClock{}, &slave);
+    CHECK(!port.tx.empty() && port.tx[0].id == xcp::kDtoId && port.tx[0].data[0] == 0xFF);
+  }
+  CHECK(slave.daq_running());
+  port.tx.clear();
+  controller_period(node, port, st, now += kMs, 0, 0, NodeClock{}, &slave);
+  CHECK(port.tx.size() >= 2 && port.tx.front().id == can::kValveCmdId);
+  CHECK(port.tx.back().id == xcp::kDtoId && port.tx.back().data[0] == 0 && port.tx.back().dlc == 5);
 }
 
 TEST_MAIN()

@@ -135,6 +135,15 @@ TEST_CASE("the loop bodies allocate nothing") {
     controller_period(*n2, *sp, *st, k * kMs, 1000, std::uint64_t(k / 700), NodeClock{});
   }
   CHECK(alloc_counter::count() - before == 0);
+  // With clutchd --xcp's slave (connected: its signal block every period).
+  auto* slave = new xcp::XcpSlave(*n);
+  const std::uint8_t connect[2] = {0xFF, 0};
+  slave->on_frame(xcp::kCroId, connect, 2);
+  const long before_xcp = alloc_counter::count();
+  for (int k = 5000; k < 7000; ++k) controller_period(*n, port, *st, k * kMs, 1000, 0, NodeClock{}, slave);
+  CHECK(alloc_counter::count() - before_xcp == 0);
+  CHECK(slave->connected());
+  delete slave;
   CHECK(st->rx_backlog >= 9);
   CHECK(st->rx_stamped > 5000);
   CHECK(p->stats().skipped_periods > 0);
