@@ -1,7 +1,10 @@
 """XCP on CAN (docs/XCP.md): pyxcp as the master against the controller node in-process over
 python-can's virtual bus, stepped in lock step by a driver thread; the A2L read by pya2l."""
 import logging
+import os
+import pathlib
 import struct
+import subprocess
 import threading
 import time
 
@@ -254,3 +257,28 @@ def test_xcp_ids_are_free_and_documented_in_the_dbc():
     with open(dbc_path(), encoding="utf-8") as f:
         text = f.read()
     assert f"0x{xcp.CRO_ID:X}" in text and f"0x{xcp.DTO_ID:X}" in text
+
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BIN = pathlib.Path(os.environ.get("CLUTCHCTL_BIN_DIR", ROOT / "build" / "cpp" / "cpp" / "runtime"))
+
+
+def _clutchd(*args):
+    exe = BIN / "clutchd"
+    if not exe.is_file():
+        pytest.fail(f"{exe} not found: build the C++ tree first (make cpp) or set CLUTCHCTL_BIN_DIR", pytrace=False)
+    return subprocess.run([str(exe), *map(str, args)], capture_output=True, text=True, timeout=60)
+
+
+def test_clutchd_a2l_is_clutchctl_a2l(tmp_path):
+    cfg = ROOT / "deploy" / "clutch.toml"
+    r = _clutchd("--a2l", tmp_path / "d.a2l", "--config", cfg)
+    assert r.returncode == 0, r.stderr
+    assert cli.main(["a2l", str(tmp_path / "p.a2l"), "--config", str(cfg)]) == 0
+    assert (tmp_path / "d.a2l").read_text() == (tmp_path / "p.a2l").read_text()
+
+
+def test_clutchd_xcp_runs_and_reports_its_session():
+    r = _clutchd("--can", "sim", "--xcp", "--duration", "0.2", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert "clutchd: xcp: 0 commands (0 errors), 0 writes accepted, 0 refused, 0 DAQ frames" in r.stderr
