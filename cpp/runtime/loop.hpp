@@ -201,7 +201,8 @@ void plant_period(PlantNode& node, Port& port, LoopStats& st, std::int64_t now, 
 // The warm-up before each deadline (rt.warm_us; 0 = off). After a 1 ms sleep the period's code
 // and data are out of the caches (other tasks or the idle loop ran), and the first tick costs
 // about 10x a hot one (benchmarks/cold_tick.cpp, docs/PERFORMANCE.md). So the loop wakes warm_ns
-// early, copies the live node into a shadow made at start-up and runs the coming tick on it
+// early, mirrors the live node into a shadow made at start-up (ControllerNode::mirror: the state
+// the tick uses, not the configuration nor the idle controllers) and runs the coming tick on it
 // (ControllerNode::rehearse: the same code on the same data, the result dropped), then spins
 // on the clock to the deadline: the CPU also stays out of idle states, and a wake-up up to
 // warm_ns late no longer delays the tick. The live node is only read, so its outputs are
@@ -215,11 +216,13 @@ class WarmUp {
     if (ns_ == 0) return;
     const std::int64_t deadline = dl.next();
     rt::sleep_until(deadline - ns_);
-    shadow_ = live;  // no heap members: a copy of fixed-size state (test_runtime_no_alloc)
+    shadow_.mirror(live);  // the state the tick needs, not the whole node (test_runtime_no_alloc)
     shadow_.rehearse(node_next);
     while (rt::now_ns() < deadline) {
     }
   }
+  // An XCP calibration write reached the live node: the shadow runs the same parameters.
+  void retune(const ControllerParams& p) noexcept { shadow_.retune(p); }
 
  private:
   ControllerNode shadow_;
@@ -262,11 +265,18 @@ template <class Port>
 void run_controller(ControllerNode& node, Port& port, LoopStats& st, volatile std::sig_atomic_t* stop,
                     std::int64_t duration_ns, int time_scale = 1,
                     WarmUp* warm = nullptr, xcp::XcpSlave* xcp = nullptr) noexcept {
+  std::uint64_t retuned = 0;  // accepted XCP writes the warm-up's shadow has
   const std::int64_t t0 = run_periods(
       seconds_to_ns(node.config().controller.period), st, stop, duration_ns, time_scale,
       [&](std::int64_t now, std::int64_t late, std::uint64_t overruns, const NodeClock& clock) noexcept {
         controller_period(node, port, st, now, late, overruns, clock, xcp);
-        if (xcp != nullptr) log_xcp_write(*xcp);
+        if (xcp != nullptr) {
+          log_xcp_write(*xcp);
+          if (warm != nullptr && xcp->stats().writes_accepted != retuned) {
+            retuned = xcp->stats().writes_accepted;
+            warm->retune(node.config().controller);
+          }
+        }
       },
       [&](const rt::Deadline& dl, const NodeClock& clock) noexcept {
         if (warm) warm->before(dl, node, clock.to_node(dl.next()));
