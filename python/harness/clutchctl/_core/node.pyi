@@ -5,7 +5,7 @@ from __future__ import annotations
 import clutchctl._core
 import clutchctl._core.can
 import typing
-__all__: list[str] = ['BusEvent', 'CanIds', 'ControllerNode', 'ControllerNodeConfig', 'ControllerTick', 'E2EParams', 'E2EWindowParams', 'EscalationParams', 'FAULT_BITS', 'PlantNode', 'PlantNodeConfig', 'Recovery', 'RxResult', 'SafeState', 'TRIP_FAULTS', 'apply_belief', 'config_keys', 'load_calibrated_plant', 'load_config', 'parse_config']
+__all__: list[str] = ['BusEvent', 'CanIds', 'ControllerNode', 'ControllerNodeConfig', 'ControllerTick', 'E2EParams', 'E2EWindowParams', 'EscalationParams', 'FAULT_BITS', 'PlantNode', 'PlantNodeConfig', 'Recovery', 'RxResult', 'SafeState', 'TRIP_FAULTS', 'XCP_CRO_ID', 'XCP_DTO_ID', 'XcpSlave', 'apply_belief', 'config_keys', 'load_calibrated_plant', 'load_config', 'parse_config']
 class SafeState:
     """
     Members:
@@ -689,6 +689,53 @@ class PlantNode:
         """
         simulated [s]
         """
+class XcpSlave:
+    """
+    XCP on CAN slave of a ControllerNode (cpp/node/xcp.hpp, docs/XCP.md)
+    """
+    signals: typing.ClassVar[list] = [{'name': 'tick', 'unit': '', 'address': 65536, 'type': 'ULONG', 'size': 4, 'doc': 'node ticks since start (1 ms each)'}, {'name': 'x1', 'unit': 'm', 'address': 65540, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'position, the latest accepted sensor sample'}, {'name': 'p', 'unit': 'Pa', 'address': 65544, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'absolute chamber pressure, the latest accepted sensor sample'}, {'name': 'ref', 'unit': 'm', 'address': 65548, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'position reference, the latest accepted reference frame'}, {'name': 'x2_hat', 'unit': 'm/s', 'address': 65552, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'velocity estimate the law used'}, {'name': 'x3', 'unit': 'J', 'address': 65556, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'x3 = p V(x1)'}, {'name': 'x3_err', 'unit': 'J', 'address': 65560, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'x3 - x3*'}, {'name': 'z1', 'unit': 'm', 'address': 65564, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'backstepping z1'}, {'name': 'z2', 'unit': 'm/s', 'address': 65568, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'backstepping z2'}, {'name': 'z3', 'unit': '', 'address': 65572, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'backstepping z3'}, {'name': 'V1', 'unit': '', 'address': 65576, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'Lyapunov function of law I, eq (4)'}, {'name': 'V2', 'unit': '', 'address': 65580, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'Lyapunov function of law II, eq (14)'}, {'name': 's', 'unit': '', 'address': 65584, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'switching function of law II'}, {'name': 'Kl_hat', 'unit': 'N', 'address': 65588, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'controller IV: load estimate Kl (NaN for the others)'}, {'name': 'Ml_hat', 'unit': 'N/m', 'address': 65592, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'controller IV: load estimate Ml'}, {'name': 'Ll_hat', 'unit': '1/m', 'address': 65596, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'controller IV: load estimate Ll'}, {'name': 'Fc_hat', 'unit': 'N', 'address': 65600, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'controller IV: Coulomb friction estimate'}, {'name': 'p_eq_std', 'unit': 'Pa', 'address': 65604, 'type': 'FLOAT32_IEEE', 'size': 4, 'doc': 'controller IV: std of the equilibrium pressure estimate'}, {'name': 'faults', 'unit': '', 'address': 65608, 'type': 'UWORD', 'size': 2, 'doc': 'fault conditions present (STS_FaultCode bits)'}, {'name': 'w', 'unit': '', 'address': 65610, 'type': 'SBYTE', 'size': 1, 'doc': "the law's command before dead band and timing (+1 supply, -1 exhaust)"}, {'name': 'supply', 'unit': '', 'address': 65611, 'type': 'UBYTE', 'size': 1, 'doc': 'supply valve commanded open'}, {'name': 'exhaust', 'unit': '', 'address': 65612, 'type': 'UBYTE', 'size': 1, 'doc': 'exhaust valve commanded open'}, {'name': 'law', 'unit': '', 'address': 65613, 'type': 'UBYTE', 'size': 1, 'doc': 'active law: 0 off, 1 local, 2 global'}, {'name': 'reason', 'unit': '', 'address': 65614, 'type': 'UBYTE', 'size': 1, 'doc': 'why the valves are off (OffReason)'}, {'name': 'iv_mode', 'unit': '', 'address': 65615, 'type': 'UBYTE', 'size': 1, 'doc': "controller IV's mode (RobustMode)"}, {'name': 'timing_limited', 'unit': '', 'address': 65616, 'type': 'UBYTE', 'size': 1, 'doc': 'the valve timing limits changed the command'}, {'name': 'safe', 'unit': '', 'address': 65617, 'type': 'UBYTE', 'size': 1, 'doc': 'the node is in its safe state'}, {'name': 'enabled', 'unit': '', 'address': 65618, 'type': 'UBYTE', 'size': 1, 'doc': 'a valid reference with enable = 1 is in force'}, {'name': 'type', 'unit': '', 'address': 65619, 'type': 'UBYTE', 'size': 1, 'doc': 'active controller: 1 I .. 4 IV, 5 PID, 6 SMC'}]
+    def __init__(self, node: ControllerNode, cro_id: typing.SupportsInt | typing.SupportsIndex = 2032, dto_id: typing.SupportsInt | typing.SupportsIndex = 2033) -> None:
+        ...
+    def a2l(self, version: str = '', bitrate: typing.SupportsInt | typing.SupportsIndex = 1000000) -> str:
+        """
+        the A2L text (cpp/node/a2l.hpp)
+        """
+    def on_frame(self, can_id: typing.SupportsInt | typing.SupportsIndex, data: bytes) -> bool:
+        """
+        queue a frame if it is the CRO (True), else False
+        """
+    def pop_writes(self) -> list:
+        """
+        the accepted calibration writes since the last call, oldest first
+        """
+    def sample(self, tick: ControllerTick) -> list:
+        """
+        after the node's tick: the signals updated, the DAQ frames [(id, bytes)]
+        """
+    def service(self) -> list:
+        """
+        answer the queued commands (call between ticks): [(id, bytes)]
+        """
+    @property
+    def connected(self) -> bool:
+        ...
+    @property
+    def cro_id(self) -> int:
+        ...
+    @property
+    def daq_running(self) -> bool:
+        ...
+    @property
+    def dto_id(self) -> int:
+        ...
+    @property
+    def params(self) -> list:
+        """
+        the calibration table: every leaf of ControllerParams
+        """
+    @property
+    def stats(self) -> dict:
+        ...
 def apply_belief(controller: clutchctl._core.ControllerParams, plant: clutchctl._core.PlantParams) -> clutchctl._core.ControllerParams:
     """
     a copy of the controller parameters believing the plant: its model and IV's valves (controller.belief of clutchd)
@@ -709,3 +756,5 @@ def parse_config(text: str, filename: str = '<string>') -> ControllerNodeConfig:
     """
 FAULT_BITS: dict = {'SensorTimeout': 1, 'SensorE2E': 2, 'ReferenceTimeout': 4, 'ReferenceE2E': 8, 'BadPosition': 16, 'BadPressure': 32, 'BadReference': 64, 'Overrun': 128, 'CanErrorPassive': 256, 'CanBusOff': 512, 'TxFailed': 1024, 'PositionRate': 2048, 'PressureRate': 4096, 'PositionStuck': 8192, 'PressureStuck': 16384, 'ModelInconsistent': 32768}
 TRIP_FAULTS: int = 65151
+XCP_CRO_ID: int = 2032
+XCP_DTO_ID: int = 2033
