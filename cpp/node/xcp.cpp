@@ -219,10 +219,7 @@ void XcpSlave::upload(std::uint32_t addr, int n, Out& out) noexcept {
   const std::uint8_t* src = readable(addr, n);
   if (src == nullptr) return error(out, err::kAccessDenied);
   // Slave block mode: 7 bytes per response frame, each with the RES code.
-  for (int done = 0; done < n || n == 0; done += 7) {
-    ok(out, src + done, n - done < 7 ? n - done : 7);
-    if (n == 0) break;
-  }
+  for (int done = 0; done < n; done += 7) ok(out, src + done, n - done < 7 ? n - done : 7);
   mta_ = addr + std::uint32_t(n);
 }
 
@@ -373,7 +370,7 @@ void XcpSlave::command(const std::uint8_t* c, int len, Out& out) noexcept {
     }
     case cmd::kGetDaqEventInfo: {
       if (len < 4 || u16(c + 2) != 0) return error(out, err::kOutOfRange);
-      // DAQ direction; 1 list at most... any; no name; cycle 1 x 1 ms; priority 0.
+      // DAQ only, any number of lists, no name, cycle 1 x 1 ms (unit 6), priority 0.
       const std::uint8_t r[6] = {0x04, 0xFF, 0, 1, 6, 0};
       return ok(out, r, 6);
     }
@@ -442,7 +439,7 @@ void XcpSlave::command(const std::uint8_t* c, int len, Out& out) noexcept {
       if (len < 8) return error(out, err::kCmdSyntax);
       const int d = u16(c + 2);
       if (d >= n_daq_) return error(out, err::kOutOfRange);
-      if (c[1] & ~0x01) return error(out, err::kModeNotValid);  // no STIM, timestamps, PID_OFF
+      if (c[1] != 0) return error(out, err::kModeNotValid);  // no alternating, STIM, timestamps, PID_OFF
       if (u16(c + 4) != 0 || c[6] == 0) return error(out, err::kOutOfRange);  // event 0; prescaler >= 1
       DaqList& l = daq_[std::size_t(d)];
       if (l.running) return error(out, err::kDaqActive);
