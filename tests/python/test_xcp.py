@@ -162,9 +162,11 @@ def test_pyxcp_reads_every_characteristic_runs_daq_calibrates_and_is_refused(ses
     _write_double(master, alpha2["address"], 5 * before)
     drv.wait_ticks(8000)
     policy.stop()
-    time.sleep(0.2)  # the frames still on their way
     odts = len(policy.daq_lists[0].measurements_opt)  # as pyxcp packed the list
     sent = drv.ctrl.xcp.stats["daq_frames"] // odts
+    t0 = time.monotonic()
+    while len(policy.rows) < sent and time.monotonic() - t0 < 10:  # samples still being decoded
+        time.sleep(0.05)
     rows = policy.rows
     ticks = [r[0] for r in rows]  # "tick" comes first in pyxcp's order (checked below)
     print(f"DAQ: {len(rows)} samples received of {sent} sent ({100 * len(rows) / sent:.3f} %), "
