@@ -161,6 +161,13 @@ class Controller {
 
   void reset() noexcept;
   const ControllerParams& params() const noexcept { return p_; }
+  // Calibration between ticks (node/xcp.hpp): only fields step() reads from params() on every
+  // tick may differ from the current ones (the caller refuses the others, and validates); the
+  // cached reference terms are dropped so that the next tick recomputes them.
+  void retune(const ControllerParams& p) noexcept {
+    p_ = p;
+    if (auto* c = std::get_if<PaperLawsCore>(&core_)) c->ref = ReferenceTerms{kNaNOut, kNaNOut, kNaNOut, kNaNOut};
+  }
   // Controller IV's load estimate (p_std at x1_ref), and a saved one to start from
   // (RobustCore::set_load). Real-time safe; for the other types an empty estimate (all 0)
   // and no effect.

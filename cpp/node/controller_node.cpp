@@ -193,6 +193,15 @@ LoadEstimate ControllerNode::load_estimate() const noexcept {
 
 void ControllerNode::set_load_estimate(const LoadEstimate& L) noexcept { ctrl_[kRobust].set_load_estimate(L); }
 
+void ControllerNode::retune(const ControllerParams& p) noexcept {
+  cfg_.controller = p;
+  for (Controller& c : ctrl_) {
+    ControllerParams q = p;
+    q.type = c.params().type;
+    c.retune(q);
+  }
+}
+
 void ControllerNode::mirror(const ControllerNode& live) noexcept {
   // The state base whole; of the controllers the one the tick runs and one it may switch to.
   const auto copy = [&](int i) {
