@@ -57,7 +57,8 @@ int main(int argc, char** argv) {
 
   for (int vs : {1, 2})
     for (int ctl : {1, 2, 3, 4}) {
-      const ControllerParams cp = valveset_controller(vs, bench::type_of(ctl));
+      ControllerParams cp = valveset_controller(vs, bench::type_of(ctl));
+      bench::bench_env(cp);
       const bench::Stream s = bench::record_stream(cp, vs);
       const std::size_t n = s.size();
       std::vector<std::int64_t> tick(n * std::size_t(passes));

@@ -3,6 +3,8 @@
 // replayed to time Controller::step alone.
 #pragma once
 
+#include <cstdlib>
+
 #include <cstddef>
 #include <vector>
 
@@ -37,6 +39,13 @@ inline clutchctl::ControllerType type_of(int roman) {
          : roman == 2 ? clutchctl::ControllerType::Global
          : roman == 3 ? clutchctl::ControllerType::Combined
                       : clutchctl::ControllerType::Robust;
+}
+
+// CLUTCHCTL_BENCH_REST_STACK=n: IV with RobustParams::rest_stack = n (concurrent learning,
+// eq (IV.10)) instead of its default, to time that estimator on the same kind of stream.
+inline void bench_env(clutchctl::ControllerParams& cp) {
+  const char* s = std::getenv("CLUTCHCTL_BENCH_REST_STACK");
+  if (s && cp.type == clutchctl::ControllerType::Robust) cp.robust.rest_stack = std::atoi(s);
 }
 
 inline const char* roman(int i) { return i == 1 ? "I" : i == 2 ? "II" : i == 3 ? "III" : "IV"; }

@@ -25,7 +25,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "tick_count: N >= 0, controller in 1..4, valveset 1 or 2\n");
     return 2;
   }
-  const ControllerParams cp = valveset_controller(vs, bench::type_of(ctl));
+  ControllerParams cp = valveset_controller(vs, bench::type_of(ctl));
+  bench::bench_env(cp);
   const bench::Stream s = bench::record_stream(cp, vs);
   Controller c(cp);
   double sink = 0.0;

@@ -30,7 +30,7 @@
 // controller/robust/ (the sample window, the rest test, the velocity fit, the valves' air, the
 // load estimate, the pulse decision, the pulses' lessons, the landing aim); this class is the
 // mode machine over them. Its
-// mathematics: docs/EQUATIONS.md, eqs (IV.1)-(IV.9). Real-time safe: fixed-size state, no
+// mathematics: docs/EQUATIONS.md, eqs (IV.1)-(IV.10). Real-time safe: fixed-size state, no
 // allocation, no throw.
 #pragma once
 

@@ -109,6 +109,71 @@ TEST_CASE("adaptation: from a +-20 % wrong load to within 2 % of the equilibrium
     }
 }
 
+// The first engage-area dwell (of engage_dwells(n)) after which the estimate's equilibrium
+// pressure at 3-7 mm is within 2 % of the plant's and stays there to the end (-1: never); the
+// worst error over 3-7 mm at the last dwell in *last.
+int dwells_to_2pct(const ControllerParams& cp, const PlantParams& pp, int n, double* last = nullptr) {
+  const std::vector<double> ref = engage_dwells(n);
+  Controller c(cp);
+  Plant plant(pp);
+  int dwells = -1;
+  double worst = 0.0;
+  for (std::size_t k = 0; k < ref.size(); ++k) {
+    Measurement y;
+    const ControllerOutput o = loop_period(c, plant, ref[k], false, y);
+    plant.step(o.cmd);
+    if ((k + 1) % 500 != 0) continue;
+    worst = 0.0;
+    for (double x : {3e-3, 4e-3, 5e-3, 6e-3, 7e-3}) {
+      const double truth = p_eq(pp.model, pp.model.Kl, pp.model.Ml, pp.model.Ll, x);
+      const double est = p_eq(pp.model, o.Kl_hat, o.Ml_hat, o.Ll_hat, x);
+      worst = std::max(worst, std::fabs(est - truth) / truth);
+    }
+    if (worst <= 0.02 && dwells < 0) dwells = int((k + 1) / 500);
+    if (worst > 0.02) dwells = -1;  // must stay inside once there
+  }
+  if (last) *last = worst;
+  return dwells;
+}
+
+TEST_CASE("adaptation, eq (IV.10): from a +-25 % wrong load to within 2 % in 5 dwells") {
+  // Issue 21's target for the concurrent-learning estimator (rest_stack), Kl, Ml, Ll each 25 %
+  // off and all three together, on the noisy realistic plant and the truck; 15 dwells, so "stays there" is
+  // tested over 10 dwells after the fifth. The RLS's count is printed beside it.
+  const double scales[][3] = {{0.75, 1, 1}, {1.25, 1, 1}, {1, 0.75, 1}, {1, 1.25, 1}, {1, 1, 0.75},
+                              {1, 1, 1.25}, {0.75, 1.25, 0.75}, {1.25, 0.75, 1.25}};
+  for (int vs : {1, 2})
+    for (const auto& s : scales) {
+      PlantParams pp = noisy_realistic(vs);
+      pp.model.Kl *= s[0];
+      pp.model.Ml *= s[1];
+      pp.model.Ll *= s[2];
+      ControllerParams cl = iv(vs);
+      cl.robust.rest_stack = 6;
+      double last_cl = 0.0, last_rls = 0.0;
+      const int n_cl = dwells_to_2pct(cl, pp, 15, &last_cl);
+      const int n_rls = dwells_to_2pct(iv(vs), pp, 15, &last_rls);
+      std::printf("  VS%d Kl x%.2f Ml x%.2f Ll x%.2f: dwells to 2 %%: CL %d (last %.2f %%), RLS %d (last %.2f %%)\n",
+                  vs, s[0], s[1], s[2], n_cl, 100 * last_cl, n_rls, 100 * last_rls);
+      CHECK(n_cl > 0);
+      CHECK(n_cl <= 5);
+      // The truck too (stiction, 150 N Coulomb friction, quantised sensors); measured 1-4 dwells.
+      PlantParams pt = valveset_plant(vs, PlantPreset::Truck);
+      pt.x1_noise = 5e-6;
+      pt.p_noise = 200.0;
+      pt.seed = 7;
+      pt.model.Kl *= s[0];
+      pt.model.Ml *= s[1];
+      pt.model.Ll *= s[2];
+      const int t_cl = dwells_to_2pct(cl, pt, 15, &last_cl);
+      const int t_rls = dwells_to_2pct(iv(vs), pt, 15, &last_rls);
+      std::printf("    truck: CL %d (last %.2f %%), RLS %d (last %.2f %%)\n", t_cl, 100 * last_cl, t_rls,
+                  100 * last_rls);
+      CHECK(t_cl > 0);
+      CHECK(t_cl <= 5);
+    }
+}
+
 TEST_CASE("parked 60 s with noise: no drift of the estimate, no valve opening") {
   for (int vs : {1, 2}) {
     PlantParams pp = noisy_realistic(vs);

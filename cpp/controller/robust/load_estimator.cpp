@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
 namespace clutchctl {
 
 LoadRange load_range(const ActuatorModel& m, const RobustParams& p) noexcept {
@@ -21,7 +24,8 @@ LoadRange load_range(const ActuatorModel& m, const RobustParams& p) noexcept {
 
 LoadEstimator::LoadEstimator(const ActuatorModel& m, const RobustParams& p) noexcept
     : m_(m), friction_(p.friction), friction_prior_(p.friction_prior), forgetting_(p.forgetting),
-      dyn_noise_(p.dyn_noise) {
+      dyn_noise_(p.dyn_noise), stack_cap_(std::clamp(p.rest_stack, 0, RobustParams::kMaxStack)),
+      prior_weight_(p.prior_weight) {
   const LoadRange r = load_range(m, p);
   const double lo[4] = {r.lo.Kl, r.lo.Ml, r.lo.Ll, r.lo.Fc};
   const double hi[4] = {r.hi.Kl, r.hi.Ml, r.hi.Ll, r.hi.Fc};
@@ -40,6 +44,14 @@ void LoadEstimator::reset() noexcept {
   P_(2, 2) = std::pow(0.3 * m_.Ll, 2);
   P_(3, 3) = sf * sf;
   updates_ = 0;
+  // (IV.10)'s prior: the preset (the model IV was given: a calibration's belief if there was one).
+  th0_ = th_;
+  for (int i = 0; i < 4; ++i) {
+    sd0_(i) = P_(i, i) > 0.0 ? std::sqrt(P_(i, i)) : 1.0;
+    // Without friction Fc is no parameter: a prior that holds it at 0.
+    info0_(i) = P_(i, i) > 0.0 ? prior_weight_ / P_(i, i) : 1.0;
+  }
+  n_stack_ = 0;
   path_end();
 }
 
@@ -85,8 +97,13 @@ double LoadEstimator::slope(double x1, int d) const noexcept {
 void LoadEstimator::rest(double x1, double p, int d, double noise) noexcept {
   // eq (IV.3): the static balance A (p - P0) = fl(x1) + d Fc, linearised in Ll.
   const double y = m_.A * (p - m_.P0);
-  const double e = std::exp(-th_(2) * x1);
   const double fc = friction_ ? double(d) : 0.0;
+  if (stack_cap_ > 0) {
+    rest_stack(x1, y, fc, 1.0 / (noise * noise));
+    ++updates_;
+    return;
+  }
+  const double e = std::exp(-th_(2) * x1);
   const double yhat = th_(0) * (1.0 - e) - th_(1) * x1 + fc * th_(3);
   Vec4 phi;
   phi << 1.0 - e, -x1, th_(0) * x1 * e, fc;  // d yhat / d theta (Ll enters non-linearly)
@@ -101,6 +118,79 @@ void LoadEstimator::rest(double x1, double p, int d, double noise) noexcept {
   const double v[4] = {th_(0), th_(1), th_(2), th_(3)};
   project(v);
   ++updates_;
+}
+
+void LoadEstimator::regressor(double x1, double fc, Vec4& phi) const noexcept {
+  const double e = std::exp(-th_(2) * x1);
+  phi << 1.0 - e, -x1, th_(0) * x1 * e, fc;  // eq (IV.3)
+}
+
+double LoadEstimator::stack_info_min(int skip, const StackRest& in) const noexcept {
+  Mat4 J = Mat4::Zero();
+  Vec4 phi;
+  for (int k = 0; k < n_stack_; ++k) {
+    const StackRest& r = k == skip ? in : stack_[k];
+    regressor(r.x1, r.fc, phi);
+    phi = phi.cwiseProduct(sd0_);
+    J.noalias() += r.w * phi * phi.transpose();
+  }
+  if (!friction_) J(3, 3) = 1e30;  // no friction column: never the least direction
+  Eigen::SelfAdjointEigenSolver<Mat4> es(J, Eigen::EigenvaluesOnly);
+  return es.eigenvalues()(0);
+}
+
+void LoadEstimator::rest_stack(double x1, double y, double fc, double w) noexcept {
+  // eq (IV.10), concurrent learning: the new rest always enters (it is the clutch as it is now),
+  // in place of a rest it repeats, else of the rest whose loss costs the stack's least singular
+  // value least. A repeat adds no weight: the estimate moves by the difference of the two, not
+  // by a fresh measurement's full gain.
+  const StackRest in{x1, y, fc, w};
+  // A repeat (same side, within kSame) is the newer measurement of the same balance: it takes
+  // that rest's place. By the least singular value alone copies of one rest far from the others
+  // piled up in the stack and gave it their summed weight.
+  constexpr double kSame = 0.2e-3;
+  int same = -1;
+  for (int k = 0; k < n_stack_; ++k)
+    if (stack_[k].fc == fc && std::fabs(stack_[k].x1 - x1) < kSame &&
+        (same < 0 || std::fabs(stack_[k].x1 - x1) < std::fabs(stack_[same].x1 - x1)))
+      same = k;
+  if (same >= 0) {
+    stack_[same] = in;
+  } else if (n_stack_ < stack_cap_) {
+    stack_[n_stack_++] = in;
+  } else {
+    int best = 0;
+    double best_info = -1.0;
+    for (int k = 0; k < n_stack_; ++k) {
+      const double info = stack_info_min(k, in);
+      if (info > best_info) {
+        best_info = info;
+        best = k;
+      }
+    }
+    stack_[best] = in;
+  }
+  // Gauss-Newton on sum_i w_i (y_i - y^_i)^2 + (theta - theta0)' W0 (theta - theta0) from the
+  // current estimate (Ll re-linearised at every iteration), projected onto load_range.
+  Mat4 H;
+  Vec4 phi;
+  for (int it = 0; it < 3; ++it) {
+    H = info0_.asDiagonal();
+    Vec4 g = info0_.cwiseProduct(th0_ - th_);
+    for (int k = 0; k < n_stack_; ++k) {
+      const StackRest& r = stack_[k];
+      regressor(r.x1, r.fc, phi);
+      const double yhat = fl_hat(r.x1) + r.fc * th_(3);
+      H.noalias() += r.w * phi * phi.transpose();
+      g.noalias() += r.w * (r.y - yhat) * phi;
+    }
+    const Vec4 step = H.ldlt().solve(g);
+    const double v[4] = {th_(0) + step(0), th_(1) + step(1), th_(2) + step(2), th_(3) + step(3)};
+    project(v);
+  }
+  // The covariance the gate of the friction band and p_std read: the inverse information.
+  P_ = H.inverse();
+  P_ = 0.5 * (P_ + P_.transpose());
 }
 
 void LoadEstimator::path_sample(double x1, double p, double v, double a) noexcept {
@@ -151,6 +241,8 @@ void LoadEstimator::set_load(const LoadEstimate& L) noexcept {
   const double v[4] = {L.Kl, L.Ml, L.Ll, L.Fc};
   project(v);
   updates_ = std::max(0, L.updates);
+  // A saved estimate is the prior of (IV.10) from here on (as a calibration would be).
+  th0_ = th_;
 }
 
 }  // namespace clutchctl

@@ -2,7 +2,9 @@
 // each rest (recursive least squares with forgetting, projected onto load_range; docs/
 // EQUATIONS.md, eqs (IV.1), (IV.3)-(IV.4)), and the estimate's error along the current motion
 // from the dynamic balance while the piston slides (the path correction, eqs (IV.2), (IV.5)).
-// From these, the air IV aims at: x3*(x1) of the estimate (eq (IV.1)) and its slope.
+// From these, the air IV aims at: x3*(x1) of the estimate (eq (IV.1)) and its slope. With
+// rest_stack > 0 the rests go instead into concurrent learning over a fixed stack of the most
+// informative past rests, regularised towards the prior (eq (IV.10)).
 // Real-time safe: fixed-size state, no allocation, no throw.
 #pragma once
 
@@ -34,9 +36,12 @@ class LoadEstimator {
   double friction() const noexcept { return th_(3); }
   double friction_var() const noexcept { return P_(3, 3); }
 
-  // A rest at (x1, p) after a motion in direction d: one RLS step, eqs (IV.3)-(IV.4), with the
-  // balance's std `noise` [N]. The path correction is left as it is (path_end ends it).
+  // A rest at (x1, p) after a motion in direction d: one RLS step, eqs (IV.3)-(IV.4), or with
+  // rest_stack one stack update and solve (IV.10), with the balance's std `noise` [N]. The
+  // path correction is left as it is (path_end ends it).
   void rest(double x1, double p, int d, double noise) noexcept;
+  // Rests held in the concurrent-learning stack (0 for the RLS).
+  int stack_size() const noexcept { return n_stack_; }
   // A dynamic balance sample while sliding (eq (IV.2)): at x1, pressure p, velocity v and
   // acceleration a (the Savitzky-Golay fit), into the path correction of eq (IV.5).
   void path_sample(double x1, double p, double v, double a) noexcept;
@@ -57,6 +62,15 @@ class LoadEstimator {
   // Sets the estimate to v (Kl, Ml, Ll, Fc) projected into load_range; non-finite entries keep
   // the current value.
   void project(const double (&v)[4]) noexcept;
+  // Eq (IV.10): the rest enters the stack, then Gauss-Newton on the stack and the prior.
+  void rest_stack(double x1, double y, double fc, double w) noexcept;
+  // The least eigenvalue of the stack's information, the regressor scaled by the prior's std
+  // (dimensionless), with slot `skip` replaced by the rest `in` (skip < 0: none).
+  struct StackRest {
+    double x1 = 0.0, y = 0.0, fc = 0.0, w = 0.0;  // position, A (p - P0), friction sign, 1/sigma^2
+  };
+  double stack_info_min(int skip, const StackRest& in) const noexcept;
+  void regressor(double x1, double fc, Vec4& phi) const noexcept;
 
   ActuatorModel m_;
   bool friction_ = true;
@@ -66,6 +80,14 @@ class LoadEstimator {
   Vec4 th_ = Vec4::Zero();  // Kl, Ml, Ll, Fc
   Mat4 P_ = Mat4::Zero();
   int updates_ = 0;
+  // Concurrent learning (rest_stack > 0): the stack, the prior's centre (the preset, or a
+  // restored estimate) and information, and the prior's std (the stack's scaling).
+  int stack_cap_ = 0;
+  StackRest stack_[RobustParams::kMaxStack];
+  int n_stack_ = 0;
+  Vec4 th0_ = Vec4::Zero();
+  Vec4 info0_ = Vec4::Zero(), sd0_ = Vec4::Ones();
+  double prior_weight_ = 1.0;
   // The estimate's error along the current motion (direction bias_dir_, 0: none yet):
   // fl + Fc is off by bk_ (1 - exp(-Ll x1)) + bl_ Kl x1 exp(-Ll x1); pc_: its covariance
   // (00, 01, 11).

@@ -19,6 +19,7 @@ std::string RobustParams::validate() const {
   if (!(fine_max >= fine_min)) return must_be("fine_max", "at least fine_min", fine_max);
   // An aim longer than the shortest move that uses it would end that move before it starts.
   if (!(land_max <= land_min)) return must_be("land_max", "at most land_min", land_max);
+  if (rest_stack != 0 && rest_stack < 4) return must_be("rest_stack", "0 or at least 4 (one rest per parameter)", rest_stack);
   return {};
 }
 

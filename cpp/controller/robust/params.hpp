@@ -57,8 +57,18 @@ struct RobustParams {
   double land_rate = 0.3;
   double land_min = 1e-3;
   double land_max = 0.5e-3;
+  // The rest estimator. 0: RLS with forgetting over every rest (eqs (IV.3)-(IV.4)); n >= 4:
+  // concurrent learning over a stack of n past rests kept for their information (least
+  // singular value of their regressor) and solved with the prior at every rest (eq (IV.10)).
+  // In the engage area exp(-Ll x1) is 0.02-0.1, so rests there barely determine Kl, Ml, Ll and
+  // the RLS let one rest at a new position throw them onto their bounds.
+  int rest_stack = 0;
+  // (IV.10): the weight of the prior (the preset, or a calibration's belief; its RLS covariance)
+  // against the stack's rests.
+  double prior_weight = 1.0;
 
   static constexpr int kMaxWindow = 32;
+  static constexpr int kMaxStack = 16;
 
   // The first six are ablation switches.
   template <class F> static void for_each_field(F&& fn) {
@@ -118,6 +128,10 @@ struct RobustParams {
              "at most land_min"), &S::land_max);
     fn(nonneg("sec_reach", "m", "fine: the last pulse's measured air per position sizes the next within this distance"),
        &S::sec_reach);
+    fn(range("rest_stack", "", 0.0, kMaxStack, "rest estimator: 0 RLS with forgetting; n >= 4: concurrent learning over the n most informative rests with the prior, eq (IV.10)"),
+       &S::rest_stack);
+    fn(positive("prior_weight", "", "concurrent learning (rest_stack): weight of the prior against the rests, eq (IV.10)"),
+       &S::prior_weight);
   }
 
   std::string validate() const;

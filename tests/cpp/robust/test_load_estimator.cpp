@@ -1,6 +1,8 @@
 // IV's load estimate (controller/robust/load_estimator.hpp): the static balance's RLS with its
 // projection, the path correction, the air targets built on them.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "check.hpp"
 #include "controller/robust/load_estimator.hpp"
@@ -116,3 +118,52 @@ TEST_CASE("the path correction: a heavier load along an upward move raises that 
 }
 
 TEST_MAIN()
+
+TEST_CASE("concurrent learning, eq (IV.10): a rest that adds no information barely moves it") {
+  // Rests of a clutch 20 % off in Kl and Ll at 3-7 mm, from both sides, then one rest at a new
+  // position (2.5 mm) 150 N off its balance (a rest inside the stick band, a bad pressure
+  // reading). The stack's rests hold the estimate where they put it; the RLS's forgetting has
+  // left the older rests less weight, so the one rest moves it further. Then the same rest
+  // twenty times: it replaces itself in the stack and moves it no further.
+  ActuatorModel c = kM;
+  c.Kl *= 1.2;
+  c.Ll *= 0.8;
+  RobustParams cl;
+  cl.rest_stack = 6;
+  LoadEstimator a(kM, cl), b(kM, RobustParams{});
+  for (int k = 0; k < 30; ++k) {
+    const double x = 3e-3 + 1e-3 * (k % 5);
+    const int d = (k / 5) % 2 ? -1 : 1;
+    a.rest(x, p_rest(c, x, d, 100.0), d, 30.0);
+    b.rest(x, p_rest(c, x, d, 100.0), d, 30.0);
+  }
+  CHECK(a.stack_size() == 6);
+  CHECK(b.stack_size() == 0);
+  for (double x : {3e-3, 5e-3, 7e-3})
+    CHECK_CLOSE(a.fl_hat(x), c.fl(x), 0.02, 5.0);
+  auto moved = [&](const LoadEstimator& e, const double (&before)[3]) {
+    double m = 0.0;
+    const double xs[3] = {3e-3, 5e-3, 7e-3};
+    for (int i = 0; i < 3; ++i) m = std::max(m, std::fabs(e.fl_hat(xs[i]) - before[i]));
+    return m;
+  };
+  const double fa[3] = {a.fl_hat(3e-3), a.fl_hat(5e-3), a.fl_hat(7e-3)};
+  const double fb[3] = {b.fl_hat(3e-3), b.fl_hat(5e-3), b.fl_hat(7e-3)};
+  const double x_new = 2.5e-3, p_bad = p_rest(c, x_new, +1, 100.0) + 150.0 / kM.A;
+  a.rest(x_new, p_bad, +1, 30.0);
+  b.rest(x_new, p_bad, +1, 30.0);
+  const double ma = moved(a, fa), mb = moved(b, fb);
+  std::printf("  one bad rest at a new position moves fl over 3-7 mm by %.1f N (CL) vs %.1f N (RLS)\n", ma, mb);
+  CHECK(ma < mb);
+  // The same bad rest nineteen more times: no new information. In the stack it replaces itself;
+  // the RLS takes each as a new measurement.
+  for (int k = 0; k < 19; ++k) {
+    a.rest(x_new, p_bad, +1, 30.0);
+    b.rest(x_new, p_bad, +1, 30.0);
+  }
+  const double ma20 = moved(a, fa), mb20 = moved(b, fb);
+  std::printf("  the same rest 20 times: %.1f N (CL) vs %.1f N (RLS)\n", ma20, mb20);
+  CHECK(ma20 < ma + 1.0);
+  CHECK(mb20 > mb + 20.0);  // measured: RLS 81 -> 121 N, CL 64 -> 64 N
+  CHECK(a.load(5e-3).updates == 50);
+}

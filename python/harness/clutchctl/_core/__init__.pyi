@@ -862,6 +862,14 @@ class RobustParams:
     def predict_delays(self, arg0: bool) -> None:
         ...
     @property
+    def prior_weight(self) -> float:
+        """
+        concurrent learning (rest_stack): weight of the prior against the rests, eq (IV.10), positive and finite
+        """
+    @prior_weight.setter
+    def prior_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def rest_band_p(self) -> float:
         """
         rest: spread in pressure below this [Pa], positive and finite
@@ -892,6 +900,14 @@ class RobustParams:
         """
     @rest_quiet.setter
     def rest_quiet(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rest_stack(self) -> int:
+        """
+        rest estimator: 0 RLS with forgetting; n >= 4: concurrent learning over the n most informative rests with the prior, eq (IV.10), in [0, 16]
+        """
+    @rest_stack.setter
+    def rest_stack(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
     def rest_window(self) -> int:
