@@ -69,44 +69,12 @@ std::vector<double> engage_dwells(int n_dwells) {
   return ref;
 }
 
-}  // namespace
-
-TEST_CASE("adaptation: from a +-20 % wrong load to within 2 % of the equilibrium pressure") {
-  // Kl, Ml and Ll of the plant each 20 % off the controller's preset, one at a time and all.
-  const double scales[][3] = {{0.8, 1, 1}, {1.2, 1, 1}, {1, 0.8, 1}, {1, 1.2, 1}, {1, 1, 0.8},
-                              {1, 1, 1.2}, {0.8, 1.2, 0.8}, {1.2, 0.8, 1.2}};
-  for (int vs : {1, 2})
-    for (const auto& s : scales) {
-      PlantParams pp = noisy_realistic(vs);
-      pp.model.Kl *= s[0];
-      pp.model.Ml *= s[1];
-      pp.model.Ll *= s[2];
-      const std::vector<double> ref = engage_dwells(10);
-      const RunLog log = run_closed_loop(iv(vs), pp, ref.data(), ref.size());
-      // The estimate after the dwells, from the controller's outputs in the log.
-      Controller c(iv(vs));
-      Plant plant(pp);
-      ControllerOutput o;
-      int dwells_to_2pct = -1;
-      for (std::size_t k = 0; k < ref.size(); ++k) {
-        Measurement y;
-        o = loop_period(c, plant, ref[k], false, y);
-        plant.step(o.cmd);
-        if ((k + 1) % 500 == 0) {
-          double worst = 0.0;
-          for (double x : {3e-3, 4e-3, 5e-3, 6e-3, 7e-3}) {
-            const double truth = p_eq(pp.model, pp.model.Kl, pp.model.Ml, pp.model.Ll, x);
-            const double est = p_eq(pp.model, o.Kl_hat, o.Ml_hat, o.Ll_hat, x);
-            worst = std::max(worst, std::fabs(est - truth) / truth);
-          }
-          if (worst <= 0.02 && dwells_to_2pct < 0) dwells_to_2pct = int((k + 1) / 500);
-          if (worst > 0.02) dwells_to_2pct = -1;  // must stay inside once there
-        }
-      }
-      CHECK(dwells_to_2pct > 0);
-      CHECK(dwells_to_2pct <= 5);  // stated in docs/CONTROL.md: within 5 engage-area dwells
-      CHECK(log.x1.size() == ref.size());
-    }
+// pp with its clutch's Kl, Ml, Ll scaled by s.
+PlantParams scaled(PlantParams pp, const double (&s)[3]) {
+  pp.model.Kl *= s[0];
+  pp.model.Ml *= s[1];
+  pp.model.Ll *= s[2];
+  return pp;
 }
 
 // The first engage-area dwell (of engage_dwells(n)) after which the estimate's equilibrium
@@ -136,19 +104,34 @@ int dwells_to_2pct(const ControllerParams& cp, const PlantParams& pp, int n, dou
   return dwells;
 }
 
+}  // namespace
+
+TEST_CASE("adaptation: from a +-20 % wrong load to within 2 % of the equilibrium pressure") {
+  // Kl, Ml and Ll of the plant each 20 % off the controller's preset, one at a time and all.
+  const double scales[][3] = {{0.8, 1, 1}, {1.2, 1, 1}, {1, 0.8, 1}, {1, 1.2, 1}, {1, 1, 0.8},
+                              {1, 1, 1.2}, {0.8, 1.2, 0.8}, {1.2, 0.8, 1.2}};
+  for (int vs : {1, 2})
+    for (const auto& s : scales) {
+      const PlantParams pp = scaled(noisy_realistic(vs), s);
+      const std::vector<double> ref = engage_dwells(10);
+      const RunLog log = run_closed_loop(iv(vs), pp, ref.data(), ref.size());
+      const int dwells = dwells_to_2pct(iv(vs), pp, 10);
+      CHECK(dwells > 0);
+      CHECK(dwells <= 5);  // stated in docs/CONTROL.md: within 5 engage-area dwells
+      CHECK(log.x1.size() == ref.size());
+    }
+}
+
 TEST_CASE("adaptation, eq (IV.10): from a +-25 % wrong load to within 2 % in 5 dwells") {
   // Issue 21's target for the concurrent-learning estimator (rest_stack), Kl, Ml, Ll each 25 %
-  // off and all three together, on the noisy realistic plant and the truck; 15 dwells, so "stays there" is
-  // tested over 10 dwells after the fifth. The RLS's count is printed beside it.
+  // off and all three together, on the noisy realistic plant and the truck; 15 dwells, so
+  // "stays there" is tested over 10 dwells after the fifth. The RLS's count is printed beside it.
   const double scales[][3] = {{0.75, 1, 1}, {1.25, 1, 1}, {1, 0.75, 1}, {1, 1.25, 1}, {1, 1, 0.75},
                               {1, 1, 1.25}, {0.75, 1.25, 0.75}, {1.25, 0.75, 1.25}};
   int truck_misses = 0;
   for (int vs : {1, 2})
     for (const auto& s : scales) {
-      PlantParams pp = noisy_realistic(vs);
-      pp.model.Kl *= s[0];
-      pp.model.Ml *= s[1];
-      pp.model.Ll *= s[2];
+      const PlantParams pp = scaled(noisy_realistic(vs), s);
       ControllerParams cl = iv(vs);
       cl.robust.rest_stack = 8;
       double last_cl = 0.0, last_rls = 0.0;
@@ -165,9 +148,7 @@ TEST_CASE("adaptation, eq (IV.10): from a +-25 % wrong load to within 2 % in 5 d
       pt.x1_noise = 5e-6;
       pt.p_noise = 200.0;
       pt.seed = 7;
-      pt.model.Kl *= s[0];
-      pt.model.Ml *= s[1];
-      pt.model.Ll *= s[2];
+      pt = scaled(pt, s);
       const int t_cl = dwells_to_2pct(cl, pt, 15, &last_cl);
       const int t_rls = dwells_to_2pct(iv(vs), pt, 15, &last_rls);
       std::printf("    truck: CL %d (last %.2f %%), RLS %d (last %.2f %%)\n", t_cl, 100 * last_cl, t_rls,
