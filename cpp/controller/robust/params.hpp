@@ -133,7 +133,9 @@ struct RobustParams {
        &S::sec_reach);
     fn(range("rest_stack", "", 0.0, kMaxStack, "rest estimator: 0 RLS with forgetting; n >= 4: concurrent learning over the n most informative rests with the prior, eq (IV.10)"),
        &S::rest_stack);
-    fn(positive("prior_weight", "", "concurrent learning (rest_stack): weight of the prior against the rests, eq (IV.10)"),
+    // Up to a thousand times the rests' weight: beyond that the estimate would be the prior.
+    fn(range("prior_weight", "", 0.0, 1e3, "concurrent learning (rest_stack): weight of the prior against the rests, eq (IV.10)",
+             FieldInfo::kMinOpen),
        &S::prior_weight);
   }
 
