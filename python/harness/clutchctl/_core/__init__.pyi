@@ -864,7 +864,7 @@ class RobustParams:
     @property
     def prior_weight(self) -> float:
         """
-        concurrent learning (rest_stack): weight of the prior against the rests, eq (IV.10), positive and finite
+        concurrent learning (rest_stack): weight of the prior against the rests, eq (IV.10), in (0, 1000]
         """
     @prior_weight.setter
     def prior_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
