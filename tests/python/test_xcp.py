@@ -273,7 +273,12 @@ def _clutchd(*args):
 
 
 def test_clutchd_a2l_is_clutchctl_a2l(tmp_path):
-    cfg = ROOT / "deploy" / "clutch.toml"
+    # The shipped configuration without its SecOC key (a systemd credential, not on this machine).
+    text = (ROOT / "deploy" / "clutch.toml").read_text(encoding="utf-8")
+    assert "\nkey_file = " in text
+    cfg = tmp_path / "clutch.toml"
+    cfg.write_text("\n".join('key_file = ""' if line.startswith("key_file = ") else line
+                             for line in text.splitlines()) + "\n", encoding="utf-8")
     r = _clutchd("--a2l", tmp_path / "d.a2l", "--config", cfg)
     assert r.returncode == 0, r.stderr
     assert cli.main(["a2l", str(tmp_path / "p.a2l"), "--config", str(cfg)]) == 0

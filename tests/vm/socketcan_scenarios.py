@@ -386,7 +386,9 @@ def main():
             f.write(text.replace('type = "III"', 'type = "IV"') + f'\n[robust]\nstate_file = "{state}"\n')
         # A clutch 5 % stiffer than the model, learned in an earlier run.
         with open(state, "w") as f:
-            f.write("format = 1\nKl = 4200\nMl = 20000\nLl = 500\nFc = 10\nupdates = 5\n")
+            # The magic first line of clutchd's state files: another file is refused (issue 22).
+            f.write("# clutchd: controller IV's load estimate (written by the VM scenario)\n"
+                    "format = 1\nKl = 4200\nMl = 20000\nLl = 500\nFc = 10\nupdates = 5\n")
         ref = np.concatenate([np.zeros(20), np.full(120, 10e-3), np.full(120, 5e-3)])  # 2.6 s
         scenario("iv", args, ref, config=os.path.join(args.out, "iv.toml"))
     if args.only in (None, "restart"):
