@@ -13,7 +13,7 @@ from clutchctl.calibration import (CalibrationInputError, calibrate, fit, plan, 
                                    read_clutch_toml)
 from clutchctl.calibration.record import record_from_messages
 
-can = pytest.importorskip("can")
+import can  # a test dependency (pyproject.toml [test]): missing, these tests fail, not skip
 
 PLAN_S = 60.0  # a shorter plan than the 120 s default keeps CI quick; the benchmark runs the 120 s one
 
@@ -215,7 +215,7 @@ def test_toml_report_and_use_everywhere_a_preset_goes(run36, tmp_path, capsys):
     for fig in ("load_curve.png", "validation.png", "residuals.png"):
         assert fig in text and os.path.getsize(tmp_path / "report" / fig) > 5000
     assert "model.Kl" in text and "not identified" in text
-    df = pytest.importorskip("pandas") and cal.table()
+    df = cal.table()  # pandas: a test dependency
     assert set(df["verdict"]) <= {"identified", "weak", "not identified", "given"}
 
 
@@ -281,7 +281,6 @@ def test_clutch_plant_takes_the_calibration(clutch_toml, tmp_path):
 
 
 def test_the_plant_fmu_carries_the_calibration(clutch_toml, tmp_path):
-    pytest.importorskip("fmpy")
     from clutchctl import fmu
     from test_fmu import _assert_same
     c = fmu.export_fmu(tmp_path / "c.fmu", valveset=2, controller="IV")
