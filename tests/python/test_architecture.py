@@ -116,3 +116,79 @@ def test_the_parts_of_iv_include_only_the_model_and_each_other():
     bad = [f"{p.relative_to(ROOT)}: {h}" for p in sources(parts) for kind, h in includes(p)
            if kind == '"' and not h.startswith(("model/", "controller/robust/"))]
     assert not bad, "\n".join(bad)
+
+
+# --- Every source file is on the map -----------------------------------------------------------
+# A file is on the map when a backticked name in the part of "## The map" that describes its
+# folder matches it (`x.*`, `x.cpp`, `fmi2/*.h`): the row of its cpp/, tools/ or benchmarks/
+# folder, the Python package's table, or that table's row of a subpackage (`calibration/`).
+MAPPED = ("cpp", "python/harness/clutchctl", "tools", "benchmarks")
+_SOURCE_SUFFIXES = {".cpp", ".hpp", ".h", ".py", ".pyi", ".sh"}
+PACKAGE = "python/harness/clutchctl"
+
+
+def _rows(text):
+    """(first cell, whole row) of every markdown table row in text."""
+    return [(line.strip().strip("|").split("|")[0].strip(), line)
+            for line in text.splitlines() if line.startswith("|")]
+
+
+def map_sections(markdown):
+    """{folder prefix: text that must name its files}; the longest prefix wins."""
+    section = markdown.split("## The map", 1)[1].split("\n## ", 1)[0]
+    folders, package = section.split("The Python package", 1)
+    out = {}
+    for first, row in _rows(folders):
+        for folder in re.findall(r"`([\w./-]+/)`", first):
+            out[folder] = row
+    out[PACKAGE + "/"] = package
+    for first, row in _rows(package):
+        if re.fullmatch(r"`\w+/`", first):
+            out[PACKAGE + "/" + first.strip("`")] = row
+    return out
+
+
+def source_files(root=ROOT):
+    """Source files under the mapped folders: by suffix, plus extensionless scripts in tools/."""
+    found = []
+    for top in MAPPED:
+        for p in sorted((root / top).rglob("*")):
+            if not p.is_file() or "__pycache__" in p.parts:
+                continue
+            rel = p.relative_to(root).as_posix()
+            if p.suffix in _SOURCE_SUFFIXES or (rel.startswith("tools/") and not p.suffix
+                                                 and p.read_bytes()[:2] == b"#!"):
+                found.append(rel)
+    return found
+
+
+def unmapped(files, markdown):
+    import fnmatch
+    sections = map_sections(markdown)
+    missing = []
+    for rel in files:
+        prefix = max((f for f in sections if rel.startswith(f)), key=len, default=None)
+        if prefix is None:
+            missing.append(f"{rel} (no row for its folder)")
+            continue
+        names = re.findall(r"`([^`\s]+)`", sections[prefix])
+        inner, base = rel[len(prefix):], rel.rsplit("/", 1)[-1]
+        if not any(fnmatch.fnmatchcase(inner, n) or fnmatch.fnmatchcase(base, n) for n in names):
+            missing.append(rel)
+    return missing
+
+
+def test_every_source_file_is_on_the_map():
+    files = source_files()
+    assert len(files) > 100, "too few source files found: the walk is broken"
+    missing = unmapped(files, DOC.read_text(encoding="utf-8"))
+    assert not missing, "source files docs/ARCHITECTURE.md does not name:\n" + "\n".join(missing)
+
+
+def test_the_map_check_catches_a_new_file():
+    doc = DOC.read_text(encoding="utf-8")
+    assert unmapped(["cpp/plant/plant.cpp", f"{PACKAGE}/calibration/fit.py"], doc) == []
+    # A name on the map of another folder does not count: calibration/cli.py needs its own row.
+    assert unmapped(["cpp/plant/brake.cpp", f"{PACKAGE}/calibration/sim.py",
+                     "tools/new_tool.py"], doc) == [
+        "cpp/plant/brake.cpp", f"{PACKAGE}/calibration/sim.py", "tools/new_tool.py"]
