@@ -138,12 +138,12 @@ void register_laws(py::module_& m) {
         py::arg("model"), py::arg("gains"), py::arg("x1"), py::arg("x2"), py::arg("x3"),
         py::arg("x1_ref"), "eq (14)");
   m.def("derivative",
-        [](const ActuatorModel& md, double x1, double x2, double x3, double w) {
-          const State d = derivative(md, State(x1, x2, x3), w);
+        [](const ActuatorModel& md, double x1, double x2, double x3, double mdot) {
+          const State d = derivative(md, State(x1, x2, x3), mdot);
           return py::make_tuple(d(0), d(1), d(2));
         },
-        py::arg("model"), py::arg("x1"), py::arg("x2"), py::arg("x3"), py::arg("w"),
-        "model (1): (x1', x2', x3') for mass flow w [kg/s]");
+        py::arg("model"), py::arg("x1"), py::arg("x2"), py::arg("x3"), py::arg("mdot"),
+        "model (1): (x1', x2', x3') for net mass flow mdot [kg/s] into the chamber");
 
   // The C++ names (clutchd's logs use them too): one vocabulary for Python and C++.
   m.def("to_string", [](Law l) { return to_string(l); }, py::arg("law"), "'off', 'local' or 'global'");

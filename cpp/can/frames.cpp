@@ -29,21 +29,21 @@ constexpr std::uint64_t mask(const SignalLayout& s) noexcept {
 }
 
 std::uint64_t load(const std::uint8_t d[8]) noexcept {
-  std::uint64_t w = 0;
-  for (int i = 0; i < 8; ++i) w |= std::uint64_t{d[i]} << (8 * i);
-  return w;
+  std::uint64_t bits = 0;
+  for (int i = 0; i < 8; ++i) bits |= std::uint64_t{d[i]} << (8 * i);
+  return bits;
 }
 
-void store(std::uint64_t w, std::uint8_t d[8]) noexcept {
-  for (int i = 0; i < 8; ++i) d[i] = static_cast<std::uint8_t>(w >> (8 * i));
+void store(std::uint64_t bits, std::uint8_t d[8]) noexcept {
+  for (int i = 0; i < 8; ++i) d[i] = static_cast<std::uint8_t>(bits >> (8 * i));
 }
 
-void put(std::uint64_t& w, const SignalLayout& s, std::uint64_t raw) noexcept {
-  w |= (raw & mask(s)) << s.start_bit;
+void put(std::uint64_t& bits, const SignalLayout& s, std::uint64_t raw) noexcept {
+  bits |= (raw & mask(s)) << s.start_bit;
 }
 
-std::uint64_t get(std::uint64_t w, const SignalLayout& s) noexcept {
-  return (w >> s.start_bit) & mask(s);
+std::uint64_t get(std::uint64_t bits, const SignalLayout& s) noexcept {
+  return (bits >> s.start_bit) & mask(s);
 }
 
 // Integers saturate to the field width, never wrap, so that an out-of-range code stays
@@ -78,19 +78,19 @@ double raw_to_phys(const SignalLayout& s, std::uint64_t raw) noexcept {
 }
 
 // Header: counter in bits 8..11; CRC in byte 0 after the payload is in place.
-void finish(std::uint64_t w, const SignalLayout& counter_sig, std::uint8_t counter,
+void finish(std::uint64_t bits, const SignalLayout& counter_sig, std::uint8_t counter,
             std::uint16_t data_id, std::uint8_t d[8], E2EProfile profile) noexcept {
-  put(w, counter_sig, counter % (kCounterMax + 1u));
-  store(w, d);
+  put(bits, counter_sig, counter % (kCounterMax + 1u));
+  store(bits, d);
   d[0] = e2e_crc(data_id, d, profile);
 }
 
 DecodeStatus check(const std::uint8_t d[8], std::uint8_t dlc, std::uint16_t data_id,
-                   const SignalLayout& counter_sig, std::uint64_t& w, E2EProfile profile) noexcept {
+                   const SignalLayout& counter_sig, std::uint64_t& bits, E2EProfile profile) noexcept {
   if (dlc != kDlc) return DecodeStatus::BadDlc;
   if (e2e_crc(data_id, d, profile) != d[0]) return DecodeStatus::BadCrc;
-  w = load(d);
-  if (get(w, counter_sig) > kCounterMax) return DecodeStatus::BadCounter;
+  bits = load(d);
+  if (get(bits, counter_sig) > kCounterMax) return DecodeStatus::BadCounter;
   return DecodeStatus::Ok;
 }
 
@@ -173,22 +173,22 @@ const char* to_string(DecodeStatus s) noexcept {
 // ---- sensor ------------------------------------------------------------------------------
 
 void encode(const SensorFrame& f, std::uint8_t d[8], E2EProfile profile) noexcept {
-  std::uint64_t w = 0;
-  put(w, sig::kSnsPosition, phys_to_raw(sig::kSnsPosition, f.x1_m));
-  put(w, sig::kSnsPressure, phys_to_raw(sig::kSnsPressure, f.p_pa));
-  finish(w, sig::kSnsCounter, f.counter, kSensorDataId, d, profile);
+  std::uint64_t bits = 0;
+  put(bits, sig::kSnsPosition, phys_to_raw(sig::kSnsPosition, f.x1_m));
+  put(bits, sig::kSnsPressure, phys_to_raw(sig::kSnsPressure, f.p_pa));
+  finish(bits, sig::kSnsCounter, f.counter, kSensorDataId, d, profile);
 }
 
 DecodeStatus decode(const std::uint8_t d[8], std::uint8_t dlc, SensorFrame& out, E2EProfile profile) noexcept {
-  std::uint64_t w = 0;
-  const DecodeStatus st = check(d, dlc, kSensorDataId, sig::kSnsCounter, w, profile);
+  std::uint64_t bits = 0;
+  const DecodeStatus st = check(d, dlc, kSensorDataId, sig::kSnsCounter, bits, profile);
   if (st != DecodeStatus::Ok) {
     out = SensorFrame{kNaN, kNaN, kCounterInvalid};
     return st;
   }
-  out.x1_m = raw_to_phys(sig::kSnsPosition, get(w, sig::kSnsPosition));
-  out.p_pa = raw_to_phys(sig::kSnsPressure, get(w, sig::kSnsPressure));
-  out.counter = u8(get(w, sig::kSnsCounter));
+  out.x1_m = raw_to_phys(sig::kSnsPosition, get(bits, sig::kSnsPosition));
+  out.p_pa = raw_to_phys(sig::kSnsPressure, get(bits, sig::kSnsPressure));
+  out.counter = u8(get(bits, sig::kSnsCounter));
   return DecodeStatus::Ok;
 }
 
@@ -196,16 +196,16 @@ DecodeStatus decode(const std::uint8_t d[8], std::uint8_t dlc, SensorFrame& out,
 
 void encode(const ValveCmdFrame& f, std::uint8_t d[8], E2EProfile profile) noexcept {
   const bool both = f.supply && f.exhaust;  // never both: fail safe to both closed
-  std::uint64_t w = 0;
-  put(w, sig::kVlvSupply, f.supply && !both);
-  put(w, sig::kVlvExhaust, f.exhaust && !both);
-  finish(w, sig::kVlvCounter, f.counter, kValveCmdDataId, d, profile);
+  std::uint64_t bits = 0;
+  put(bits, sig::kVlvSupply, f.supply && !both);
+  put(bits, sig::kVlvExhaust, f.exhaust && !both);
+  finish(bits, sig::kVlvCounter, f.counter, kValveCmdDataId, d, profile);
 }
 
 DecodeStatus decode(const std::uint8_t d[8], std::uint8_t dlc, ValveCmdFrame& out, E2EProfile profile) noexcept {
-  std::uint64_t w = 0;
-  DecodeStatus st = check(d, dlc, kValveCmdDataId, sig::kVlvCounter, w, profile);
-  const bool supply = get(w, sig::kVlvSupply) != 0, exhaust = get(w, sig::kVlvExhaust) != 0;
+  std::uint64_t bits = 0;
+  DecodeStatus st = check(d, dlc, kValveCmdDataId, sig::kVlvCounter, bits, profile);
+  const bool supply = get(bits, sig::kVlvSupply) != 0, exhaust = get(bits, sig::kVlvExhaust) != 0;
   if (st == DecodeStatus::Ok && supply && exhaust) st = DecodeStatus::OutOfRange;
   if (st != DecodeStatus::Ok) {
     out = ValveCmdFrame{false, false, kCounterInvalid};
@@ -213,147 +213,147 @@ DecodeStatus decode(const std::uint8_t d[8], std::uint8_t dlc, ValveCmdFrame& ou
   }
   out.supply = supply;
   out.exhaust = exhaust;
-  out.counter = u8(get(w, sig::kVlvCounter));
+  out.counter = u8(get(bits, sig::kVlvCounter));
   return DecodeStatus::Ok;
 }
 
 // ---- reference ---------------------------------------------------------------------------
 
 void encode(const ReferenceFrame& f, std::uint8_t d[8], E2EProfile profile) noexcept {
-  std::uint64_t w = 0;
-  put(w, sig::kRefEnable, f.enable);
-  put(w, sig::kRefType, sat_field(sig::kRefType, static_cast<std::uint8_t>(f.type_request)));
-  put(w, sig::kRefPosition, phys_to_raw(sig::kRefPosition, f.x1_ref_m));
-  finish(w, sig::kRefCounter, f.counter, kReferenceDataId, d, profile);
+  std::uint64_t bits = 0;
+  put(bits, sig::kRefEnable, f.enable);
+  put(bits, sig::kRefType, sat_field(sig::kRefType, static_cast<std::uint8_t>(f.type_request)));
+  put(bits, sig::kRefPosition, phys_to_raw(sig::kRefPosition, f.x1_ref_m));
+  finish(bits, sig::kRefCounter, f.counter, kReferenceDataId, d, profile);
 }
 
 DecodeStatus decode(const std::uint8_t d[8], std::uint8_t dlc, ReferenceFrame& out, E2EProfile profile) noexcept {
-  std::uint64_t w = 0;
-  DecodeStatus st = check(d, dlc, kReferenceDataId, sig::kRefCounter, w, profile);
-  if (st == DecodeStatus::Ok && get(w, sig::kRefType) > sig::kRefType.raw_max) st = DecodeStatus::OutOfRange;
+  std::uint64_t bits = 0;
+  DecodeStatus st = check(d, dlc, kReferenceDataId, sig::kRefCounter, bits, profile);
+  if (st == DecodeStatus::Ok && get(bits, sig::kRefType) > sig::kRefType.raw_max) st = DecodeStatus::OutOfRange;
   if (st != DecodeStatus::Ok) {
     out = ReferenceFrame{kNaN, false, TypeCode::Unspecified, kCounterInvalid};
     return st;
   }
-  out.x1_ref_m = raw_to_phys(sig::kRefPosition, get(w, sig::kRefPosition));
-  out.enable = get(w, sig::kRefEnable) != 0;
-  out.type_request = static_cast<TypeCode>(get(w, sig::kRefType));
-  out.counter = u8(get(w, sig::kRefCounter));
+  out.x1_ref_m = raw_to_phys(sig::kRefPosition, get(bits, sig::kRefPosition));
+  out.enable = get(bits, sig::kRefEnable) != 0;
+  out.type_request = static_cast<TypeCode>(get(bits, sig::kRefType));
+  out.counter = u8(get(bits, sig::kRefCounter));
   return DecodeStatus::Ok;
 }
 
 // ---- status ------------------------------------------------------------------------------
 
 void encode(const StatusFrame& f, std::uint8_t d[8], E2EProfile profile) noexcept {
-  std::uint64_t w = 0;
-  put(w, sig::kStsLaw, sat_field(sig::kStsLaw, static_cast<std::uint8_t>(f.law)));
-  put(w, sig::kStsEnabled, f.enabled);
-  put(w, sig::kStsTiming, f.timing_limited);
-  put(w, sig::kStsOffReason, sat_field(sig::kStsOffReason, static_cast<std::uint8_t>(f.off_reason)));
-  put(w, sig::kStsType, sat_field(sig::kStsType, static_cast<std::uint8_t>(f.controller_type)));
-  put(w, sig::kStsFaults, f.faults);
-  put(w, sig::kStsOverruns, f.overruns);
-  put(w, sig::kStsLateness, phys_to_raw(sig::kStsLateness, f.max_lateness_s));
-  put(w, sig::kStsSensorErr, sat_field(sig::kStsSensorErr, f.sensor_rx_errors));
-  put(w, sig::kStsRefErr, sat_field(sig::kStsRefErr, f.reference_rx_errors));
-  finish(w, sig::kStsCounter, f.counter, kStatusDataId, d, profile);
+  std::uint64_t bits = 0;
+  put(bits, sig::kStsLaw, sat_field(sig::kStsLaw, static_cast<std::uint8_t>(f.law)));
+  put(bits, sig::kStsEnabled, f.enabled);
+  put(bits, sig::kStsTiming, f.timing_limited);
+  put(bits, sig::kStsOffReason, sat_field(sig::kStsOffReason, static_cast<std::uint8_t>(f.off_reason)));
+  put(bits, sig::kStsType, sat_field(sig::kStsType, static_cast<std::uint8_t>(f.controller_type)));
+  put(bits, sig::kStsFaults, f.faults);
+  put(bits, sig::kStsOverruns, f.overruns);
+  put(bits, sig::kStsLateness, phys_to_raw(sig::kStsLateness, f.max_lateness_s));
+  put(bits, sig::kStsSensorErr, sat_field(sig::kStsSensorErr, f.sensor_rx_errors));
+  put(bits, sig::kStsRefErr, sat_field(sig::kStsRefErr, f.reference_rx_errors));
+  finish(bits, sig::kStsCounter, f.counter, kStatusDataId, d, profile);
 }
 
 DecodeStatus decode(const std::uint8_t d[8], std::uint8_t dlc, StatusFrame& out, E2EProfile profile) noexcept {
-  std::uint64_t w = 0;
-  DecodeStatus st = check(d, dlc, kStatusDataId, sig::kStsCounter, w, profile);
-  if (st == DecodeStatus::Ok && (get(w, sig::kStsLaw) > sig::kStsLaw.raw_max ||
-                                 get(w, sig::kStsOffReason) > sig::kStsOffReason.raw_max ||
-                                 get(w, sig::kStsType) > sig::kStsType.raw_max))
+  std::uint64_t bits = 0;
+  DecodeStatus st = check(d, dlc, kStatusDataId, sig::kStsCounter, bits, profile);
+  if (st == DecodeStatus::Ok && (get(bits, sig::kStsLaw) > sig::kStsLaw.raw_max ||
+                                 get(bits, sig::kStsOffReason) > sig::kStsOffReason.raw_max ||
+                                 get(bits, sig::kStsType) > sig::kStsType.raw_max))
     st = DecodeStatus::OutOfRange;
   if (st != DecodeStatus::Ok) {
     out = StatusFrame{};
     out.counter = kCounterInvalid;
     return st;
   }
-  out.law = static_cast<LawCode>(get(w, sig::kStsLaw));
-  out.enabled = get(w, sig::kStsEnabled) != 0;
-  out.timing_limited = get(w, sig::kStsTiming) != 0;
-  out.off_reason = static_cast<OffReasonCode>(get(w, sig::kStsOffReason));
-  out.controller_type = static_cast<TypeCode>(get(w, sig::kStsType));
-  out.faults = static_cast<std::uint16_t>(get(w, sig::kStsFaults));
-  out.overruns = u8(get(w, sig::kStsOverruns));
-  out.max_lateness_s = raw_to_phys(sig::kStsLateness, get(w, sig::kStsLateness));
-  out.sensor_rx_errors = u8(get(w, sig::kStsSensorErr));
-  out.reference_rx_errors = u8(get(w, sig::kStsRefErr));
-  out.counter = u8(get(w, sig::kStsCounter));
+  out.law = static_cast<LawCode>(get(bits, sig::kStsLaw));
+  out.enabled = get(bits, sig::kStsEnabled) != 0;
+  out.timing_limited = get(bits, sig::kStsTiming) != 0;
+  out.off_reason = static_cast<OffReasonCode>(get(bits, sig::kStsOffReason));
+  out.controller_type = static_cast<TypeCode>(get(bits, sig::kStsType));
+  out.faults = static_cast<std::uint16_t>(get(bits, sig::kStsFaults));
+  out.overruns = u8(get(bits, sig::kStsOverruns));
+  out.max_lateness_s = raw_to_phys(sig::kStsLateness, get(bits, sig::kStsLateness));
+  out.sensor_rx_errors = u8(get(bits, sig::kStsSensorErr));
+  out.reference_rx_errors = u8(get(bits, sig::kStsRefErr));
+  out.counter = u8(get(bits, sig::kStsCounter));
   return DecodeStatus::Ok;
 }
 
 // ---- load estimate -----------------------------------------------------------------------
 
 void encode(const LoadEstimateFrame& f, std::uint8_t d[8], E2EProfile profile) noexcept {
-  std::uint64_t w = 0;
-  put(w, sig::kLdeUpdates, sat_field(sig::kLdeUpdates, f.updates));
-  put(w, sig::kLdeKl, phys_to_raw(sig::kLdeKl, f.Kl_n));
-  put(w, sig::kLdeMl, phys_to_raw(sig::kLdeMl, f.Ml_n_per_m));
-  put(w, sig::kLdeLl, phys_to_raw(sig::kLdeLl, f.Ll_per_m));
-  put(w, sig::kLdeFc, phys_to_raw(sig::kLdeFc, f.Fc_n));
-  put(w, sig::kLdePeqStd, phys_to_raw(sig::kLdePeqStd, f.p_eq_std_pa));
-  put(w, sig::kLdeMode, sat_field(sig::kLdeMode, static_cast<std::uint8_t>(f.mode)));
-  finish(w, sig::kLdeCounter, f.counter, kLoadEstimateDataId, d, profile);
+  std::uint64_t bits = 0;
+  put(bits, sig::kLdeUpdates, sat_field(sig::kLdeUpdates, f.updates));
+  put(bits, sig::kLdeKl, phys_to_raw(sig::kLdeKl, f.Kl_n));
+  put(bits, sig::kLdeMl, phys_to_raw(sig::kLdeMl, f.Ml_n_per_m));
+  put(bits, sig::kLdeLl, phys_to_raw(sig::kLdeLl, f.Ll_per_m));
+  put(bits, sig::kLdeFc, phys_to_raw(sig::kLdeFc, f.Fc_n));
+  put(bits, sig::kLdePeqStd, phys_to_raw(sig::kLdePeqStd, f.p_eq_std_pa));
+  put(bits, sig::kLdeMode, sat_field(sig::kLdeMode, static_cast<std::uint8_t>(f.mode)));
+  finish(bits, sig::kLdeCounter, f.counter, kLoadEstimateDataId, d, profile);
 }
 
 DecodeStatus decode(const std::uint8_t d[8], std::uint8_t dlc, LoadEstimateFrame& out, E2EProfile profile) noexcept {
-  std::uint64_t w = 0;
-  DecodeStatus st = check(d, dlc, kLoadEstimateDataId, sig::kLdeCounter, w, profile);
-  if (st == DecodeStatus::Ok && get(w, sig::kLdeMode) > sig::kLdeMode.raw_max) st = DecodeStatus::OutOfRange;
+  std::uint64_t bits = 0;
+  DecodeStatus st = check(d, dlc, kLoadEstimateDataId, sig::kLdeCounter, bits, profile);
+  if (st == DecodeStatus::Ok && get(bits, sig::kLdeMode) > sig::kLdeMode.raw_max) st = DecodeStatus::OutOfRange;
   if (st != DecodeStatus::Ok) {
     out = LoadEstimateFrame{RobustModeCode::Settle, 0, kNaN, kNaN, kNaN, kNaN, kNaN, kCounterInvalid};
     return st;
   }
-  out.mode = static_cast<RobustModeCode>(get(w, sig::kLdeMode));
-  out.updates = u8(get(w, sig::kLdeUpdates));
-  out.Kl_n = raw_to_phys(sig::kLdeKl, get(w, sig::kLdeKl));
-  out.Ml_n_per_m = raw_to_phys(sig::kLdeMl, get(w, sig::kLdeMl));
-  out.Ll_per_m = raw_to_phys(sig::kLdeLl, get(w, sig::kLdeLl));
-  out.Fc_n = raw_to_phys(sig::kLdeFc, get(w, sig::kLdeFc));
-  out.p_eq_std_pa = raw_to_phys(sig::kLdePeqStd, get(w, sig::kLdePeqStd));
-  out.counter = u8(get(w, sig::kLdeCounter));
+  out.mode = static_cast<RobustModeCode>(get(bits, sig::kLdeMode));
+  out.updates = u8(get(bits, sig::kLdeUpdates));
+  out.Kl_n = raw_to_phys(sig::kLdeKl, get(bits, sig::kLdeKl));
+  out.Ml_n_per_m = raw_to_phys(sig::kLdeMl, get(bits, sig::kLdeMl));
+  out.Ll_per_m = raw_to_phys(sig::kLdeLl, get(bits, sig::kLdeLl));
+  out.Fc_n = raw_to_phys(sig::kLdeFc, get(bits, sig::kLdeFc));
+  out.p_eq_std_pa = raw_to_phys(sig::kLdePeqStd, get(bits, sig::kLdePeqStd));
+  out.counter = u8(get(bits, sig::kLdeCounter));
   return DecodeStatus::Ok;
 }
 
 // ---- supervisor --------------------------------------------------------------------------
 
 void encode(const SupervisorFrame& f, std::uint8_t d[8], E2EProfile profile) noexcept {
-  std::uint64_t w = 0;
-  put(w, sig::kSupSensorState, f.sensor_e2e_state);
-  put(w, sig::kSupRefState, f.reference_e2e_state);
-  put(w, sig::kSupEscalation, sat_field(sig::kSupEscalation, f.escalation));
-  put(w, sig::kSupSensorOk, sat_field(sig::kSupSensorOk, f.sensor_ok));
-  put(w, sig::kSupSensorErr, sat_field(sig::kSupSensorErr, f.sensor_errors));
-  put(w, sig::kSupRefOk, sat_field(sig::kSupRefOk, f.reference_ok));
-  put(w, sig::kSupRefErr, sat_field(sig::kSupRefErr, f.reference_errors));
-  put(w, sig::kSupOverruns, f.overrun_ticks);
-  put(w, sig::kSupSensorLost, f.sensor_lost);
-  finish(w, sig::kSupCounter, f.counter, kSupervisorDataId, d, profile);
+  std::uint64_t bits = 0;
+  put(bits, sig::kSupSensorState, f.sensor_e2e_state);
+  put(bits, sig::kSupRefState, f.reference_e2e_state);
+  put(bits, sig::kSupEscalation, sat_field(sig::kSupEscalation, f.escalation));
+  put(bits, sig::kSupSensorOk, sat_field(sig::kSupSensorOk, f.sensor_ok));
+  put(bits, sig::kSupSensorErr, sat_field(sig::kSupSensorErr, f.sensor_errors));
+  put(bits, sig::kSupRefOk, sat_field(sig::kSupRefOk, f.reference_ok));
+  put(bits, sig::kSupRefErr, sat_field(sig::kSupRefErr, f.reference_errors));
+  put(bits, sig::kSupOverruns, f.overrun_ticks);
+  put(bits, sig::kSupSensorLost, f.sensor_lost);
+  finish(bits, sig::kSupCounter, f.counter, kSupervisorDataId, d, profile);
 }
 
 DecodeStatus decode(const std::uint8_t d[8], std::uint8_t dlc, SupervisorFrame& out, E2EProfile profile) noexcept {
-  std::uint64_t w = 0;
-  DecodeStatus st = check(d, dlc, kSupervisorDataId, sig::kSupCounter, w, profile);
-  if (st == DecodeStatus::Ok && get(w, sig::kSupEscalation) > sig::kSupEscalation.raw_max)
+  std::uint64_t bits = 0;
+  DecodeStatus st = check(d, dlc, kSupervisorDataId, sig::kSupCounter, bits, profile);
+  if (st == DecodeStatus::Ok && get(bits, sig::kSupEscalation) > sig::kSupEscalation.raw_max)
     st = DecodeStatus::OutOfRange;
   if (st != DecodeStatus::Ok) {
     out = SupervisorFrame{};
     out.counter = kCounterInvalid;
     return st;
   }
-  out.sensor_e2e_state = u8(get(w, sig::kSupSensorState));
-  out.reference_e2e_state = u8(get(w, sig::kSupRefState));
-  out.escalation = u8(get(w, sig::kSupEscalation));
-  out.sensor_ok = u8(get(w, sig::kSupSensorOk));
-  out.sensor_errors = u8(get(w, sig::kSupSensorErr));
-  out.reference_ok = u8(get(w, sig::kSupRefOk));
-  out.reference_errors = u8(get(w, sig::kSupRefErr));
-  out.overrun_ticks = u8(get(w, sig::kSupOverruns));
-  out.sensor_lost = u8(get(w, sig::kSupSensorLost));
-  out.counter = u8(get(w, sig::kSupCounter));
+  out.sensor_e2e_state = u8(get(bits, sig::kSupSensorState));
+  out.reference_e2e_state = u8(get(bits, sig::kSupRefState));
+  out.escalation = u8(get(bits, sig::kSupEscalation));
+  out.sensor_ok = u8(get(bits, sig::kSupSensorOk));
+  out.sensor_errors = u8(get(bits, sig::kSupSensorErr));
+  out.reference_ok = u8(get(bits, sig::kSupRefOk));
+  out.reference_errors = u8(get(bits, sig::kSupRefErr));
+  out.overrun_ticks = u8(get(bits, sig::kSupOverruns));
+  out.sensor_lost = u8(get(bits, sig::kSupSensorLost));
+  out.counter = u8(get(bits, sig::kSupCounter));
   return DecodeStatus::Ok;
 }
 

@@ -35,14 +35,15 @@ struct ModelRhs {
   double A, V0, Kl, neg_Ll, Ml, D, M, AP0, RT0;
 };
 
-// Model (1): x' for state x and mass flow w [kg/s] into the chamber. Pure; no dead stops
+// Model (1): x' for state x and net mass flow mdot [kg/s] into the chamber (the paper's w;
+// in the code `w` is only the valve command +1 / 0 / -1). Pure; no dead stops
 // (they are impacts, handled by the integrator).
-inline State derivative(const ActuatorModel& m, const State& x, double w) noexcept {
+inline State derivative(const ActuatorModel& m, const State& x, double mdot) noexcept {
   const ModelRhs r(m);
   State d;
   d(0) = x(1);
   d(1) = r.force(x(0), x(1), x(2), r.V(x(0))) / r.M;
-  d(2) = r.RT0 * w;
+  d(2) = r.RT0 * mdot;
   return d;
 }
 

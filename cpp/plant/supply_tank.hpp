@@ -54,10 +54,10 @@ struct SupplyTankParams {
   }
 };
 
-// Isothermal tank: dPt/dt = R T0 (w_compressor - w_supply) / Vt [Pa/s].
-inline double tank_rate(const SupplyTankParams& t, double R, double T0, double w_compressor,
-                        double w_supply) noexcept {
-  return R * T0 * (w_compressor - w_supply) / t.V;
+// Isothermal tank: dPt/dt = R T0 (mdot_compressor - mdot_supply) / Vt [Pa/s].
+inline double tank_rate(const SupplyTankParams& t, double R, double T0, double mdot_compressor,
+                        double mdot_supply) noexcept {
+  return R * T0 * (mdot_compressor - mdot_supply) / t.V;
 }
 
 // Governor with hysteresis: whether the compressor is loaded after seeing tank pressure pt.

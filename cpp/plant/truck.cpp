@@ -56,7 +56,7 @@ Plant::Piece Plant::rk4_piece(double h, bool stuck, double dir) const noexcept {
   const FrictionParams& fr = p_.friction;
   const SupplyTankParams& tank = p_.supply_tank;
   const bool s = valve_[0].open, e = valve_[1].open;
-  const double wc = loaded_ ? tank.w_compressor : 0.0;
+  const double mdot_comp = loaded_ ? tank.w_compressor : 0.0;
   double in[4], out[4];
   struct Rate {
     State dx;
@@ -73,7 +73,7 @@ Plant::Piece Plant::rk4_piece(double h, bool stuck, double dir) const noexcept {
       r.dx(1) = (net_force(rhs_, x) + ff) / m.M;
     }
     r.dx(2) = rhs_.RT0 * (in[i] - out[i]);
-    r.dpt = tank.enabled ? tank_rate(tank, m.R, m.T0, wc, in[i]) : 0.0;
+    r.dpt = tank.enabled ? tank_rate(tank, m.R, m.T0, mdot_comp, in[i]) : 0.0;
     return r;
   };
   const Rate k1 = f(x_, pt_, 0);
@@ -87,7 +87,7 @@ Plant::Piece Plant::rk4_piece(double h, bool stuck, double dir) const noexcept {
   // The same weights on the flows, so that both mass balances close to rounding.
   r.m_in = h / 6.0 * (in[0] + 2.0 * in[1] + 2.0 * in[2] + in[3]);
   r.m_out = h / 6.0 * (out[0] + 2.0 * out[1] + 2.0 * out[2] + out[3]);
-  r.m_comp = h * wc;
+  r.m_comp = h * mdot_comp;
   return r;
 }
 

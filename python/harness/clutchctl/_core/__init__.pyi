@@ -1985,9 +1985,9 @@ def backstepping_z(model: ActuatorModel, gains: Gains, x1: typing.Annotated[nump
     """
     eqs (23), (27), (35)
     """
-def derivative(model: ActuatorModel, x1: typing.SupportsFloat | typing.SupportsIndex, x2: typing.SupportsFloat | typing.SupportsIndex, x3: typing.SupportsFloat | typing.SupportsIndex, w: typing.SupportsFloat | typing.SupportsIndex) -> tuple[float, float, float]:
+def derivative(model: ActuatorModel, x1: typing.SupportsFloat | typing.SupportsIndex, x2: typing.SupportsFloat | typing.SupportsIndex, x3: typing.SupportsFloat | typing.SupportsIndex, mdot: typing.SupportsFloat | typing.SupportsIndex) -> tuple[float, float, float]:
     """
-    model (1): (x1', x2', x3') for mass flow w [kg/s]
+    model (1): (x1', x2', x3') for net mass flow mdot [kg/s] into the chamber
     """
 def load_range(model: ActuatorModel, robust: RobustParams) -> tuple[LoadEstimate, LoadEstimate]:
     """
