@@ -238,39 +238,19 @@ def _empty_log(n: int) -> Dict[str, np.ndarray]:
 
 
 def run_rk4(P: Params, ref: np.ndarray) -> Dict[str, np.ndarray]:
-    """Fixed-step RK4, ``substeps`` per period, scalar floats; dead stops after each substep.
-    The period is written out here rather than calling _rk4_period (the same arithmetic): this
-    is the fastest-Python baseline, and a call plus a tuple per period would slow it."""
+    """Fixed-step RK4, ``substeps`` per period, scalar floats; dead stops after each substep
+    (_rk4_period, the one RK4 of this file: the same arithmetic as cpp/plant/plant.cpp)."""
     ctl, deriv = PyController(P), _make_derivative(P)
-    n, ns, T, x1_max = len(ref), P.substeps, P.period, P.x1_max
-    A, V0 = P.A, P.V0
-    x1, x2, x3 = 0.0, 0.0, P.P0 * (V0 + A * 0.0)
-    m_in = m_out = 0.0
+    n, A, V0 = len(ref), P.A, P.V0
+    x = (0.0, 0.0, P.P0 * (V0 + A * 0.0), 0.0, 0.0)  # x1, x2, x3, m_in, m_out
     log = _empty_log(n)
     lx1, lx2, lx3, lw, llaw, lin, lout = (log[k] for k in ("x1", "x2", "x3", "w", "law", "air_in", "air_out"))
     refl = ref.tolist()
     for k in range(n):
-        lx1[k], lx2[k], lx3[k], lin[k], lout[k] = x1, x2, x3, m_in, m_out
-        s, e, law = ctl.step(x1, x3 / (V0 + A * x1), refl[k])
+        lx1[k], lx2[k], lx3[k], lin[k], lout[k] = x
+        s, e, law = ctl.step(x[0], x[2] / (V0 + A * x[0]), refl[k])
         lw[k], llaw[k] = int(s) - int(e), law
-        for j in range(ns):
-            # The C++ splits the period at (k + j/n) T; the same arithmetic gives the same h.
-            h = (k + (j + 1) / ns) * T - (k + j / ns) * T
-            a1, a2, a3, i1, o1 = deriv(x1, x2, x3, s, e)
-            hh = 0.5 * h
-            b1, b2, b3, i2, o2 = deriv(x1 + hh * a1, x2 + hh * a2, x3 + hh * a3, s, e)
-            c1, c2, c3, i3, o3 = deriv(x1 + hh * b1, x2 + hh * b2, x3 + hh * b3, s, e)
-            d1, d2, d3, i4, o4 = deriv(x1 + h * c1, x2 + h * c2, x3 + h * c3, s, e)
-            h6 = h / 6.0
-            x1 += h6 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
-            x2 += h6 * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
-            x3 += h6 * (a3 + 2.0 * b3 + 2.0 * c3 + d3)
-            m_in += h6 * (i1 + 2.0 * i2 + 2.0 * i3 + i4)
-            m_out += h6 * (o1 + 2.0 * o2 + 2.0 * o3 + o4)
-            if x1 < 0.0:                    # inelastic dead stops
-                x1, x2 = 0.0, max(x2, 0.0)
-            elif x1 > x1_max:
-                x1, x2 = x1_max, min(x2, 0.0)
+        x = _rk4_period(P, deriv, k, x, s, e)
     return log
 
 
@@ -397,10 +377,12 @@ def run_control(P: Params, ref: np.ndarray, rtol: float = 1e-10,
 
 
 def _rk4_period(P: Params, deriv, k: int, x, s: bool, e: bool):
-    """One period of the plant as run_rk4 does it, on a tuple (x1, x2, x3, m_in, m_out)."""
+    """One period of the plant, on a tuple (x1, x2, x3, m_in, m_out): the RK4 every scalar loop
+    here uses (run_rk4, run_control_discrete)."""
     x1, x2, x3, m_in, m_out = x
     ns, T = P.substeps, P.period
     for j in range(ns):
+        # The C++ splits the period at (k + j/n) T; the same arithmetic gives the same h.
         h = (k + (j + 1) / ns) * T - (k + j / ns) * T
         a1, a2, a3, i1, o1 = deriv(x1, x2, x3, s, e)
         hh = 0.5 * h

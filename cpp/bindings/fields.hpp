@@ -91,13 +91,14 @@ template <class T, class... O> void def_fields(py::class_<T, O...>& c) {
       d["min_inclusive"] = !f.min_open();
       d["max_inclusive"] = !f.max_open();
       d["nan_ok"] = f.nan_ok();
+      d["ablation"] = f.ablation();
       d["limits"] = rule_text_for<V>(f);
       out.append(d);
     });
     return out;
   }, "Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', "
      "'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, "
-     "max_inclusive, nan_ok, limits (the rule validate() applies, in words).");
+     "max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).");
   c.def("__repr__", [](py::object self) {
     std::vector<std::pair<std::string, std::string>> fields;
     T::for_each_field([&](const FieldInfo& f, auto) { fields.emplace_back(f.name, value_repr(self.attr(f.name))); });

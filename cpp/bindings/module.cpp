@@ -5,6 +5,7 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -43,13 +44,19 @@ void register_params(py::module_& m) {
 
   def_params<ValveTimingParams>(m, "ValveTimingParams", "Valve timing limits [s].");
 
-  py::enum_<ControllerType>(m, "ControllerType")
-      .value("LOCAL", ControllerType::Local)
-      .value("GLOBAL", ControllerType::Global)
-      .value("COMBINED", ControllerType::Combined)
-      .value("ROBUST", ControllerType::Robust)
-      .value("PID", ControllerType::Pid)
-      .value("SMC", ControllerType::Smc);
+  // The members and every spelling from the one table of names (controller/controller.hpp).
+  py::enum_<ControllerType> type(m, "ControllerType");
+  for (const ControllerTypeName& n : kControllerTypeNames) {
+    std::string upper = n.word;
+    for (char& c : upper) c = char(std::toupper(static_cast<unsigned char>(c)));
+    type.value(upper.c_str(), n.type);
+  }
+  m.def("controller_type_names", [] {
+    py::list out;
+    for (const ControllerTypeName& n : kControllerTypeNames) out.append(py::make_tuple(n.paper, n.word, n.type));
+    return out;
+  }, "(paper numeral, word, ControllerType) of every controller: the names clutchd, the C API and "
+     "clutchctl.params accept");
   py::enum_<Law>(m, "Law").value("OFF", Law::Off).value("LOCAL", Law::Local).value("GLOBAL", Law::Global);
   py::enum_<OffReason>(m, "OffReason")
       .value("NONE", OffReason::None)

@@ -34,26 +34,6 @@ clutchctl_status fail(clutchctl_status s, const char* fmt, ...) noexcept {
   return s;
 }
 
-struct TypeName {
-  const char* paper;
-  const char* word;
-  ControllerType type;
-};
-constexpr TypeName kTypes[] = {
-    {"I", "local", ControllerType::Local},   {"II", "global", ControllerType::Global},
-    {"III", "combined", ControllerType::Combined}, {"IV", "robust", ControllerType::Robust},
-    {"PID", "pid", ControllerType::Pid},     {"SMC", "smc", ControllerType::Smc},
-};
-
-bool parse_type(const char* name, ControllerType& out) noexcept {
-  for (const TypeName& t : kTypes)
-    if (std::strcmp(name, t.paper) == 0 || std::strcmp(name, t.word) == 0) {
-      out = t.type;
-      return true;
-    }
-  return false;
-}
-
 enum class SetResult { Set, Unknown, Refused };
 
 // Writes v into the field `name` (dotted: "gains.k") of a parameter struct, through its
@@ -89,10 +69,9 @@ template <class S> SetResult set_field(S& s, const std::string& name, double v, 
 clutchctl_status create(int valveset, const char* controller, const clutchctl_param* params,
                         size_t n_params, clutchctl_controller** out) {
   ControllerType type{};
-  if (!parse_type(controller, type))
-    return fail(CLUTCHCTL_ERR_ARGUMENT,
-                "controller must be \"I\", \"II\", \"III\", \"IV\", \"PID\" or \"SMC\" (or \"local\", "
-                "\"global\", \"combined\", \"robust\", \"pid\", \"smc\"), got \"%s\"", controller);
+  if (!parse_controller_type(controller, type))  // the names: controller/controller.hpp
+    return fail(CLUTCHCTL_ERR_ARGUMENT, "controller must be %s, got \"%s\"", controller_type_choices().c_str(),
+                controller);
   if (valveset != 1 && valveset != 2)
     return fail(CLUTCHCTL_ERR_ARGUMENT, "valveset must be 1 or 2 (got %d)", valveset);
   ControllerParams cp = valveset_controller(valveset, type);

@@ -30,6 +30,29 @@ const char* to_string(Law l) noexcept {
   return "unknown";
 }
 
+bool parse_controller_type(const char* name, ControllerType& out) noexcept {
+  for (const ControllerTypeName& t : kControllerTypeNames)
+    if (std::strcmp(name, t.paper) == 0 || std::strcmp(name, t.word) == 0) {
+      out = t.type;
+      return true;
+    }
+  return false;
+}
+
+const std::string& controller_type_choices() {
+  static const std::string text = [] {
+    constexpr std::size_t n = sizeof kControllerTypeNames / sizeof kControllerTypeNames[0];
+    std::string paper, word;
+    for (std::size_t i = 0; i < n; ++i) {
+      const char* sep = i == 0 ? "" : i + 1 == n ? " or " : ", ";
+      paper += sep + ("\"" + std::string(kControllerTypeNames[i].paper) + "\"");
+      word += (i == 0 ? "" : ", ") + ("\"" + std::string(kControllerTypeNames[i].word) + "\"");
+    }
+    return paper + " (or " + word + ")";
+  }();
+  return text;
+}
+
 std::string ControllerParams::validate() const {
   const std::string e = validate_fields(*this);
   if (!e.empty()) return e;

@@ -36,6 +36,24 @@ enum class OffReason : std::uint8_t {
 const char* to_string(OffReason r) noexcept;
 const char* to_string(Law l) noexcept;
 
+// The one table of ControllerType's names: the paper's numeral and a word. clutchd's
+// `controller` key and the C API take either exactly; Python (clutchctl.params, through
+// _core.controller_type_names) also any case and the enum's number 1-6.
+struct ControllerTypeName {
+  const char* paper;
+  const char* word;
+  ControllerType type;
+};
+inline constexpr ControllerTypeName kControllerTypeNames[] = {
+    {"I", "local", ControllerType::Local},         {"II", "global", ControllerType::Global},
+    {"III", "combined", ControllerType::Combined}, {"IV", "robust", ControllerType::Robust},
+    {"PID", "pid", ControllerType::Pid},           {"SMC", "smc", ControllerType::Smc},
+};
+// The numeral or the word, exactly: true and `out`; else false.
+bool parse_controller_type(const char* name, ControllerType& out) noexcept;
+// The accepted names for an error message: "\"I\", ... or \"SMC\" (or \"local\", ..., \"smc\")".
+const std::string& controller_type_choices();
+
 // The velocity filter's double pole [rad/s]: "coincident poles in -40 rad/s" (Section IV).
 constexpr double kFilterPole = 40.0;
 // Valveset II's valves "only can open once in every 20 ms" [s] (Section IV).

@@ -26,7 +26,7 @@
 //    Savitzky-Golay fit of the last samples) measures the estimate's error along the path (a
 //    small RLS of a Kl and an Ll correction); the air targets add it until the next rest, so
 //    the move's close decision already uses the load it is passing through.
-// Each part can be switched off for an ablation. The jobs are parts of their own under
+// Each part can be switched off for an ablation (RobustParams' fields flagged kAblation). The jobs are parts of their own under
 // controller/robust/ (the sample window, the rest test, the velocity fit, the valves' air, the
 // load estimate, the pulse decision, the pulses' lessons, the landing aim); this class is the
 // mode machine over them. Its

@@ -14,8 +14,9 @@ namespace clutchctl {
 
 struct FieldInfo {
   // kCheckedByParent: a nested struct the parent's validate() checks in its own code (the
-  // struct's limits need the parent's values), skipped by validate_fields.
-  enum Flags : unsigned { kMinOpen = 1, kMaxOpen = 2, kNanOk = 4, kCheckedByParent = 8 };
+  // struct's limits need the parent's values), skipped by validate_fields. kAblation: a bool
+  // that switches a part off for an ablation (the evaluation's IV-<name> controllers read it).
+  enum Flags : unsigned { kMinOpen = 1, kMaxOpen = 2, kNanOk = 4, kCheckedByParent = 8, kAblation = 16 };
   const char* name;
   const char* unit;  // SI; "" when dimensionless
   double min;        // limits on the value (enums: on the underlying integer)
@@ -27,6 +28,7 @@ struct FieldInfo {
   bool min_open() const noexcept { return flags & kMinOpen; }
   bool max_open() const noexcept { return flags & kMaxOpen; }
   bool nan_ok() const noexcept { return flags & kNanOk; }
+  bool ablation() const noexcept { return flags & kAblation; }
 };
 
 // Constructors for the common kinds of limits (the visitors read as a table with them).

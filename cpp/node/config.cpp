@@ -70,14 +70,9 @@ Setter can_id(std::uint32_t CanIds::*field) {
 
 ControllerType parse_type(const Ctx& x, const std::string& k, const Value& v) {
   const std::string s = x.string(k, v);
-  if (s == "I" || s == "local") return ControllerType::Local;
-  if (s == "II" || s == "global") return ControllerType::Global;
-  if (s == "III" || s == "combined") return ControllerType::Combined;
-  if (s == "IV" || s == "robust") return ControllerType::Robust;
-  if (s == "PID" || s == "pid") return ControllerType::Pid;
-  if (s == "SMC" || s == "smc") return ControllerType::Smc;
-  x.fail(k, v, "must be \"I\", \"II\", \"III\", \"IV\", \"PID\" or \"SMC\" (or \"local\", \"global\", "
-               "\"combined\", \"robust\", \"pid\", \"smc\"), got \"" + s + "\"");
+  ControllerType t{};
+  if (parse_controller_type(s.c_str(), t)) return t;  // the names: controller/controller.hpp
+  x.fail(k, v, "must be " + controller_type_choices() + ", got \"" + s + "\"");
 }
 
 // A parameter field's value from the file, by the field's type.

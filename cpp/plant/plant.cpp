@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "plant/rk4.hpp"
+
 namespace clutchctl {
 
 std::string PlantParams::validate() const {
@@ -160,13 +162,12 @@ inline void Plant::rk4_scalar(double h, double& x1, double& x2, double& x3, doub
   f(z1, z2, z3, a3, b3, i3, o3);
   const double u1 = x1 + h * z2, u2 = x2 + h * a3, u3 = x3 + h * b3;
   f(u1, u2, u3, a4, b4, i4, o4);
-  const double h6 = h / 6.0;  // the RK4 weight
-  x1 += h6 * (x2 + 2.0 * y2 + 2.0 * z2 + u2);
-  x2 += h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
-  x3 += h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+  x1 += rk4_increment(h, x2, y2, z2, u2);
+  x2 += rk4_increment(h, a1, a2, a3, a4);
+  x3 += rk4_increment(h, b1, b2, b3, b4);
   // The same weights on the flows, so that air in - air out = change of x3 / (R T0).
-  m_in += h6 * (i1 + 2.0 * i2 + 2.0 * i3 + i4);
-  m_out += h6 * (o1 + 2.0 * o2 + 2.0 * o3 + o4);
+  m_in += rk4_increment(h, i1, i2, i3, i4);
+  m_out += rk4_increment(h, o1, o2, o3, o4);
 }
 
 namespace {

@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "plant/rk4.hpp"
+
 namespace clutchctl {
 
 PlantParams valveset_plant(int valveset, PlantPreset preset) {
@@ -81,12 +83,12 @@ Plant::Piece Plant::rk4_piece(double h, bool stuck, double dir) const noexcept {
   const Rate k3 = f(x_ + 0.5 * h * k2.dx, pt_ + 0.5 * h * k2.dpt, 2);
   const Rate k4 = f(x_ + h * k3.dx, pt_ + h * k3.dpt, 3);
   Piece r;
-  r.x = x_ + h / 6.0 * (k1.dx + 2.0 * k2.dx + 2.0 * k3.dx + k4.dx);
+  r.x = x_ + rk4_increment(h, k1.dx, k2.dx, k3.dx, k4.dx);
   if (stuck) r.x.head<2>() = x_.head<2>();  // exactly held, not x + 0
-  r.pt = pt_ + h / 6.0 * (k1.dpt + 2.0 * k2.dpt + 2.0 * k3.dpt + k4.dpt);
+  r.pt = pt_ + rk4_increment(h, k1.dpt, k2.dpt, k3.dpt, k4.dpt);
   // The same weights on the flows, so that both mass balances close to rounding.
-  r.m_in = h / 6.0 * (in[0] + 2.0 * in[1] + 2.0 * in[2] + in[3]);
-  r.m_out = h / 6.0 * (out[0] + 2.0 * out[1] + 2.0 * out[2] + out[3]);
+  r.m_in = rk4_increment(h, in[0], in[1], in[2], in[3]);
+  r.m_out = rk4_increment(h, out[0], out[1], out[2], out[3]);
   r.m_comp = h * mdot_comp;
   return r;
 }

@@ -1,8 +1,8 @@
-// The batch table's metrics of one run (clutchctl.batch.run_metrics, the Python reference), from
-// the run's samples, so that a Monte Carlo run needs no numpy log and no numpy calls per run.
-// Every value is the reference's bit for bit: the same sums in the same order (numpy's
-// pairwise summation for the means), the same comparisons (tests/python/test_batch.py checks
-// it on many runs).
+// The batch table's metrics of one run, the one implementation (clutchctl.batch.run_metrics and
+// run_case call it), from the run's samples, so that a Monte Carlo run needs no numpy log and no
+// numpy calls per run. Every value is the numpy oracle's (tests/python/metrics_oracle.py) bit
+// for bit: the same sums in the same order (numpy's pairwise summation for the means), the same
+// comparisons (tests/python/test_batch.py checks it on many runs).
 #pragma once
 
 #include <cstddef>

@@ -323,3 +323,22 @@ TEST_CASE("invalid controller parameters are rejected with the field's name") {
 }
 
 TEST_MAIN()
+
+TEST_CASE("controller names: one table, read exactly by parse_controller_type") {
+  // clutchd's config and the C API parse through this; Python reads the same table.
+  for (const ControllerTypeName& n : kControllerTypeNames) {
+    ControllerType a{}, b{};
+    CHECK(parse_controller_type(n.paper, a));
+    CHECK(parse_controller_type(n.word, b));
+    CHECK(a == n.type);
+    CHECK(b == n.type);
+  }
+  ControllerType t = ControllerType::Combined;
+  CHECK(!parse_controller_type("iii", t));  // exact spellings only in C++
+  CHECK(!parse_controller_type("V", t));
+  CHECK(!parse_controller_type("", t));
+  CHECK(t == ControllerType::Combined);
+  CHECK(controller_type_choices() ==
+        "\"I\", \"II\", \"III\", \"IV\", \"PID\" or \"SMC\" (or \"local\", \"global\", \"combined\", \"robust\", "
+        "\"pid\", \"smc\")");
+}

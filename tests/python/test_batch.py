@@ -10,6 +10,7 @@ import pytest
 
 import clutchctl
 from clutchctl import batch, metrics, sequences
+import metrics_oracle  # tests/python/metrics_oracle.py: the numpy oracle of the table metrics
 
 # 0.6 s: rest, a 5 mm step, back to 2 mm. Both laws act; every step settles.
 STEPS = [(0.1, 0.0), (0.4, 5e-3), (0.6, 2e-3)]
@@ -196,12 +197,13 @@ def metrics_the_slow_way(run):
 def test_table_metrics_are_the_step_metrics_bit_for_bit(reference, kw):
     kw = dict(kw)
     run = clutchctl.simulate(reference, kw.pop("controller", "III"), 1, **kw)
-    fast, slow = batch.run_metrics(run), metrics_the_slow_way(run)
-    assert fast.keys() == slow.keys()
-    for key, want in slow.items():
-        got = fast[key]
-        assert got == want or (math.isnan(want) and math.isnan(got)), (key, got, want)
-        assert type(got) is type(want) or isinstance(want, float), key
+    slow = metrics_the_slow_way(run)
+    for fast in (batch.run_metrics(run), metrics_oracle.table_metrics(run)):  # C++, numpy
+        assert fast.keys() == slow.keys()
+        for key, want in slow.items():
+            got = fast[key]
+            assert got == want or (math.isnan(want) and math.isnan(got)), (key, got, want)
+            assert type(got) is type(want) or isinstance(want, float), key
 
 
 def _same_metrics(got, want, what):
@@ -227,8 +229,8 @@ def _random_references(rng, count):
 
 
 def test_cpp_table_metrics_are_the_python_reference_on_many_runs():
-    """run_case's metrics come from C++ (_core.run_table_metrics); batch.run_metrics (numpy) is
-    the reference, itself checked against metrics.step_metrics above. Bit for bit on the Monte
+    """The metrics come from C++ (batch.run_metrics, run_case); the numpy oracle
+    (metrics_oracle.py) is the reference, itself checked against metrics.step_metrics above. Bit for bit on the Monte
     Carlo's own runs and on random references under every controller and plant."""
     from clutchctl import _core, montecarlo
 
@@ -249,10 +251,8 @@ def test_cpp_table_metrics_are_the_python_reference_on_many_runs():
         runs.append((case, ref, *batch._params(c)))
     for case, ref, cp, pp in runs:
         run = clutchctl.simulate(ref, cp, plant=pp, signals=batch.METRIC_SIGNALS)
-        want = batch.run_metrics(run)
-        got = _core.table_metrics(run.ref, run.x1, run.supply_cmd, run.exhaust_cmd, run.air_in, run.air_out,
-                                  batch._BANDS)
-        _same_metrics(got, want, "table_metrics")
+        want = metrics_oracle.table_metrics(run)
+        _same_metrics(batch.run_metrics(run), want, "table_metrics")
         if isinstance(case["reference"], str):
             whole = batch.run_case(case)
         else:  # an array reference: the C++ run directly (a case takes steps)

@@ -333,3 +333,13 @@ def test_dask_executor_gives_the_same_table():
     a = evaluate.run(small, executor="dask", max_workers=1, progress=False)
     b = evaluate.run(small, executor="serial", progress=False)
     _same_table(a, b)
+
+
+def test_ablations_are_the_registrys_flagged_switches():
+    """ABLATIONS is read from the C++ registry (FieldInfo::kAblation on RobustParams), not kept
+    by hand: every flagged field is a bool that is on in the preset, and only those."""
+    fields = {f["name"]: f for f in _core.RobustParams.fields()}
+    assert evaluate.ABLATIONS == tuple(n for n, f in fields.items() if f["ablation"])
+    assert set(evaluate.ABLATIONS) >= {"adapt_load", "fine", "learn_moving"}
+    assert all(fields[a]["kind"] == "bool" and getattr(_core.RobustParams(), a) for a in evaluate.ABLATIONS)
+    assert not fields["stick_seen"]["ablation"]  # a bool, but a rule, not a part to switch off

@@ -188,14 +188,13 @@ def _engage_run(offset_m, reach_index=0, tail_offset_m=None):
 
 def _requirement(run):
     """(t_02 [s], end error [mm], met) of the run's one engage step, from metrics.step_metrics,
-    checked to be what batch.run_metrics (numpy) and the C++ table metrics say too."""
+    checked to be what the table metrics (C++, batch.run_metrics) and their numpy oracle say too."""
     from clutchctl import batch
+    import metrics_oracle
 
     step = m.step_metrics(run)[1]
     assert step.in_engage_area
-    for got in (batch.run_metrics(run),
-                cc._core.table_metrics(run.ref, run.x1, run.supply_cmd, run.exhaust_cmd, run.air_in,
-                                       run.air_out, batch._BANDS)):
+    for got in (batch.run_metrics(run), metrics_oracle.table_metrics(run)):
         assert got["engage_steps"] == 1
         assert got["engage_met"] == int(step.meets_requirement)
         assert got["engage_end_error_mm_max"] == step.end_error_mm

@@ -68,3 +68,21 @@ def test_the_named_presets_are_the_ones_in_use():
     assert clutchctl.controller_params(1).filter_pole == _core.FILTER_POLE
     assert clutchctl.controller_params(2).timing.min_open_interval == _core.VALVESET2_MIN_OPEN_INTERVAL
     assert clutchctl.plant_params(1).umax_supply == _core.rated_umax(_core.ActuatorModel())
+
+
+def test_controller_names_come_from_the_one_cpp_table():
+    """params reads the C++ table (controller/controller.hpp) that clutchd and the C API read:
+    the Literal for type checkers spells the same numerals, and every spelling still works."""
+    from typing import get_args
+
+    from clutchctl import params
+
+    table = _core.controller_type_names()
+    assert [p for p, _, _ in table] == list(params.CONTROLLER_NAMES) == list(get_args(params.ControllerName))
+    assert [k for _, _, k in table] == list(_core.ControllerType.__members__.values())
+    for paper, word, kind in table:
+        assert kind.name == word.upper()
+        for spelling in (paper, paper.lower(), word, word.upper(), str(int(kind)), int(kind), f" {paper} "):
+            assert params.controller_type(spelling) == kind, spelling
+    with pytest.raises(ValueError, match="controller must be I, II, III, IV, PID or SMC"):
+        params.controller_type("V")

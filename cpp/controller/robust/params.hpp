@@ -60,17 +60,17 @@ struct RobustParams {
 
   static constexpr int kMaxWindow = 32;
 
-  // The first six are ablation switches.
   template <class F> static void for_each_field(F&& fn) {
     using namespace field;
     using S = RobustParams;
-    fn(plain("adapt_load", "RLS estimate of the load (else the model's Kl, Ml, Ll)"), &S::adapt_load);
-    fn(plain("adapt_valves", "rated flows scaled by the air each fine pulse moved"), &S::adapt_valves);
-    fn(plain("predict_delays", "close early by the air the valve still passes (else: at target)"),
+    constexpr unsigned kAblation = FieldInfo::kAblation;  // the switches of the ablations
+    fn(plain("adapt_load", "RLS estimate of the load (else the model's Kl, Ml, Ll)", kAblation), &S::adapt_load);
+    fn(plain("adapt_valves", "rated flows scaled by the air each fine pulse moved", kAblation), &S::adapt_valves);
+    fn(plain("predict_delays", "close early by the air the valve still passes (else: at target)", kAblation),
        &S::predict_delays);
-    fn(plain("fine", "fine pulses from rest (else: move and settle only)"), &S::fine);
-    fn(plain("friction", "Coulomb friction in the estimate and the air targets"), &S::friction);
-    fn(plain("learn_moving", "air targets corrected by the dynamic balance while the piston slides"),
+    fn(plain("fine", "fine pulses from rest (else: move and settle only)", kAblation), &S::fine);
+    fn(plain("friction", "Coulomb friction in the estimate and the air targets", kAblation), &S::friction);
+    fn(plain("learn_moving", "air targets corrected by the dynamic balance while the piston slides", kAblation),
        &S::learn_moving);
     fn(plain("valves", "the datasheet's valves"), &S::valves);
     fn(positive("fine_tol", "m", "fine pulses while |x1 - x1_ref| exceeds this, in the fine area"),

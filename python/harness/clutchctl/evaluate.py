@@ -58,7 +58,8 @@ SEEDS = (1, 2, 3)
 # Evaluation seeds of the random sequences; baselines are tuned on seeds 1001 and up.
 RANDOM_SEEDS = (1, 2, 3)
 SEQUENCES = ("benchmark",) + tuple(f"random {s}" for s in RANDOM_SEEDS) + ("smooth",)
-ABLATIONS = ("adapt_load", "adapt_valves", "predict_delays", "fine", "friction", "learn_moving")
+# IV's ablation switches: the RobustParams fields the C++ registry flags so (robust/params.hpp).
+ABLATIONS = tuple(f["name"] for f in _core.RobustParams.fields() if f["ablation"])
 # More controllers are more names here (any name controller_params knows, e.g. "PID").
 CONTROLLERS = ("II", "III", "IV") + tuple(f"IV-{a}" for a in ABLATIONS) + ("PID", "SMC")
 NOISE = {"x1_noise": 5e-6, "p_noise": 200.0}   # [m], [Pa] std

@@ -16,25 +16,19 @@ import numpy as np
 
 from . import _core
 
-# The names the API documents (the functions also take 'local', 'global', ..., any case, 1-6).
+# The names the API documents (the functions also take 'local', 'global', ..., any case, 1-6):
+# the C++ table's numerals, every help's list. The Literal is for type checkers, which cannot
+# read the table; tests/python/test_params_doc.py checks that it spells the same names.
+CONTROLLER_NAMES = tuple(paper for paper, _, _ in _core.controller_type_names())
 ControllerName = Literal["I", "II", "III", "IV", "PID", "SMC"]
-CONTROLLER_NAMES = ControllerName.__args__  # typing.get_args(ControllerName): every help's list
 Valveset = Literal[1, 2]
 PlantName = Literal["paper", "realistic", "truck"]
 ControllerKind = Union[ControllerName, "_core.ControllerType"]
 
-_KINDS = {
-    "i": _core.ControllerType.LOCAL, "1": _core.ControllerType.LOCAL,
-    "local": _core.ControllerType.LOCAL,
-    "ii": _core.ControllerType.GLOBAL, "2": _core.ControllerType.GLOBAL,
-    "global": _core.ControllerType.GLOBAL,
-    "iii": _core.ControllerType.COMBINED, "3": _core.ControllerType.COMBINED,
-    "combined": _core.ControllerType.COMBINED,
-    "iv": _core.ControllerType.ROBUST, "4": _core.ControllerType.ROBUST,
-    "robust": _core.ControllerType.ROBUST,
-    "pid": _core.ControllerType.PID, "5": _core.ControllerType.PID,
-    "smc": _core.ControllerType.SMC, "6": _core.ControllerType.SMC,
-}
+# Every accepted spelling, from the one table in C++ (controller/controller.hpp, as clutchd and
+# the C API read it): the numeral and the word in any case, and the enum's number.
+_KINDS = {key: kind for paper, word, kind in _core.controller_type_names()
+          for key in (paper.lower(), word, str(int(kind)))}
 # The parts of ControllerParams whose fields are flat overrides (the baselines' gains too).
 _CONTROLLER_PARTS = ("model", "gains", "timing", "pid", "smc")
 _FLOWS = {"ideal": _core.FlowModel.IDEAL, "orifice": _core.FlowModel.ORIFICE}

@@ -8,7 +8,7 @@ import numpy.typing
 import typing
 from . import can
 from . import node
-__all__: list[str] = ['ActuatorModel', 'BacksteppingZ', 'ClosedLoop', 'Controller', 'ControllerOutput', 'ControllerParams', 'ControllerType', 'EXHAUST_VALVE_FLOW_LPS', 'FILTER_POLE', 'FlowModel', 'FrictionParams', 'Gains', 'Law', 'LoadEstimate', 'Measurement', 'MetricBands', 'OffReason', 'PidParams', 'Plant', 'PlantParams', 'PlantPreset', 'RobustMode', 'RobustParams', 'SmcParams', 'SupplyTankParams', 'V1', 'V2', 'VALVESET2_MIN_OPEN_INTERVAL', 'VALVE_FLOW_LPS', 'ValveBelief', 'ValveCommand', 'ValveTimingParams', 'a_of_z', 'backstepping_z', 'can', 'derivative', 'load_range', 'loop_period', 'mass_flow_from_lps', 'mass_flow_rates', 'node', 'phi2_dot', 'plant_rates', 'rated_umax', 'run_closed_loop', 'run_open_loop', 'run_table_metrics', 's_of', 'table_metrics', 'to_string', 'tune_malloc', 'valve_flows', 'valveset_controller', 'valveset_model', 'valveset_plant']
+__all__: list[str] = ['ActuatorModel', 'BacksteppingZ', 'ClosedLoop', 'Controller', 'ControllerOutput', 'ControllerParams', 'ControllerType', 'EXHAUST_VALVE_FLOW_LPS', 'FILTER_POLE', 'FlowModel', 'FrictionParams', 'Gains', 'Law', 'LoadEstimate', 'Measurement', 'MetricBands', 'OffReason', 'PidParams', 'Plant', 'PlantParams', 'PlantPreset', 'RobustMode', 'RobustParams', 'SmcParams', 'SupplyTankParams', 'V1', 'V2', 'VALVESET2_MIN_OPEN_INTERVAL', 'VALVE_FLOW_LPS', 'ValveBelief', 'ValveCommand', 'ValveTimingParams', 'a_of_z', 'backstepping_z', 'can', 'controller_type_names', 'derivative', 'load_range', 'loop_period', 'mass_flow_from_lps', 'mass_flow_rates', 'node', 'phi2_dot', 'plant_rates', 'rated_umax', 'run_closed_loop', 'run_open_loop', 'run_table_metrics', 's_of', 'table_metrics', 'to_string', 'tune_malloc', 'valve_flows', 'valveset_controller', 'valveset_model', 'valveset_plant']
 class ActuatorModel:
     """
     Parameters of model (1), SI units.
@@ -16,7 +16,7 @@ class ActuatorModel:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
         """
     def V(self, x1: typing.SupportsFloat | typing.SupportsIndex) -> float:
         """
@@ -149,7 +149,7 @@ class Gains:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
         """
     def __init__(self) -> None:
         ...
@@ -222,7 +222,7 @@ class ValveTimingParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
         """
     def __init__(self) -> None:
         ...
@@ -562,7 +562,7 @@ class ValveBelief:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
         """
     def __init__(self) -> None:
         ...
@@ -651,7 +651,7 @@ class RobustParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
         """
     def __init__(self) -> None:
         ...
@@ -964,7 +964,7 @@ class PidParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
         """
     def __init__(self) -> None:
         ...
@@ -1037,7 +1037,7 @@ class SmcParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
         """
     def __init__(self) -> None:
         ...
@@ -1131,7 +1131,7 @@ class ControllerParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
         """
     def __init__(self) -> None:
         ...
@@ -1284,7 +1284,7 @@ class PlantParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
         """
     def __init__(self) -> None:
         ...
@@ -1786,7 +1786,7 @@ class FrictionParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
         """
     def __init__(self) -> None:
         ...
@@ -1851,7 +1851,7 @@ class SupplyTankParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
         """
     def __init__(self) -> None:
         ...
@@ -1984,6 +1984,10 @@ def a_of_z(model: ActuatorModel, gains: Gains, x1: typing.Annotated[numpy.typing
 def backstepping_z(model: ActuatorModel, gains: Gains, x1: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], x2: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], x3: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], x1_ref: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> typing.Any:
     """
     eqs (23), (27), (35)
+    """
+def controller_type_names() -> list:
+    """
+    (paper numeral, word, ControllerType) of every controller: the names clutchd, the C API and clutchctl.params accept
     """
 def derivative(model: ActuatorModel, x1: typing.SupportsFloat | typing.SupportsIndex, x2: typing.SupportsFloat | typing.SupportsIndex, x3: typing.SupportsFloat | typing.SupportsIndex, mdot: typing.SupportsFloat | typing.SupportsIndex) -> tuple[float, float, float]:
     """

@@ -266,7 +266,7 @@ class E2EWindowParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
         """
     def __init__(self) -> None:
         ...
@@ -371,7 +371,7 @@ class E2EParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
         """
     def __init__(self) -> None:
         ...
@@ -412,7 +412,7 @@ class EscalationParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
         """
     def __init__(self) -> None:
         ...
