@@ -21,7 +21,7 @@
 #include "node/plant_node.hpp"
 
 using namespace clutchctl;
-using namespace clutchctl::runtime;
+using namespace clutchctl::node;
 using Clock = std::chrono::steady_clock;
 
 namespace {

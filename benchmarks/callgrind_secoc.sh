@@ -11,8 +11,8 @@ out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 ir() {  # ir N SECURE -> instructions inside the controller node
   valgrind --tool=callgrind --callgrind-out-file="$out/cg" \
-    --toggle-collect='clutchctl::runtime::ControllerNode::on_frame*' \
-    --toggle-collect='clutchctl::runtime::ControllerNode::tick*' "$bin" count "$1" "$2" >/dev/null 2>&1
+    --toggle-collect='clutchctl::node::ControllerNode::on_frame*' \
+    --toggle-collect='clutchctl::node::ControllerNode::tick*' "$bin" count "$1" "$2" >/dev/null 2>&1
   callgrind_annotate "$out/cg" 2>/dev/null | sed -n 's/^ *\([0-9,]*\) .*PROGRAM TOTALS.*/\1/p' | tr -d ,
 }
 printf '%-6s %14s %14s %12s\n' mode "Ir(N=$n1)" "Ir(N=$n2)" "Ir/period"

@@ -23,6 +23,7 @@
 #include "runtime/sim_port.hpp"
 
 using namespace clutchctl;
+using namespace clutchctl::node;
 using namespace clutchctl::runtime;
 
 namespace {

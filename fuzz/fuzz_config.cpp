@@ -10,7 +10,7 @@
 #include "fuzz_input.hpp"
 #include "node/config.hpp"
 
-using namespace clutchctl::runtime;
+using namespace clutchctl::node;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

@@ -30,7 +30,7 @@
 #include "test_mac.hpp"
 
 using namespace clutchctl;
-using namespace clutchctl::runtime;
+using namespace clutchctl::node;
 
 namespace {
 

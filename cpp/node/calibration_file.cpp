@@ -8,7 +8,7 @@
 #include "node/config.hpp"
 #include "node/toml_doc.hpp"
 
-namespace clutchctl::runtime {
+namespace clutchctl::node {
 
 namespace {
 
@@ -99,4 +99,4 @@ void apply_belief(ControllerParams& c, const PlantParams& plant) {
   v.exhaust_close_delay = plant.exhaust_close_delay;
 }
 
-}  // namespace clutchctl::runtime
+}  // namespace clutchctl::node

@@ -10,7 +10,7 @@
 #include "controller/controller.hpp"
 #include "plant/truck.hpp"
 
-namespace clutchctl::runtime {
+namespace clutchctl::node {
 
 struct CalibratedPlant {
   int valveset = 1;
@@ -25,4 +25,4 @@ CalibratedPlant load_calibrated_plant(const std::string& path);
 // latencies, orifice flow). What `controller.belief` and Python's controller_params(belief=) do.
 void apply_belief(ControllerParams& c, const PlantParams& plant);
 
-}  // namespace clutchctl::runtime
+}  // namespace clutchctl::node

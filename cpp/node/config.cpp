@@ -9,7 +9,7 @@
 #include "node/calibration_file.hpp"
 #include "node/toml_doc.hpp"
 
-namespace clutchctl::runtime {
+namespace clutchctl::node {
 
 namespace {
 
@@ -330,4 +330,4 @@ DaemonConfig load_config(const std::string& path) {
   return parse_config(text, path);
 }
 
-}  // namespace clutchctl::runtime
+}  // namespace clutchctl::node

@@ -10,7 +10,7 @@
 #include "node/controller_node.hpp"
 #include "node/rt_request.hpp"
 
-namespace clutchctl::runtime {
+namespace clutchctl::node {
 
 struct DaemonConfig {
   ControllerNodeConfig node;   // defaults: valveset 1, controller III, the DBC's IDs
@@ -35,4 +35,4 @@ DaemonConfig load_config(const std::string& path);  // missing file: ConfigError
 // against it by the tests).
 std::vector<std::string> config_keys();
 
-}  // namespace clutchctl::runtime
+}  // namespace clutchctl::node

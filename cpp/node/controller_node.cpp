@@ -5,7 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
-namespace clutchctl::runtime {
+namespace clutchctl::node {
 
 namespace fault = can::fault;
 
@@ -469,4 +469,4 @@ TxFrame ControllerNode::shutdown_frame() noexcept {
   return valve_frame(c);
 }
 
-}  // namespace clutchctl::runtime
+}  // namespace clutchctl::node

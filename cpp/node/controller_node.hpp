@@ -25,7 +25,7 @@
 #include "node/node_common.hpp"
 #include "node/supervisor.hpp"
 
-namespace clutchctl::runtime {
+namespace clutchctl::node {
 
 // What the valves do while the node does not trust its inputs (docs/DEPLOY.md, "Safe state").
 enum class SafeState : std::uint8_t {
@@ -242,4 +242,4 @@ class ControllerNode : private detail::ControllerNodeState {
   std::array<Controller, 6> ctrl_;
 };
 
-}  // namespace clutchctl::runtime
+}  // namespace clutchctl::node

@@ -2,7 +2,7 @@
 
 #include <cstring>
 
-namespace clutchctl::runtime {
+namespace clutchctl::node {
 
 namespace {
 // A counter more than half way round behind the latest accepted one went back: a second sender
@@ -137,4 +137,4 @@ void E2EMonitor::on_frame(bool intact, can::CounterStatus counter, const std::ui
   }
 }
 
-}  // namespace clutchctl::runtime
+}  // namespace clutchctl::node

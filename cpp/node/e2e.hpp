@@ -16,7 +16,7 @@
 #include "can/frames.hpp"
 #include "model/fields.hpp"
 
-namespace clutchctl::runtime {
+namespace clutchctl::node {
 
 // E2E_P_*: the profile-independent outcome of one frame's check. Only Ok and Error count in
 // the state machine's window; Repeated and WrongSequence take a slot and count as neither.
@@ -169,4 +169,4 @@ class E2EMonitor {
   std::uint64_t conflicts_ = 0;
 };
 
-}  // namespace clutchctl::runtime
+}  // namespace clutchctl::node

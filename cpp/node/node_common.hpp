@@ -8,7 +8,7 @@
 #include "can/frames.hpp"
 #include "can/secoc.hpp"
 
-namespace clutchctl::runtime {
+namespace clutchctl::node {
 
 // A classic CAN data frame as the node produces it; the port sends `data[0..dlc)` under `id`.
 struct TxFrame {
@@ -91,4 +91,4 @@ constexpr std::int64_t seconds_to_ns(double s) noexcept {
   return static_cast<std::int64_t>(s * 1e9 + (s >= 0 ? 0.5 : -0.5));
 }
 
-}  // namespace clutchctl::runtime
+}  // namespace clutchctl::node

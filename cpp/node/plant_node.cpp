@@ -5,7 +5,7 @@
 #include <cstdlib>
 #include <stdexcept>
 
-namespace clutchctl::runtime {
+namespace clutchctl::node {
 
 const char* to_string(PlantFaultKind k) noexcept {
   switch (k) {
@@ -340,4 +340,4 @@ bool PlantNode::take_auth(TxFrame& out) noexcept {
   return true;
 }
 
-}  // namespace clutchctl::runtime
+}  // namespace clutchctl::node

@@ -13,7 +13,7 @@
 #include "plant/plant.hpp"
 #include "node/node_common.hpp"
 
-namespace clutchctl::runtime {
+namespace clutchctl::node {
 
 // At most this many periods (1 s at 1 ms) are integrated per tick: after a long stall (a
 // suspended process, a debugger) the plant must not spin through millions of periods in one
@@ -179,4 +179,4 @@ class PlantNode {
   std::uint8_t prev_counter_ = can::kCounterInvalid;
 };
 
-}  // namespace clutchctl::runtime
+}  // namespace clutchctl::node

@@ -6,7 +6,7 @@
 
 #include "can/frames.hpp"
 
-namespace clutchctl::runtime {
+namespace clutchctl::node {
 
 namespace fault = can::fault;
 
@@ -214,4 +214,4 @@ std::uint16_t Rationality::tick(bool fresh, double x1, double p) noexcept {
   return bits;
 }
 
-}  // namespace clutchctl::runtime
+}  // namespace clutchctl::node

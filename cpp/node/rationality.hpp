@@ -16,7 +16,7 @@
 #include "controller/controller.hpp"
 #include "model/fields.hpp"
 
-namespace clutchctl::runtime {
+namespace clutchctl::node {
 
 // The monitors' bounds (units SI), described once for the configuration file
 // (safety.rationality.<field>) and validate().
@@ -126,4 +126,4 @@ class Rationality {
   int observer_run_ = 0;
 };
 
-}  // namespace clutchctl::runtime
+}  // namespace clutchctl::node

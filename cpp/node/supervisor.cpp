@@ -4,7 +4,7 @@
 
 #include "node/controller_node.hpp"
 
-namespace clutchctl::runtime {
+namespace clutchctl::node {
 
 namespace fault = can::fault;
 
@@ -262,4 +262,4 @@ FaultReport Supervisor::take_report() noexcept {
   return r;
 }
 
-}  // namespace clutchctl::runtime
+}  // namespace clutchctl::node

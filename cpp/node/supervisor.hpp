@@ -14,7 +14,7 @@
 #include "node/node_common.hpp"
 #include "node/rationality.hpp"
 
-namespace clutchctl::runtime {
+namespace clutchctl::node {
 
 struct ControllerNodeConfig;  // node/controller_node.hpp
 struct ControllerNodeStats;
@@ -177,4 +177,4 @@ class Supervisor {
   bool overran_ = false;            // an overrun since the previous tick
 };
 
-}  // namespace clutchctl::runtime
+}  // namespace clutchctl::node

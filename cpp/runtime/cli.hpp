@@ -22,6 +22,9 @@
 
 namespace clutchctl::runtime {
 
+// The OS layer drives the pure node logic (cpp/node, its own namespace) by the node's names.
+using namespace clutchctl::node;
+
 // Set by SIGTERM / SIGINT; the loop polls it once per period and exits through the shutdown
 // frame (the handler does nothing else).
 inline volatile std::sig_atomic_t g_stop = 0;

@@ -19,6 +19,7 @@
 #include "runtime/summary.hpp"
 
 using namespace clutchctl;
+using namespace clutchctl::node;
 using namespace clutchctl::runtime;
 
 namespace {

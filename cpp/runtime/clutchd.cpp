@@ -24,6 +24,7 @@
 #include "runtime/summary.hpp"
 
 using namespace clutchctl;
+using namespace clutchctl::node;
 using namespace clutchctl::runtime;
 
 namespace {

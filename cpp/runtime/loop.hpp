@@ -17,6 +17,9 @@
 
 namespace clutchctl::runtime {
 
+// The OS layer drives the pure node logic (cpp/node, its own namespace) by the node's names.
+using namespace clutchctl::node;
+
 // A babbling node must not hold the loop: at most this many frames are read per period (the
 // kernel keeps the rest for the next one). A period that hits the cap tells the controller
 // node (on_rx_backlog): the newest sample may still be queued, so it closes for that tick.

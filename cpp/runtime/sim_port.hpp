@@ -25,6 +25,9 @@
 
 namespace clutchctl::runtime {
 
+// The OS layer drives the pure node logic (cpp/node, its own namespace) by the node's names.
+using namespace clutchctl::node;
+
 class NullPort {
  public:
   can::RxStatus read(can::RxFrame&) noexcept { return can::RxStatus::Empty; }

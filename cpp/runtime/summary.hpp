@@ -17,6 +17,9 @@
 
 namespace clutchctl::runtime {
 
+// The OS layer drives the pure node logic (cpp/node, its own namespace) by the node's names.
+using namespace clutchctl::node;
+
 // Keys in the order they are set (the file reads top-down like the text summary).
 using Json = nlohmann::ordered_json;
 

@@ -12,7 +12,7 @@
 namespace helpers {
 
 using namespace clutchctl;
-using namespace clutchctl::runtime;
+using namespace clutchctl::node;
 
 constexpr std::int64_t kMs = 1000000;  // [ns]
 

@@ -192,3 +192,105 @@ def test_the_map_check_catches_a_new_file():
     assert unmapped(["cpp/plant/brake.cpp", f"{PACKAGE}/calibration/sim.py",
                      "tools/new_tool.py"], doc) == [
         "cpp/plant/brake.cpp", f"{PACKAGE}/calibration/sim.py", "tools/new_tool.py"]
+
+
+# --- No plugin imports the command line that loads it --------------------------------------------
+def _plugin_modules():
+    """cli.PLUGIN_MODULES, read from cli.py (no import: this file checks sources only)."""
+    import ast
+    tree = ast.parse((ROOT / PACKAGE / "cli.py").read_text(encoding="utf-8"))
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", "") == "PLUGIN_MODULES" for t in node.targets):
+            return ast.literal_eval(node.value)
+    raise AssertionError("cli.py has no PLUGIN_MODULES")
+
+
+def _module_files(dotted):
+    path = ROOT / PACKAGE / dotted.replace(".", "/")
+    return sorted(path.rglob("*.py")) if path.is_dir() else [path.with_suffix(".py")]
+
+
+def imports_of(path):
+    """The absolute module names a file imports, outside an `if __name__ == "__main__":` block
+    (a module run as a program may call the command line; importing it does not)."""
+    import ast
+    rel = path.relative_to(ROOT / "python" / "harness").with_suffix("")
+    package = list(rel.parts[:-1])  # the package a relative import starts from
+    found = set()
+
+    def visit(node):
+        if (isinstance(node, ast.If) and isinstance(node.test, ast.Compare)
+                and getattr(node.test.left, "id", "") == "__name__"):
+            return
+        if isinstance(node, ast.Import):
+            found.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = package[:len(package) - node.level + 1] if node.level else []
+            mod = ".".join(base + ([node.module] if node.module else []))
+            found.add(mod)
+            found.update(f"{mod}.{a.name}" for a in node.names)
+        for child in ast.iter_child_nodes(node):
+            visit(child)
+
+    visit(ast.parse(path.read_text(encoding="utf-8")))
+    return found
+
+
+def test_no_plugin_imports_cli():
+    """cli.py loads the plugins by name (import_module): a plugin importing cli back would be a
+    loop the import graph does not show. Their shared helpers are in cli_common."""
+    plugins = _plugin_modules()
+    assert "evaluate" in plugins and "calibration.cli" in plugins
+    bad = [f"{p.relative_to(ROOT)}" for name in plugins for p in _module_files(name)
+           if "clutchctl.cli" in imports_of(p)]
+    assert not bad, "plugins that import clutchctl.cli (use clutchctl.cli_common):\n" + "\n".join(bad)
+    common = imports_of(ROOT / PACKAGE / "cli_common.py")
+    # Only the figures, imported when asked for: nothing of the package above cli_common.
+    assert {m for m in common if m.startswith("clutchctl")} <= {"clutchctl", "clutchctl.plots"}, common
+
+
+def test_the_import_check_sees_a_relative_import_of_cli(tmp_path):
+    sub = ROOT / PACKAGE / "calibration" / "cli.py"
+    assert "clutchctl.cli_common" in imports_of(sub) and "clutchctl.cli" not in imports_of(sub)
+    assert "clutchctl.cli" in imports_of(ROOT / PACKAGE / "__main__.py")
+
+
+# --- Private names stay private ----------------------------------------------------------------
+# What another module of the package imports is that module's interface and has a public name.
+# Left, named here so that the list can only shrink: params' validation helpers (sim, api,
+# model, fmu, calibration), calibration's own, and the evaluate package's test hook _no_worse.
+KNOWN_PRIVATE_IMPORTS = {
+    ("api.py", "params", "_validated"), ("model.py", "params", "_validated"), ("sim.py", "params", "_validated"),
+    ("fmu.py", "params", "_flat_fields"), ("fmu.py", "params", "_is_clutch_file"),
+    ("calibration/result.py", "params", "_apply"), ("calibration/result.py", "params", "_validated"),
+    ("calibration/result.py", "sequences", "_toml_module"), ("calibration/report.py", "result", "_display"),
+    ("evaluate/__init__.py", "targets", "_no_worse"),
+}
+
+
+def private_imports(root=ROOT / PACKAGE):
+    import ast
+    found = set()
+    for p in sorted(root.rglob("*.py")):
+        for n in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
+            if isinstance(n, ast.ImportFrom) and n.level and n.module:
+                found.update((p.relative_to(root).as_posix(), n.module, a.name) for a in n.names
+                             if a.name.startswith("_") and not a.name.startswith("__"))
+    return found
+
+
+def test_no_module_imports_another_modules_private_names():
+    found = private_imports()
+    assert not any(f == "batch.py" for f, _, _ in found), "batch.py imports private names"
+    new = found - KNOWN_PRIVATE_IMPORTS
+    assert not new, "private names imported from another module (give them a public name):\n" + \
+        "\n".join(f"{f}: from .{m} import {n}" for f, m, n in sorted(new))
+
+
+def test_node_and_runtime_each_have_their_own_namespace():
+    """cpp/node is clutchctl::node, cpp/runtime clutchctl::runtime: no room opens the other's."""
+    opened = re.compile(r"^namespace clutchctl::(node|runtime)\b", re.M)
+    bad = [f"{p.relative_to(ROOT)}: clutchctl::{ns}" for p in sources() for ns in opened.findall(p.read_text())
+           if folder_of(p) != f"cpp/{ns}"]
+    assert not bad, "\n".join(bad)
+    assert any(opened.search(p.read_text()) for p in sources(CPP / "node"))

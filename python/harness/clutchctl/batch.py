@@ -60,10 +60,10 @@ import numpy as np
 
 from . import _core, metrics, sequences
 from ._extras import require
-from .params import (_CONTROLLER_PARTS, _check_valveset, _fields_of, _plant_choice, _typed, controller_params,
+from .params import (CONTROLLER_PARTS, check_valveset, fields_of, plant_choice, typed_value, controller_params,
                      controller_type, plant_params, split_overrides)
 from .progress import Progress
-from .sim import PERIOD, _check_period, check_reference
+from .sim import PERIOD, check_period, check_reference
 
 __all__ = ["METRICS", "METRIC_SIGNALS", "METRIC_UNITS", "as_dicts", "draw_cases", "monte_carlo", "run_batch",
            "run_case", "sweep"]
@@ -152,11 +152,11 @@ def _part_of(obj: Any, key: str, parts: tuple) -> Optional[str]:
 def _plan(valveset: Any, controller: Any, plant: Any, realistic: Any, keys: Tuple[str, ...]) -> Callable:
     """case -> (ControllerParams, PlantParams) for cases of these choices and override keys, the
     same objects params.controller_params / plant_params make (the presets, then each override,
-    typed as params._typed, in the case's order, then validated); None where the general path is
+    typed as params.typed_value, in the case's order, then validated); None where the general path is
     needed (a validation message to give). Raises for what it does not cover (enum- or
     string-valued keys, unknown keys)."""
-    vs, kind = _check_valveset(valveset), controller_type(controller)
-    preset = _plant_choice(plant, None if realistic is None else bool(realistic))
+    vs, kind = check_valveset(valveset), controller_type(controller)
+    preset = plant_choice(plant, None if realistic is None else bool(realistic))
     plant_only = [k for k in keys if k.startswith("plant.")]
     c_keys, p_keys = split_overrides(dict.fromkeys(k for k in keys if not k.startswith("plant.")))
     if set(p_keys) & {k[len("plant."):] for k in plant_only}:
@@ -168,20 +168,20 @@ def _plan(valveset: Any, controller: Any, plant: Any, realistic: Any, keys: Tupl
         for source, key in pairs:
             part = _part_of(obj, key, parts)
             target = obj if part is None else getattr(obj, part)
-            info = _fields_of(type(target)).get(key) if hasattr(type(target), "fields") else None
+            info = fields_of(type(target)).get(key) if hasattr(type(target), "fields") else None
             if key in ("type", "flow") or info is None or info["kind"] not in ("float", "int", "bool"):
                 raise TypeError(key)  # converted or checked otherwise: the general path
             out.append((source, key, part, info))
         return out
 
-    c_sets = sets(cp0, _CONTROLLER_PARTS, [(k, k) for k in c_keys])
+    c_sets = sets(cp0, CONTROLLER_PARTS, [(k, k) for k in c_keys])
     p_sets = sets(pp0, ("model",), [(k, k) for k in p_keys] + [(k, k[len("plant."):]) for k in plant_only])
 
     def make(case: Mapping[str, Any]) -> Optional[Tuple[Any, Any]]:
         cp, pp = _core.valveset_controller(vs, kind), _core.valveset_plant(vs, preset)
         for obj, todo in ((cp, c_sets), (pp, p_sets)):
             for source, key, part, info in todo:
-                setattr(obj if part is None else getattr(obj, part), key, _typed(key, info, case[source]))
+                setattr(obj if part is None else getattr(obj, part), key, typed_value(key, info, case[source]))
         if cp.validate() or pp.validate():
             return None
         return cp, pp
@@ -213,8 +213,8 @@ def run_case(case: Mapping[str, Any]) -> Dict[str, Any]:
     spec, repeats = c.pop("reference", "benchmark"), c.pop("repeats", 2)
     full_state = bool(c.pop("full_state", False))
     cp, pp = _params(c)
-    _check_period(cp, "controller")
-    _check_period(pp, "plant")
+    check_period(cp, "controller")
+    check_period(pp, "plant")
     if isinstance(spec, str) and spec == "benchmark":
         ref = _checked_benchmark(int(repeats), pp.model.x1_max, cp.period)
     else:

@@ -465,7 +465,7 @@ def _bus_kwargs(items: Optional[List[str]]) -> Dict[str, Any]:
 # Command line: clutchctl bridge
 
 def _cmd_bridge(args: argparse.Namespace) -> int:
-    from .cli import UserError
+    from .cli_common import UserError
     from . import sequences
     _can()  # a missing python-can: one line, before any other work
     try:
@@ -519,7 +519,7 @@ def _cmd_bridge(args: argparse.Namespace) -> int:
 
 
 def register_cli(subparsers: Any) -> None:
-    from .cli import _positive_int, positive_seconds
+    from .cli_common import positive_int as _positive_int, positive_seconds
     p = subparsers.add_parser(
         "bridge", help="run the controller, plant or TCU node on a python-can bus (not real time)",
         description="Runs the C++ node logic of clutchd (controller) or clutch-plant (plant), or a TCU "

@@ -15,11 +15,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import contextlib
 import json
 import logging
-import math
 import os
 import select
 import signal
@@ -28,7 +26,12 @@ from typing import Any, Dict, Iterator, List, NoReturn, Optional, Tuple
 
 from . import __version__, interop, metrics, sequences, tune_malloc
 from ._extras import MissingExtra
-from .params import (PLANTS, _plant_choice, controller_list, controller_params, plant_argument, plant_params,
+# The helpers plugins share live in cli_common (no plugin imports this module, which loads them);
+# the old private names stay for callers outside the package.
+from .cli_common import STRING_PARAMS, UserError, key_values as _key_values, plots as _plots
+from .cli_common import positive_float as _positive_float, positive_int as _positive_int
+from .cli_common import positive_seconds, value as _value
+from .params import (PLANTS, plant_choice, controller_list, controller_params, plant_argument, plant_params,
                      split_overrides)
 from .progress import Progress
 from .sim import simulate
@@ -49,10 +52,6 @@ SIGNAL_UNITS = interop.UNITS
 PLANT_TEXT = {"paper": "paper plant", "realistic": "realistic valves", "truck": "truck plant"}
 
 
-class UserError(Exception):
-    """A mistake of the user's: one line on stderr, exit code 2, no traceback."""
-
-
 class _Parser(argparse.ArgumentParser):
     """argparse, but a usage mistake is one line (argparse prints the usage block too)."""
 
@@ -62,35 +61,6 @@ class _Parser(argparse.ArgumentParser):
 
 # ---------------------------------------------------------------------------------------------
 # Configurations
-
-def _value(text: str) -> Any:
-    """'3' -> 3, '1e-5' -> 1e-05, 'true' -> True, anything else stays a string."""
-    low = text.strip().lower()
-    if low in ("true", "yes", "on"):
-        return True
-    if low in ("false", "no", "off"):
-        return False
-    for conv in (int, float):
-        try:
-            return conv(text)
-        except ValueError:
-            pass
-    return text.strip()
-
-
-def _key_values(items: Optional[List[str]], option: str, example: str) -> Dict[str, Any]:
-    """KEY=VALUE arguments of ``option`` as overrides (numbers in SI units or true/false)."""
-    out: Dict[str, Any] = {}
-    for item in items or []:
-        key, sep, val = item.partition("=")
-        if not sep or not key.strip():
-            raise UserError(f"{option} {item!r}: expected KEY=VALUE in SI units, e.g. {option} {example}")
-        v = _value(val)
-        if isinstance(v, str) and key.strip() not in _STRING_PARAMS:
-            raise UserError(f"{option} {item!r}: the value must be a number (SI units) or true/false")
-        out[key.strip()] = v
-    return out
-
 
 def _base_config(args: argparse.Namespace) -> Dict[str, Any]:
     """The plant / controller options shared by simulate and compare, as simulate() keywords."""
@@ -123,7 +93,7 @@ def plant_name(plant: Optional[str], realistic: Optional[bool], what: str) -> st
             raise UserError(f"{what}: realistic=false contradicts the calibrated plant {plant!r}")
         return plant  # a calibration file: read (and checked) by plant_params
     try:
-        return _plant_choice(plant, realistic).name.lower()
+        return plant_choice(plant, realistic).name.lower()
     except ValueError as e:
         raise UserError(f"{what}: {e}") from None
 
@@ -132,7 +102,6 @@ def _cfg_plant(cfg: Dict[str, Any]) -> str:
     return cfg.get("plant") or ("realistic" if cfg["realistic"] else "paper")
 
 
-_STRING_PARAMS = {"flow", "type"}  # parameters whose value is a name ('orifice', 'III')
 
 
 def parse_config(spec: str, base: Dict[str, Any]) -> Dict[str, Any]:
@@ -173,7 +142,7 @@ def parse_config(spec: str, base: Dict[str, Any]) -> Dict[str, Any]:
             cfg["overrides"]["x1_noise" if key == "noise_x1_um" else "p_noise"] = v * (1e-6 if key == "noise_x1_um" else 1.0)
         elif key:
             v = _value(val)
-            if isinstance(v, str) and key not in _STRING_PARAMS:
+            if isinstance(v, str) and key not in STRING_PARAMS:
                 raise UserError(f"--config {spec!r}: {key} must be a number (SI units) or true/false, got {val!r}")
             cfg["overrides"][key] = v
         else:
@@ -274,14 +243,6 @@ def _default_plot(args: argparse.Namespace, stem: str) -> Optional[str]:
 def _seq_stem(args: argparse.Namespace) -> str:
     name = args.sequence
     return name if name in sequences.BUILTIN else os.path.splitext(os.path.basename(name))[0]
-
-
-def _plots():
-    # Checked before the run, so a missing matplotlib costs no simulation time.
-    if importlib.util.find_spec("matplotlib") is None:
-        raise UserError("--plot needs matplotlib: pip install 'clutchctl[plot]'")
-    from . import plots
-    return plots
 
 
 def _write(what: str, path: str, writer: Any) -> None:
@@ -442,38 +403,6 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 # ---------------------------------------------------------------------------------------------
 # Parser
-
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not v >= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
-    return v
-
-
-def positive_seconds(text: str) -> float:
-    """A duration option: a finite number of seconds above 0 (a run of -1 s or 0 s is a mistake,
-    not an empty run that exits 0)."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
-    if not (v > 0 and math.isfinite(v)):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a positive, finite number of seconds")
-    return v
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
-    return v
-
 
 def _add_common(p: argparse.ArgumentParser) -> Any:
     """Sequence, plant and output options; returns the output group."""

@@ -447,7 +447,7 @@ def cosimulate(controller_fmu: Union[str, Path], plant_fmu: Union[str, Path], re
 
 # ------------------------------------------------------------------ command line
 def _cmd_export(args: argparse.Namespace) -> int:
-    from .cli import UserError, _key_values
+    from .cli_common import UserError, key_values as _key_values
     overrides = _key_values(args.set, "--set", "Kl=4500")
     kind = "plant" if args.plant else "controller"
     if args.preset is not None and not args.plant:

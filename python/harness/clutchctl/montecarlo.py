@@ -247,7 +247,7 @@ def _cmd(args: argparse.Namespace) -> int:
 
 def register_cli(subparsers: Any) -> None:
     """Adds ``clutchctl montecarlo``."""
-    from .cli import _positive_int
+    from .cli_common import positive_int as _positive_int
     s = subparsers.add_parser(
         "montecarlo", help="the benchmark under drawn load, noise and valves: many runs, the metrics' distribution",
         description="Runs the benchmark many times with the plant's load (Kl, Ml, Ll), sensor noise and "

@@ -30,7 +30,7 @@ ControllerKind = Union[ControllerName, "_core.ControllerType"]
 _KINDS = {key: kind for paper, word, kind in _core.controller_type_names()
           for key in (paper.lower(), word, str(int(kind)))}
 # The parts of ControllerParams whose fields are flat overrides (the baselines' gains too).
-_CONTROLLER_PARTS = ("model", "gains", "timing", "pid", "smc")
+CONTROLLER_PARTS = ("model", "gains", "timing", "pid", "smc")
 _FLOWS = {"ideal": _core.FlowModel.IDEAL, "orifice": _core.FlowModel.ORIFICE}
 
 
@@ -60,14 +60,14 @@ def controller_list(default: Optional[str] = None) -> str:
     return _one_of(names) + (f"; default {default}" if default else "")
 
 
-def _check_valveset(valveset: Any) -> int:
+def check_valveset(valveset: Any) -> int:
     if valveset not in (1, 2, "1", "2", "I", "II"):
         raise ValueError(f"valveset must be 1 or 2, got {valveset!r}")
     return {"I": 1, "II": 2}.get(valveset, int(valveset))
 
 
 @functools.lru_cache(maxsize=None)
-def _fields_of(cls: type) -> Dict[str, dict]:
+def fields_of(cls: type) -> Dict[str, dict]:
     # Built once per class: fields() makes its dicts anew on every call, which was most of the
     # cost of a parameter override (a Monte Carlo case sets ~15 of them per run).
     return {f["name"]: f for f in cls.fields()}
@@ -76,10 +76,10 @@ def _fields_of(cls: type) -> Dict[str, dict]:
 def _field(target: Any, key: str) -> Optional[dict]:
     """The C++ visitor's description of field ``key`` of ``target`` (None if it has none)."""
     cls = type(target)
-    return _fields_of(cls).get(key) if hasattr(cls, "fields") else None
+    return fields_of(cls).get(key) if hasattr(cls, "fields") else None
 
 
-def _typed(key: str, info: dict, value: Any) -> Any:
+def typed_value(key: str, info: dict, value: Any) -> Any:
     """``value`` as the field's type, or TypeError naming the field: bools only for bool fields
     (no 1 for True), numbers (not bools) for float fields, whole numbers (not bools, not 4.0)
     for int fields, the enum or struct itself for the others. Ranges are validate()'s (the
@@ -114,7 +114,7 @@ def _apply(obj: Any, overrides: dict, parts: tuple) -> None:
                     value = _FLOWS[value.lower()]
                 info = _field(target, key)
                 if info is not None:
-                    value = _typed(key, info, value)
+                    value = typed_value(key, info, value)
                 try:
                     setattr(target, key, value)
                 except TypeError as e:
@@ -152,11 +152,11 @@ def controller_params(valveset: Valveset = 1, controller: ControllerKind = "III"
     >>> p = controller_params(2, "III", eps=1e-5, k=12.0)
     >>> p = controller_params(2, "IV", belief="clutch.toml")
     """
-    vs = _check_valveset(valveset)
+    vs = check_valveset(valveset)
     p = _core.valveset_controller(vs, controller_type(controller))
     if belief is not None:
         _apply_belief(p, belief, vs)
-    _apply(p, overrides, _CONTROLLER_PARTS)
+    _apply(p, overrides, CONTROLLER_PARTS)
     return _validated(p)
 
 
@@ -194,7 +194,7 @@ def plant_preset(plant: PlantKind) -> _core.PlantPreset:
     return preset
 
 
-def _plant_choice(plant: Optional[PlantKind], realistic: Optional[bool]) -> _core.PlantPreset:
+def plant_choice(plant: Optional[PlantKind], realistic: Optional[bool]) -> _core.PlantPreset:
     """The preset from ``plant`` and the older ``realistic`` flag. Both given must agree:
     realistic=False is the paper plant only; realistic=True the realistic plant or the truck
     (which has the realistic valves too)."""
@@ -225,8 +225,8 @@ def plant_params(valveset: Valveset = 1, realistic: Optional[bool] = None, *,
         from .calibration.result import plant_from_file
         if realistic is False:
             raise ValueError(f"realistic=False contradicts the calibrated plant {os.fspath(plant)!r}")
-        return plant_from_file(plant, _check_valveset(valveset), **overrides)
-    p = _core.valveset_plant(_check_valveset(valveset), _plant_choice(plant, realistic))
+        return plant_from_file(plant, check_valveset(valveset), **overrides)
+    p = _core.valveset_plant(check_valveset(valveset), plant_choice(plant, realistic))
     _apply(p, overrides, ("model",))
     return _validated(p)
 
@@ -258,7 +258,7 @@ def split_overrides(overrides: dict) -> tuple[dict, dict]:
         return any(hasattr(t, key) for t in (obj, *(getattr(obj, q) for q in parts)))
 
     for key, value in overrides.items():
-        in_c = knows(c_obj, _CONTROLLER_PARTS, key)
+        in_c = knows(c_obj, CONTROLLER_PARTS, key)
         in_p = knows(p_obj, ("model",), key)
         if not (in_c or in_p) or key.startswith("_"):
             raise TypeError(f"unknown parameter {key!r}")

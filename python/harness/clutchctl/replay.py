@@ -375,7 +375,7 @@ def bus_run(messages: Iterable[Any], ids: Any = None, grid_s: Optional[float] = 
 # Command line: clutchctl replay LOG
 
 def _cmd_replay(args: argparse.Namespace) -> int:
-    from .cli import UserError
+    from .cli_common import UserError
     from .canbridge import controller_config
     try:
         msgs = read_log(args.log)

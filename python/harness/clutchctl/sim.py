@@ -113,7 +113,7 @@ def check_reference(reference: Any, x1_max: float = 0.025, period: float = PERIO
     return np.ascontiguousarray(ref)
 
 
-def _check_period(params: Any, which: str) -> None:
+def check_period(params: Any, which: str) -> None:
     """The run's tick is the reference's sample period (PERIOD, 1 ms): the reference, every
     metric and every time axis count samples at 1 ms, so another period would silently
     stretch the run (period=0.002: a 9 s sequence run for 18 s, reported as 9 s)."""
@@ -140,8 +140,8 @@ def _resolve(reference: Any, controller: Union[ControllerKind, _core.ControllerP
         pp = _validated(plant)
     else:
         pp = plant_params(valveset, realistic, plant=plant, **p_over)
-    _check_period(cp, "controller")
-    _check_period(pp, "plant")
+    check_period(cp, "controller")
+    check_period(pp, "plant")
     return cp, pp, check_reference(reference, pp.model.x1_max, cp.period)
 
 

@@ -18,7 +18,7 @@
 using namespace clutchctl;
 using namespace clutchctl::can::secoc;
 using helpers::kMs;
-using clutchctl::runtime::TxFrame;
+using clutchctl::node::TxFrame;
 
 namespace {
 
@@ -217,44 +217,44 @@ TEST_CASE("freshness window: lost frames bridged, older values refused, the star
 namespace {
 struct SecureBench {  // the lockstep bench of node_helpers.hpp, every frame authenticated
   CmacAes128 mac{kRfcKey};
-  runtime::ControllerNode ctrl;
-  runtime::PlantNode plant;
+  node::ControllerNode ctrl;
+  node::PlantNode plant;
   Sender tcu_tx{500};
   helpers::Sender tcu;
   std::int64_t now = 0;
   std::uint8_t sensor_counter = 0;  // of the latest genuine sensor frame
-  runtime::TxFrame last_sensor, last_sensor_auth;
-  SecureBench(const runtime::ControllerNodeConfig& c, const runtime::PlantNodeConfig& p)
+  node::TxFrame last_sensor, last_sensor_auth;
+  SecureBench(const node::ControllerNodeConfig& c, const node::PlantNodeConfig& p)
       : ctrl(c, mac, 7000, 0), plant(p, mac, 3000, 0) {}
-  void feed(const runtime::TxFrame& f) { ctrl.on_frame(f.id, f.data, f.dlc, now); }
-  runtime::TxFrame auth_of(const runtime::TxFrame& f, std::uint32_t id, std::uint16_t data_id, Sender& s) {
-    runtime::TxFrame a;
+  void feed(const node::TxFrame& f) { ctrl.on_frame(f.id, f.data, f.dlc, now); }
+  node::TxFrame auth_of(const node::TxFrame& f, std::uint32_t id, std::uint16_t data_id, Sender& s) {
+    node::TxFrame a;
     a.id = id;
     CHECK(s.sign(mac, data_id, f.data, f.dlc, a.data));
     return a;
   }
-  runtime::ControllerTick step(double ref) {
-    const runtime::TxFrame s = plant.tick(now, now == 0 ? 0 : 1);
-    runtime::TxFrame sa;
+  node::ControllerTick step(double ref) {
+    const node::TxFrame s = plant.tick(now, now == 0 ? 0 : 1);
+    node::TxFrame sa;
     CHECK(plant.take_auth(sa));
-    runtime::TxFrame again;
+    node::TxFrame again;
     CHECK(!plant.take_auth(again));  // once per sensor frame
     can::SensorFrame sf;
     can::decode(s.data, 8, sf);
     sensor_counter = sf.counter;
     last_sensor = s;
     last_sensor_auth = sa;
-    CHECK(ctrl.on_frame(s.id, s.data, s.dlc, now) == runtime::RxResult::AuthPending);
-    CHECK(ctrl.on_frame(sa.id, sa.data, sa.dlc, now) == runtime::RxResult::Accepted);
+    CHECK(ctrl.on_frame(s.id, s.data, s.dlc, now) == node::RxResult::AuthPending);
+    CHECK(ctrl.on_frame(sa.id, sa.data, sa.dlc, now) == node::RxResult::Accepted);
     if ((now / kMs) % 10 == 0) {
-      const runtime::TxFrame r = tcu.reference(ref);
+      const node::TxFrame r = tcu.reference(ref);
       feed(r);
       feed(auth_of(r, kReferenceAuthId, can::kReferenceDataId, tcu_tx));
     }
-    const runtime::ControllerTick t = ctrl.tick(now);
+    const node::ControllerTick t = ctrl.tick(now);
     CHECK(t.has_valve_auth);
-    CHECK(plant.on_frame(t.valve.id, t.valve.data, t.valve.dlc, now) == runtime::RxResult::AuthPending);
-    CHECK(plant.on_frame(t.valve_auth.id, t.valve_auth.data, t.valve_auth.dlc, now) == runtime::RxResult::Accepted);
+    CHECK(plant.on_frame(t.valve.id, t.valve.data, t.valve.dlc, now) == node::RxResult::AuthPending);
+    CHECK(plant.on_frame(t.valve_auth.id, t.valve_auth.data, t.valve_auth.dlc, now) == node::RxResult::Accepted);
     now += kMs;
     return t;
   }
@@ -294,12 +294,12 @@ TEST_CASE("a forged sender on the sensor ID without the key: refused, counted, n
     // as the issue's forger) claiming the piston at 0 mm, with a MAC under a wrong key.
     b.step(10e-3);
     counter = can::next_counter(b.sensor_counter);
-    const runtime::TxFrame f = sensor_frame(counter, 0.0, 1.2e5);
-    CHECK(b.ctrl.on_frame(f.id, f.data, f.dlc, b.now) == runtime::RxResult::AuthPending);
-    runtime::TxFrame a;
+    const node::TxFrame f = sensor_frame(counter, 0.0, 1.2e5);
+    CHECK(b.ctrl.on_frame(f.id, f.data, f.dlc, b.now) == node::RxResult::AuthPending);
+    node::TxFrame a;
     a.id = kSensorAuthId;
     CHECK(forger.sign(forger_key, can::kSensorDataId, f.data, f.dlc, a.data));
-    CHECK(b.ctrl.on_frame(a.id, a.data, a.dlc, b.now) == runtime::RxResult::Unauthenticated);
+    CHECK(b.ctrl.on_frame(a.id, a.data, a.dlc, b.now) == node::RxResult::Unauthenticated);
     if (first_trip < 0 && b.ctrl.stats().trips > before.trips) first_trip = k;
   }
   const auto& s = b.ctrl.stats();
@@ -312,28 +312,28 @@ TEST_CASE("a forged sender on the sensor ID without the key: refused, counted, n
   CHECK(first_trip >= 0 && first_trip <= 3);
   CHECK((s.escalation_ever & can::escalation::kSensorWindow) != 0);
   CHECK(s.sender_conflicts == before.sender_conflicts);  // the forger never reached the sender monitor
-  CHECK(b.ctrl.e2e(runtime::Input::Sensor).state() == runtime::E2EState::Invalid);
+  CHECK(b.ctrl.e2e(node::Input::Sensor).state() == node::E2EState::Invalid);
   CHECK(std::fabs(b.plant.plant().state()(0) - 10e-3) < 0.4e-3);  // the forged 0 mm never acted
 }
 
 TEST_CASE("replayed and unpaired frames at the node: refused, counted by reason, state untouched") {
   SecureBench b(helpers::default_config(), helpers::plant_config());
   for (int k = 0; k < 200; ++k) b.step(10e-3);
-  const runtime::TxFrame old = b.last_sensor, old_auth = b.last_sensor_auth;
+  const node::TxFrame old = b.last_sensor, old_auth = b.last_sensor_auth;
   for (int k = 0; k < 50; ++k) b.step(10e-3);
   const auto before = b.ctrl.stats();
   // A recorded genuine pair replayed: right MAC, used freshness.
-  CHECK(b.ctrl.on_frame(old.id, old.data, old.dlc, b.now) == runtime::RxResult::AuthPending);
-  CHECK(b.ctrl.on_frame(old_auth.id, old_auth.data, old_auth.dlc, b.now) == runtime::RxResult::Unauthenticated);
+  CHECK(b.ctrl.on_frame(old.id, old.data, old.dlc, b.now) == node::RxResult::AuthPending);
+  CHECK(b.ctrl.on_frame(old_auth.id, old_auth.data, old_auth.dlc, b.now) == node::RxResult::Unauthenticated);
   CHECK(b.ctrl.stats().secoc_replayed == before.secoc_replayed + 1);
   // A data frame with no authentication frame, replaced by the next genuine one: unpaired.
-  const runtime::TxFrame lone = sensor_frame(can::next_counter(b.sensor_counter), 0.0, 1.2e5);
+  const node::TxFrame lone = sensor_frame(can::next_counter(b.sensor_counter), 0.0, 1.2e5);
   b.ctrl.on_frame(lone.id, lone.data, lone.dlc, b.now);
   b.step(10e-3);
   CHECK(b.ctrl.stats().secoc_unpaired == before.secoc_unpaired + 1);
   // A truncated authentication frame.
   b.ctrl.on_frame(old.id, old.data, old.dlc, b.now);
-  CHECK(b.ctrl.on_frame(old_auth.id, old_auth.data, 4, b.now) == runtime::RxResult::Unauthenticated);
+  CHECK(b.ctrl.on_frame(old_auth.id, old_auth.data, 4, b.now) == node::RxResult::Unauthenticated);
   CHECK(b.ctrl.stats().secoc_bad_mac == before.secoc_bad_mac + 1);
   // The replayed and the truncated frame are two errors in the E2E window (docs/SAFETY.md), below
   // its trip count; the genuine stream goes on with no rejection of its own and no trip.
@@ -347,19 +347,19 @@ TEST_CASE("replayed and unpaired frames at the node: refused, counted by reason,
 TEST_CASE("the plant twin takes only authenticated valve commands") {
   SecureBench b(helpers::default_config(), helpers::plant_config());
   for (int k = 0; k < 20; ++k) b.step(10e-3);
-  runtime::TxFrame f;
+  node::TxFrame f;
   f.id = can::kValveCmdId;
   can::encode(can::ValveCmdFrame{true, false, 0}, f.data);
-  CHECK(b.plant.on_frame(f.id, f.data, f.dlc, b.now) == runtime::RxResult::AuthPending);
+  CHECK(b.plant.on_frame(f.id, f.data, f.dlc, b.now) == node::RxResult::AuthPending);
   CmacAes128 wrong(kOtherKey);
-  runtime::TxFrame a;
+  node::TxFrame a;
   a.id = kValveCmdAuthId;
   CHECK(sign(wrong, can::kValveCmdDataId, f.data, f.dlc, 1ull << 40, a.data));
-  CHECK(b.plant.on_frame(a.id, a.data, a.dlc, b.now) == runtime::RxResult::Unauthenticated);
+  CHECK(b.plant.on_frame(a.id, a.data, a.dlc, b.now) == node::RxResult::Unauthenticated);
   CHECK(b.plant.stats().secoc_refused == 1);
   // A command without its authentication frame is not in force either.
-  runtime::PlantNode p(helpers::plant_config(), b.mac, 1, 0);
-  CHECK(p.on_frame(f.id, f.data, f.dlc, 0) == runtime::RxResult::AuthPending);
+  node::PlantNode p(helpers::plant_config(), b.mac, 1, 0);
+  CHECK(p.on_frame(f.id, f.data, f.dlc, 0) == node::RxResult::AuthPending);
   CHECK(!p.command().supply);
 }
 
@@ -380,7 +380,7 @@ TEST_CASE("the controller node's tick with SecOC allocates nothing") {
 TEST_CASE("the warm-up's rehearsal on a copy: the live SecOC frames are bit-identical, nothing allocated") {
   const auto cc = helpers::default_config();
   SecureBench plain(cc, helpers::plant_config()), warmed(cc, helpers::plant_config());
-  runtime::ControllerNode shadow = warmed.ctrl;
+  node::ControllerNode shadow = warmed.ctrl;
   bool same = true;
   long ssl0 = 0, new0 = 0;
   for (int k = 0; k < 1500; ++k) {

@@ -7,7 +7,7 @@
 #include "node/config.hpp"
 
 using namespace clutchctl;
-using namespace clutchctl::runtime;
+using namespace clutchctl::node;
 
 namespace {
 // The error message of parsing `text`, "" if it parsed.

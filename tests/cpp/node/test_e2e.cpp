@@ -163,7 +163,7 @@ TEST_CASE("E2E parameters: each count within its window, messages name the field
 }
 
 TEST_CASE("E2E configuration keys: safety.e2e.* and safety.escalation.*, errors name the key and line") {
-  using runtime::parse_config;
+  using node::parse_config;
   const DaemonConfig d = parse_config(
       "[safety.e2e]\nprofile = \"autosar_p1\"\n[safety.e2e.sensor]\nwindow_size = 30\nmin_ok_valid = 25\n"
       "[safety.escalation]\noverrun_limit = 5\n",

@@ -12,6 +12,7 @@
 #include "runtime/loop.hpp"
 #include "runtime/summary.hpp"
 
+using namespace clutchctl::runtime;
 using namespace helpers;
 
 namespace {

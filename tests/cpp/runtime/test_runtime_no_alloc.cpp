@@ -10,6 +10,7 @@
 
 #include "alloc_counter.hpp"
 
+using namespace clutchctl::runtime;
 using namespace helpers;
 
 TEST_CASE("the counter counts") {

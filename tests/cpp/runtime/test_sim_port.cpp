@@ -11,6 +11,7 @@
 #include "runtime/loop.hpp"
 #include "runtime/sim_port.hpp"
 
+using namespace clutchctl::runtime;
 using namespace helpers;
 
 namespace {

@@ -13,7 +13,7 @@ from typing import Any
 
 
 def _cmd(args: argparse.Namespace) -> int:
-    from ..cli import UserError
+    from ..cli_common import UserError
     from ..metrics import to_jsonable
     from .plan import plan_csv
     if args.logs and args.logs[0] == "plan" and not os.path.exists("plan"):

@@ -15,7 +15,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from .. import _core
-from ..params import _check_valveset, plant_preset
+from ..params import check_valveset, plant_preset
 from . import fit as F
 from .record import CalibrationInputError, Record, load_record
 from .result import Calibration, Estimate, now_iso
@@ -88,7 +88,7 @@ def calibrate(sources: Union[Any, Sequence[Any]], valveset: int = 2, *, base: st
     for the intervals (0: the Jacobian's alone, faster), on ``workers`` processes. Raises CalibrationInputError (a
     ValueError) with one line for input it cannot use."""
     from .. import __version__
-    vs = _check_valveset(valveset)
+    vs = check_valveset(valveset)
     preset = _core.valveset_plant(vs, plant_preset(base))
     # A bench supplies regulated air: the model's supply is model.PS (a truck's tank state is not
     # in the log, and its droop would be fitted as capacity).
