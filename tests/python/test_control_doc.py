@@ -55,3 +55,18 @@ def test_check_reports_a_stale_copy(tmp_path, capsys):
     assert control_doc.main([str(report), str(control)]) == 0
     assert control_doc.main(["--check", str(report), str(control)]) == 0
     assert "new ![p](figures/p.png)" in control.read_text(encoding="utf-8")
+
+
+def test_the_overview_quotes_only_numbers_of_the_current_report():
+    """The hand-written "Where IV stands now" opens the page with the report's numbers: each one
+    must stand in the generated section, so a new report that changes them fails here until the
+    overview says what is true again."""
+    import re
+
+    control = (ROOT / "docs" / "CONTROL.md").read_text(encoding="utf-8")
+    now = control.split("## Where IV stands now", 1)[1].split("\n## ", 1)[0]
+    generated = control.split(B, 1)[1].split(E, 1)[0]
+    numbers = re.findall(r"\d+(?:\.\d+)?(?= ?(?:%|mm|cells| of | openings))", now)
+    assert len(numbers) >= 6, numbers
+    missing = [n for n in numbers if n not in generated]
+    assert not missing, f"CONTROL.md's overview quotes numbers the report does not have: {missing}"
