@@ -68,27 +68,21 @@ int main(int argc, char** argv) {
       for (int r = 0; r < passes; ++r) {  // per-tick timing
         c.reset();
         for (std::size_t k = 0; k < n; ++k) {
-          ControllerInput in;
-          in.x1 = s.x1[k];
-          in.p = s.p[k];
-          in.x1_ref = s.ref[k];
+          const ControllerInput in = bench::input_at(s, k);
           const auto a = Clock::now();
           const ControllerOutput o = c.step(in);
           const auto b = Clock::now();
           tick[std::size_t(r) * n + k] = ns(a, b);
-          sink += o.cmd.w() + o.V1;
+          sink += bench::sink_of(o);
         }
       }
       for (int r = 0; r < passes; ++r) {  // per-pass timing
         c.reset();
         const auto a = Clock::now();
         for (std::size_t k = 0; k < n; ++k) {
-          ControllerInput in;
-          in.x1 = s.x1[k];
-          in.p = s.p[k];
-          in.x1_ref = s.ref[k];
+          const ControllerInput in = bench::input_at(s, k);
           const ControllerOutput o = c.step(in);
-          sink += o.cmd.w() + o.V1;
+          sink += bench::sink_of(o);
         }
         pass[std::size_t(r)] = ns(a, Clock::now());
       }

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Dict
+from typing import Callable, Dict, Tuple
 
 import numpy as np
 
@@ -237,6 +237,16 @@ def _empty_log(n: int) -> Dict[str, np.ndarray]:
             "law": np.empty(n, np.int8), "air_in": np.empty(n), "air_out": np.empty(n)}
 
 
+def _log_and_step(ctl: "PyController", log: Dict[str, np.ndarray], k: int, x, ref_k: float, A: float,
+                  V0: float) -> Tuple[bool, bool]:
+    """Period k of the array loops: the state x (x1, x2, x3, air in, air out) into the log, then
+    the controller's tick on it; returns the valves (supply, exhaust)."""
+    log["x1"][k], log["x2"][k], log["x3"][k], log["air_in"][k], log["air_out"][k] = x
+    s, e, law = ctl.step(float(x[0]), float(x[2] / (V0 + A * x[0])), ref_k)
+    log["w"][k], log["law"][k] = int(s) - int(e), law
+    return s, e
+
+
 def run_rk4(P: Params, ref: np.ndarray) -> Dict[str, np.ndarray]:
     """Fixed-step RK4, ``substeps`` per period, scalar floats; dead stops after each substep
     (_rk4_period, the one RK4 of this file: the same arithmetic as cpp/plant/plant.cpp)."""
@@ -267,9 +277,7 @@ def run_rk4_numpy(P: Params, ref: np.ndarray) -> Dict[str, np.ndarray]:
     x = np.array([0.0, 0.0, P.P0 * V0, 0.0, 0.0])
     log = _empty_log(n)
     for k in range(n):
-        log["x1"][k], log["x2"][k], log["x3"][k], log["air_in"][k], log["air_out"][k] = x
-        s, e, law = ctl.step(float(x[0]), float(x[2] / (V0 + A * x[0])), float(ref[k]))
-        log["w"][k], log["law"][k] = int(s) - int(e), law
+        s, e = _log_and_step(ctl, log, k, x, float(ref[k]), A, V0)
         for j in range(ns):
             h = (k + (j + 1) / ns) * T - (k + j / ns) * T
             k1 = f(x, s, e)
@@ -319,9 +327,7 @@ def run_solve_ivp(P: Params, ref: np.ndarray, rtol: float = 1e-10,
     x = np.array([0.0, 0.0, P.P0 * V0, 0.0, 0.0])
     log = _empty_log(n)
     for k in range(n):
-        log["x1"][k], log["x2"][k], log["x3"][k], log["air_in"][k], log["air_out"][k] = x
-        s, e, law = ctl.step(float(x[0]), float(x[2] / (V0 + A * x[0])), float(ref[k]))
-        log["w"][k], log["law"][k] = int(s) - int(e), law
+        s, e = _log_and_step(ctl, log, k, x, float(ref[k]), A, V0)
         t, t_end = k * T, (k + 1) * T
         while True:
             sol = solve_ivp(rhs, (t, t_end), x, method="RK45", rtol=rtol, atol=atol,
@@ -363,9 +369,7 @@ def run_control(P: Params, ref: np.ndarray, rtol: float = 1e-10,
     log = _empty_log(n)
     kw = {"method": "RK45", "rtol": rtol, "atol": atol}
     for k in range(n):
-        log["x1"][k], log["x2"][k], log["x3"][k], log["air_in"][k], log["air_out"][k] = x
-        s, e, law = ctl.step(float(x[0]), float(x[2] / (V0 + A * x[0])), float(ref[k]))
-        log["w"][k], log["law"][k] = int(s) - int(e), law
+        s, e = _log_and_step(ctl, log, k, x, float(ref[k]), A, V0)
         u = np.array([[float(s)] * 2, [float(e)] * 2])
         r = ct.input_output_response(sys, [k * T, (k + 1) * T], u, x, solve_ivp_kwargs=kw)
         x = np.array(r.states[:, -1])

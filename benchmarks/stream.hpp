@@ -32,13 +32,20 @@ inline Stream record_stream(const clutchctl::ControllerParams& cp, int valveset)
   return Stream{L.x1_meas, L.p_meas, L.ref};
 }
 
-inline clutchctl::ControllerType type_of(int roman) {
-  return roman == 1   ? clutchctl::ControllerType::Local
-         : roman == 2 ? clutchctl::ControllerType::Global
-         : roman == 3 ? clutchctl::ControllerType::Combined
-                      : clutchctl::ControllerType::Robust;
+// Controller 1..4 (I..IV) by the one table of names (controller/controller.hpp).
+inline clutchctl::ControllerType type_of(int roman) { return clutchctl::kControllerTypeNames[roman - 1].type; }
+inline const char* roman(int i) { return clutchctl::kControllerTypeNames[i - 1].paper; }
+
+// Sample k of the stream as the tick's input.
+inline clutchctl::ControllerInput input_at(const Stream& s, std::size_t k) {
+  clutchctl::ControllerInput in;
+  in.x1 = s.x1[k];
+  in.p = s.p[k];
+  in.x1_ref = s.ref[k];
+  return in;
 }
 
-inline const char* roman(int i) { return i == 1 ? "I" : i == 2 ? "II" : i == 3 ? "III" : "IV"; }
+// What the loops add up so that the compiler keeps every tick.
+inline double sink_of(const clutchctl::ControllerOutput& o) { return o.cmd.w() + o.V1; }
 
 }  // namespace bench

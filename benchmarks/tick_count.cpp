@@ -35,12 +35,9 @@ int main(int argc, char** argv) {
       k = 0;
       c.reset();
     }
-    ControllerInput in;
-    in.x1 = s.x1[k];
-    in.p = s.p[k];
-    in.x1_ref = s.ref[k];
+    const ControllerInput in = bench::input_at(s, k);
     const ControllerOutput o = c.step(in);
-    sink += o.cmd.w() + o.V1;
+    sink += bench::sink_of(o);
     ++k;
   }
   g_sink = sink;

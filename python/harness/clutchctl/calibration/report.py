@@ -13,6 +13,14 @@ import numpy as np
 from .result import _display
 
 
+def _save(plt: Any, fig: Any, directory: str, out: list, name: str, caption: str) -> None:
+    """One figure of the report: laid out, written as ``name`` at 110 dpi, closed, listed."""
+    fig.tight_layout()
+    fig.savefig(os.path.join(directory, name), dpi=110)
+    plt.close(fig)
+    out.append((name, caption))
+
+
 def _figures(cal: Any, directory: str) -> list:
     import matplotlib
     matplotlib.use("Agg")
@@ -39,11 +47,9 @@ def _figures(cal: Any, directory: str) -> list:
     ax.set_title("Load curve and the rests it came from")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(os.path.join(directory, "load_curve.png"), dpi=110)
-    plt.close(fig)
-    out.append(("load_curve.png", "The load curve: calibrated and preset, with the rests (A (p - P0) at rest) "
-                "approached from below and above; the gap between the two families is the friction band."))
+    _save(plt, fig, directory, out, "load_curve.png",
+          "The load curve: calibrated and preset, with the rests (A (p - P0) at rest) approached from below "
+          "and above; the gap between the two families is the friction band.")
     v = cal.validation
     if v is not None and len(v["begin"]):
         n = min(len(v["begin"]), 12)
@@ -65,11 +71,9 @@ def _figures(cal: Any, directory: str) -> list:
                      f"pressure fit {cal.fit.get('pressure_fit_percent', math.nan):.1f} %")
         for a in (a1, a2):
             a.grid(alpha=0.3)
-        fig.tight_layout()
-        fig.savefig(os.path.join(directory, "validation.png"), dpi=110)
-        plt.close(fig)
-        out.append(("validation.png", "Measured against simulated (open loop from each segment's measured rest, "
-                    "with the logged valve commands) on segments the fit never saw."))
+        _save(plt, fig, directory, out, "validation.png",
+              "Measured against simulated (open loop from each segment's measured rest, with the logged "
+              "valve commands) on segments the fit never saw.")
         ok = np.isfinite(v["x1"]) & np.isfinite(v["x1_sim"])
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.2))
         a1.hist((v["x1"][ok] - v["x1_sim"][ok]) * 1e6, bins=60, color="C0")
@@ -79,10 +83,8 @@ def _figures(cal: Any, directory: str) -> list:
         for a in (a1, a2):
             a.set_ylabel("samples")
             a.grid(alpha=0.3)
-        fig.tight_layout()
-        fig.savefig(os.path.join(directory, "residuals.png"), dpi=110)
-        plt.close(fig)
-        out.append(("residuals.png", "Residuals on the held-out segments (measured minus simulated)."))
+        _save(plt, fig, directory, out, "residuals.png",
+              "Residuals on the held-out segments (measured minus simulated).")
     return out
 
 
