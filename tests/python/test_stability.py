@@ -129,14 +129,17 @@ def test_vectorised_a_of_z_matches_the_scalar_binding(controller_preset):
     np.testing.assert_allclose(S.grad_a0(m, cp.gains, xr), fd, rtol=1e-5)
 
 
+def _eps_bar_case(cp, x1_ref_mm):
+    """(model snapshot, gains, x1* [m], eps_bar's result, the bound R T0 Umax) of one case."""
+    m = S.model_snapshot(cp.model)
+    xr = x1_ref_mm * MM
+    return m, cp.gains, xr, S.eps_bar_result(cp, xr), m.R * m.T0 * _core.rated_umax(cp.model)
+
+
 @pytest.mark.parametrize("valveset,x1_ref_mm", [(1, 5.0), (1, 0.0), (2, 5.0), (2, 25.0)])
 def test_eps_bar_is_the_largest_level_inside_omega1(controller_preset, x1_ref_mm):
     cp = controller_preset
-    m = S.model_snapshot(cp.model)
-    g = cp.gains
-    xr = x1_ref_mm * MM
-    res = S.eps_bar_result(cp, xr)
-    U = m.R * m.T0 * _core.rated_umax(cp.model)
+    m, g, xr, res, U = _eps_bar_case(cp, x1_ref_mm)
     assert res.bound == pytest.approx(U)
 
     # At the minimiser (checked with the C++ laws): on the boundary, at level eps_bar.
@@ -169,11 +172,7 @@ def test_eps_bar_agrees_with_an_exact_2d_reduction_on_a_grid(controller_preset, 
     # a(z) = c(z1, z2) - (b + k) z3, so for given (z1, z2) the cheapest z3 that reaches
     # |a| = U costs lambda1 (max(0, U - |c|) / (b + k))^2 / 2: a 2-D brute force.
     cp = controller_preset
-    m = S.model_snapshot(cp.model)
-    g = cp.gains
-    xr = x1_ref_mm * MM
-    res = S.eps_bar_result(cp, xr)
-    U = m.R * m.T0 * _core.rated_umax(cp.model)
+    m, g, xr, res, U = _eps_bar_case(cp, x1_ref_mm)
     s1, s2 = (3 * math.sqrt(2 * res.value / w) for w in (g.alpha1, g.beta1))
     Z1, Z2 = np.meshgrid(np.linspace(-s1, s1, 1201), np.linspace(-s2, s2, 1201))
     c = S.a_of_z(m, g, xr, Z1, Z2, 0.0)
