@@ -48,7 +48,9 @@ def test_version_of_the_console_script():
 def test_every_submodule_is_an_attribute_imported_on_first_use():
     # PEP 562: cc.fmu, cc.interop, ... raised AttributeError until imported; `import clutchctl`
     # still imports none of the heavy ones.
-    names = sorted(f.stem for f in Path(cc.__file__).parent.glob("*.py") if not f.stem.startswith("_"))
+    here = Path(cc.__file__).parent  # modules and subpackages (evaluate/, calibration/)
+    names = sorted({f.stem for f in here.glob("*.py")} | {f.parent.name for f in here.glob("*/__init__.py")})
+    names = [n for n in names if not n.startswith("_")]
     assert {"fmu", "interop", "model", "replay", "canbridge", "evaluate", "stability"} <= set(names)
     code = ("import sys, clutchctl as cc; lazy = ('fmu', 'interop', 'model', 'replay', 'canbridge', "
             "'evaluate', 'plots', 'regression'); "
