@@ -12,7 +12,7 @@
 #include "node_helpers.hpp"
 
 using namespace helpers;
-using namespace clutchctl::runtime::xcp;
+using namespace clutchctl::node::xcp;
 
 namespace {
 

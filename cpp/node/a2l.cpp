@@ -7,7 +7,7 @@
 #include <set>
 #include <sstream>
 
-namespace clutchctl::runtime::xcp {
+namespace clutchctl::node::xcp {
 
 namespace {
 
@@ -128,4 +128,4 @@ std::string a2l_text(const XcpSlave& slave, const A2lOptions& opt) {
   return a.str();
 }
 
-}  // namespace clutchctl::runtime::xcp
+}  // namespace clutchctl::node::xcp

@@ -10,7 +10,7 @@
 
 #include "node/xcp.hpp"
 
-namespace clutchctl::runtime::xcp {
+namespace clutchctl::node::xcp {
 
 struct A2lOptions {
   std::string project = "clutchctl";
@@ -21,4 +21,4 @@ struct A2lOptions {
 
 std::string a2l_text(const XcpSlave& slave, const A2lOptions& opt = {});
 
-}  // namespace clutchctl::runtime::xcp
+}  // namespace clutchctl::node::xcp

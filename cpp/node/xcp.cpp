@@ -5,7 +5,7 @@
 #include <limits>
 #include <type_traits>
 
-namespace clutchctl::runtime::xcp {
+namespace clutchctl::node::xcp {
 
 namespace {
 
@@ -537,4 +537,4 @@ void XcpSlave::sample(const ControllerTick& t, Out& out) noexcept {
   }
 }
 
-}  // namespace clutchctl::runtime::xcp
+}  // namespace clutchctl::node::xcp

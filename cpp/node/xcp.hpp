@@ -32,7 +32,7 @@
 #include "node/controller_node.hpp"
 #include "node/node_common.hpp"
 
-namespace clutchctl::runtime::xcp {
+namespace clutchctl::node::xcp {
 
 // Free identifiers at the bottom of the priority order (can/clutchctl.dbc documents them):
 // measurement and calibration must never delay a control frame.
@@ -180,4 +180,4 @@ class XcpSlave {
   Out tx_;
 };
 
-}  // namespace clutchctl::runtime::xcp
+}  // namespace clutchctl::node::xcp

@@ -191,7 +191,7 @@ TEST_CASE("physical limits: every field has a minimum and a maximum; the values 
   CHECK(unbounded<PidParams>().empty());
   CHECK(unbounded<SmcParams>().empty());
   CHECK(unbounded<RobustParams>().empty());
-  CHECK(unbounded<runtime::RationalityParams>().empty());
+  CHECK(unbounded<node::RationalityParams>().empty());
   // Accepted before: a 10 mm mean error, or a run of NaN.
   ControllerParams c = valveset_controller(1);
   c.dead_band = 1e308;

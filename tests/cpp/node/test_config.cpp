@@ -10,7 +10,7 @@
 #include "node/toml_doc.hpp"
 
 using namespace clutchctl;
-using namespace clutchctl::runtime;
+using namespace clutchctl::node;
 
 namespace {
 // The error message of parsing `text`, "" if it parsed.

@@ -14,6 +14,7 @@
 #include "runtime/loop.hpp"
 #include "runtime/summary.hpp"
 
+using namespace clutchctl::runtime;
 using namespace helpers;
 
 namespace {
