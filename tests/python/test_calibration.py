@@ -329,3 +329,61 @@ def test_evaluate_perturbs_the_calibrated_load_not_the_presets(clutch_toml):
     kl = plant_from_file(clutch_toml).model.Kl
     assert evaluate.load_overrides("Kl x1.2", 2, str(clutch_toml)) == {"Kl": pytest.approx(1.2 * kl, rel=1e-15)}
     assert evaluate.plant_for(str(clutch_toml), 2, "Kl x1.2", 1).model.Kl == pytest.approx(1.2 * kl, rel=1e-15)
+
+
+def _within_tolerances(bench, pp, truth):
+    """The issue's accuracy targets, as the benchmark scores them."""
+    assert bench.fl_error(pp, truth) <= 0.01
+    assert abs(pp.friction.Fc - truth.friction.Fc) <= max(15.0, 0.1 * truth.friction.Fc)
+    for k in fit.LATENCY_EDGES:
+        assert abs(fit.get_value(pp, k) - fit.get_value(truth, k)) <= 0.3e-3, k
+    for k in ("umax_supply", "umax_exhaust"):
+        assert abs(getattr(pp, k) / getattr(truth, k) - 1) <= 0.05, k
+
+
+def test_valveset_1_from_two_logs_together(tmp_path):
+    """Valveset 1's clutch (other valves, other latencies) recorded in two sessions: the two
+    CAN logs are one data set, both counted, and the estimate is within the tolerances."""
+    bench, _ = clutch(43)
+    truth = bench.draw_clutch(43, 1)
+    ref = plan.plan_reference(1, 40.0)
+    logs = []
+    for k in range(2):
+        t = fit.clone(truth)
+        t.seed = truth.seed + k  # another session: another noise draw, the same clutch
+        run = cc.simulate(ref, "IV", 1, plant=t)
+        logs.append(str(tmp_path / f"session{k}.log"))
+        bench.can_log(run, logs[-1])
+    cal = calibrate(logs, 1, bootstrap=0)
+    assert cal.valveset == 1 and len(cal.logs) == 2
+    assert [entry["frames"]["sensor_ok"] for entry in cal.logs] == [len(ref), len(ref)]
+    _within_tolerances(bench, cal.plant_params, truth)
+    # Two sessions give more rests than one would: both were used.
+    one = calibrate(logs[0], 1, bootstrap=0)
+    assert cal.fit["rests"] > one.fit["rests"]
+
+
+def test_supply_bar_is_the_models_supply_and_a_wrong_one_shows(tmp_path, capsys):
+    """A bench on 8 bar: with --supply-bar 8 the model's supply is 8 bar and the capacities are
+    within 5 %; calibrated as if on the preset's 9.5 bar the fitted capacities absorb the
+    difference (so the option matters, and is said in the result)."""
+    bench, truth = clutch(44)
+    truth.model.PS = 8.0e5
+    run = cc.simulate(plan.plan_reference(2, PLAN_S), "IV", 2, plant=truth)
+    log = str(tmp_path / "bench8.log")
+    bench.can_log(run, log)
+    right = calibrate(log, 2, supply_bar=8.0, bootstrap=0)
+    assert right.plant_params.model.PS == 8.0e5
+    assert right.estimates["model.PS"].verdict == "given" and "supply-bar" in right.estimates["model.PS"].reason
+    _within_tolerances(bench, right.plant_params, truth)
+    wrong = calibrate(log, 2, bootstrap=0)
+    assert wrong.plant_params.model.PS == pytest.approx(9.5e5)
+    err = lambda c: abs(c.plant_params.umax_supply / truth.umax_supply - 1)
+    assert err(wrong) > 3 * err(right)
+    # On the command line: a supply at or below ambient, or not a number, is one line, exit 2.
+    for bad in ("0.5", "nan", "-3"):
+        code, out = _cli(["calibrate", log, "--valveset", "2", "--supply-bar", bad,
+                          "--out", str(tmp_path / "c.toml")], capsys)
+        err_line = out.err.strip()
+        assert code == 2 and "--supply-bar" in err_line and "\n" not in err_line, (bad, out.err)
+    assert not (tmp_path / "c.toml").exists()
