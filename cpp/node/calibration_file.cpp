@@ -97,6 +97,8 @@ void apply_belief(ControllerParams& c, const PlantParams& plant) {
   v.supply_close_delay = plant.supply_close_delay;
   v.exhaust_open_delay = plant.exhaust_open_delay;
   v.exhaust_close_delay = plant.exhaust_close_delay;
+  // IV's friction estimate starts at the calibrated Fc (not at 0, as with no knowledge).
+  c.robust.friction_init = plant.friction.enabled ? plant.friction.Fc : 0.0;
 }
 
 }  // namespace clutchctl::node

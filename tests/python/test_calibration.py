@@ -255,6 +255,9 @@ def test_iv_believes_the_calibration_in_python_and_in_clutchds_config(clutch_tom
     assert p.robust.valves.umax_supply == cal_plant.umax_supply
     assert p.robust.valves.dead_time + p.robust.valves.supply_open_delay == pytest.approx(
         fit.get_value(cal_plant, "latency.supply_open"), abs=1e-15)
+    # IV's friction estimate starts at the calibrated Fc, not at 0 as from the preset.
+    assert cal_plant.friction.Fc > 0 and p.robust.friction_init == cal_plant.friction.Fc
+    assert cc.controller_params(2, "IV").robust.friction_init == 0.0
     cfg = tmp_path / "clutchd.toml"
     cfg.write_text(f'[controller]\nvalveset = 2\ntype = "IV"\nbelief = "{clutch_toml.name}"\n', encoding="utf-8")
     import shutil
@@ -262,6 +265,7 @@ def test_iv_believes_the_calibration_in_python_and_in_clutchds_config(clutch_tom
     node_cfg = cc._core.node.load_config(str(cfg))
     assert node_cfg.controller.model.Kl == p.model.Kl
     assert node_cfg.controller.robust.valves.umax_exhaust == p.robust.valves.umax_exhaust
+    assert node_cfg.controller.robust.friction_init == p.robust.friction_init
     cfg.write_text(f'[controller]\nbelief = "{clutch_toml.name}"\n', encoding="utf-8")
     with pytest.raises(ValueError, match="calibrated for valveset 2: set controller.valveset = 2"):
         cc._core.node.load_config(str(cfg))

@@ -23,7 +23,8 @@ LoadRange load_range(const ActuatorModel& m, const RobustParams& p) noexcept {
 }
 
 LoadEstimator::LoadEstimator(const ActuatorModel& m, const RobustParams& p) noexcept
-    : m_(m), friction_(p.friction), friction_prior_(p.friction_prior), forgetting_(p.forgetting),
+    : m_(m), friction_(p.friction), friction_prior_(p.friction_prior), friction_init_(p.friction_init),
+      forgetting_(p.forgetting),
       dyn_noise_(p.dyn_noise), stack_cap_(std::clamp(p.rest_stack, 0, RobustParams::kMaxStack)),
       prior_weight_(p.prior_weight) {
   const LoadRange r = load_range(m, p);
@@ -35,7 +36,8 @@ LoadEstimator::LoadEstimator(const ActuatorModel& m, const RobustParams& p) noex
 }
 
 void LoadEstimator::reset() noexcept {
-  th_ << m_.Kl, m_.Ml, m_.Ll, 0.0;
+  // Fc from the belief where there is one, inside the projection's range.
+  th_ << m_.Kl, m_.Ml, m_.Ll, friction_ ? std::clamp(friction_init_, lo_[3], hi_[3]) : 0.0;
   // Prior: a worn or replaced clutch is within a few tens of percent of the nominal one.
   const double sf = friction_ ? friction_prior_ : 0.0;
   P_.setZero();

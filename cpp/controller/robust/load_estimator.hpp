@@ -74,7 +74,7 @@ class LoadEstimator {
 
   ActuatorModel m_;
   bool friction_ = true;
-  double friction_prior_ = 0.0, forgetting_ = 1.0, dyn_noise_ = 1.0;
+  double friction_prior_ = 0.0, friction_init_ = 0.0, forgetting_ = 1.0, dyn_noise_ = 1.0;
   double lo_[4] = {0.0, 0.0, 0.0, 0.0}, hi_[4] = {0.0, 0.0, 0.0, 0.0};  // load_range
   // State.
   Vec4 th_ = Vec4::Zero();  // Kl, Ml, Ll, Fc

@@ -46,6 +46,9 @@ struct RobustParams {
   // Of the order of a truck clutch's seal friction (150 N): with a prior std of 30 N the
   // estimate needed 5 or more rests to get there, and reversals meanwhile ignored the stick band.
   double friction_prior = 100.0;
+  // Where the Coulomb friction estimate starts (and the prior's mean): a calibration's Fc (a
+  // belief, node/calibration_file.cpp), else 0, the value before any rest was seen.
+  double friction_init = 0.0;
   int dyn_half = 4;
   double dyn_noise = 100.0;
   int dyn_every = 2;
@@ -111,6 +114,8 @@ struct RobustParams {
     fn(range("max_fine_pulses", "", 0.0, 1000.0, "then only pulses that halve the error: no hunting"),
        &S::max_fine_pulses);
     fn(range("friction_prior", "N", 0.0, kF, "prior std of the Coulomb friction estimate"), &S::friction_prior);
+    fn(range("friction_init", "N", 0.0, kF, "Coulomb friction the estimate starts from (a calibration's; 0: none known)"),
+       &S::friction_init);
     fn(range("dyn_half", "periods", 2.0, (kMaxWindow - 1) / 2, "moving: half width of the velocity fit"),
        &S::dyn_half);
     fn(range("dyn_noise", "N", 0.0, kF, "moving: std of one dynamic balance sample in the path's correction", FieldInfo::kMinOpen),

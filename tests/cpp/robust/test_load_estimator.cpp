@@ -167,3 +167,25 @@ TEST_CASE("concurrent learning, eq (IV.10): a rest that adds no information bare
   CHECK(mb20 > mb + 20.0);  // measured: RLS 81 -> 121 N, CL 64 -> 64 N
   CHECK(a.load(5e-3).updates == 50);
 }
+
+TEST_CASE("friction_init: the estimate and its prior start at a known Fc, inside the projection") {
+  RobustParams p;
+  p.friction_init = 150.0;
+  LoadEstimator est(kM, p);
+  CHECK(est.friction() == 150.0);
+  // The air targets carry the band from the first move: above for up, below for down.
+  CHECK(est.x3_target(5e-3, +1) > kM.x3_star(5e-3) && est.x3_target(5e-3, -1) < kM.x3_star(5e-3));
+  // Rests of a clutch with that friction leave it there (the prior's mean is the start).
+  for (int k = 0; k < 20; ++k) {
+    const double x = 2e-3 + 1e-3 * (k % 7);
+    const int d = (k / 7) % 2 ? -1 : 1;
+    est.rest(x, p_rest(kM, x, d, 150.0), d, 30.0);
+  }
+  CHECK_CLOSE(est.friction(), 150.0, 0.02, 0.0);
+  est.reset();
+  CHECK(est.friction() == 150.0);  // a reset returns to the belief, not to 0
+  p.friction_init = 10.0 * p.friction_max;
+  CHECK(LoadEstimator(kM, p).friction() == p.friction_max);  // projected like any estimate
+  p.friction = false;
+  CHECK(LoadEstimator(kM, p).friction() == 0.0);  // without friction in the model, none
+}
