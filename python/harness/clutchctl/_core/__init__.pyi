@@ -774,6 +774,14 @@ class RobustParams:
     def friction(self, arg0: bool) -> None:
         ...
     @property
+    def friction_init(self) -> float:
+        """
+        Coulomb friction the estimate starts from (a calibration's; 0: none known) [N], in [0, 100000] N
+        """
+    @friction_init.setter
+    def friction_init(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def friction_max(self) -> float:
         """
         projection bound of the Coulomb friction estimate [N], in [0, 100000] N
