@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import sys
 import tempfile
 import time
@@ -92,10 +93,16 @@ def one(seed: int, valveset: int, tmp: str) -> dict:
     log = os.path.join(tmp, f"clutch{seed}.log")
     can_log(run, log)
     t = time.perf_counter()
+    own0, kids0 = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
     cal = calibrate(log, valveset)
     seconds = time.perf_counter() - t
+    own1, kids1 = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+    # CPU seconds (user + system) of this process and of the bootstrap's workers: on a loaded
+    # machine the wall time says little; these do not depend on what else runs.
+    cpu_own = (own1.ru_utime + own1.ru_stime) - (own0.ru_utime + own0.ru_stime)
+    cpu_workers = (kids1.ru_utime + kids1.ru_stime) - (kids0.ru_utime + kids0.ru_stime)
     pp = cal.plant_params
-    out = {"seed": seed, "seconds": seconds, "fl_error": fl_error(pp, truth),
+    out = {"seed": seed, "seconds": seconds, "cpu_own_s": cpu_own, "cpu_workers_s": cpu_workers, "fl_error": fl_error(pp, truth),
            "Fc_error_n": pp.friction.Fc - truth.friction.Fc, "Fc_true": truth.friction.Fc,
            "cap_error": {k: getattr(pp, k) / getattr(truth, k) - 1 for k in ("umax_supply", "umax_exhaust")},
            "lat_error_s": {k: fit.get_value(pp, k) - fit.get_value(truth, k) for k in fit.LATENCY_EDGES},
@@ -121,7 +128,11 @@ def one(seed: int, valveset: int, tmp: str) -> dict:
     out["floor_pressure_fit"] = _compare_fit(a.p, c.p)
     # IV's first move on this clutch, believing the calibration against believing the preset.
     first = np.concatenate([np.zeros(300), np.full(1200, 0.005)])
-    for tag, ctl in (("calibrated", cc.controller_params(valveset, "IV", belief=cal)),
+    # calibrated_fc0: the calibration's belief with IV's friction estimate starting at 0, as before
+    # the belief carried Fc (robust.friction_init).
+    fc0 = cc.controller_params(valveset, "IV", belief=cal)
+    fc0.robust.friction_init = 0.0
+    for tag, ctl in (("calibrated", cc.controller_params(valveset, "IV", belief=cal)), ("calibrated_fc0", fc0),
                      ("preset", cc.controller_params(valveset, "IV"))):
         r = cc.simulate(first, ctl, plant=truth)
         out[f"first_move_error_{tag}_m"] = float(abs(r.x1[1499] - 0.005))
@@ -161,12 +172,17 @@ def summary(rows) -> dict:
         # A failed ordinary calibration counts as a miss of the 3 % target.
         "ordinary_fl_error_max": max((v for v in ordinary if v is not None), default=None),
         "ordinary_failed": sum(v is None for v in ordinary),
-        "first_pulse_error_calibrated_median_m": float(np.median([r["first_pulse_error_calibrated_m"] for r in rows])),
-        "first_pulse_error_preset_median_m": float(np.median([r["first_pulse_error_preset_m"] for r in rows])),
-        "first_move_error_calibrated_max_m": max(r["first_move_error_calibrated_m"] for r in rows),
-        "first_move_error_preset_max_m": max(r["first_move_error_preset_m"] for r in rows),
+        # IV's first move on the clutch (0 -> 5 mm): median and worst for each belief.
+        **{f"first_{w}_error_{t}_{agg}_m": float(fn([r.get(f"first_{w}_error_{t}_m", np.nan) for r in rows]))
+           for w in ("pulse", "move") for t in ("calibrated", "calibrated_fc0", "preset")
+           for agg, fn in (("median", np.median), ("max", np.max))},
         "seconds_max": max(r["seconds"] for r in rows),
         "seconds_median": float(np.median([r["seconds"] for r in rows])),
+        # The wall time on 2 idle cores, estimated: the main process's CPU, plus the workers'
+        # CPU shared over 2 cores (the bootstrap is the parallel part).
+        "cpu_estimate_2cores_max": max(r.get("cpu_own_s", np.nan) + r.get("cpu_workers_s", np.nan) / 2 for r in rows),
+        "cpu_estimate_2cores_median": float(np.median([r.get("cpu_own_s", np.nan) + r.get("cpu_workers_s", np.nan) / 2
+                                                       for r in rows])),
     }
 
 

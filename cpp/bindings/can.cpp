@@ -1,6 +1,7 @@
 // _core.can: the CAN frame codec for Python, for the cross-check against cantools and for
 // tools. Bytes in, bytes out; layout() returns the codec's own constants so that a test can
 // compare them with can/clutchctl.dbc.
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
@@ -40,6 +41,38 @@ std::pair<DecodeStatus, F> decode_as(const py::bytes& b, std::optional<int> dlc,
   F f;
   const DecodeStatus st = decode(d.data(), n, f, profile);
   return {st, f};
+}
+
+// Frames of one kind at once, for a log's hundreds of thousands (calibration/record.py): data an
+// (n, 8) uint8 array, dlc n values; the status (DecodeStatus as int8) and each field an array,
+// the frame's decode() one row at a time (a frame that fails gets decode's safe values).
+using U8Rows = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>;
+
+template <class F, class Fill>
+py::dict decode_rows(const U8Rows& data, const U8Rows& dlc, E2EProfile profile, const char* const* names, Fill fill) {
+  if (data.ndim() != 2 || data.shape(1) != 8) throw std::invalid_argument("data must be an (n, 8) uint8 array");
+  const py::ssize_t n = data.shape(0);
+  if (dlc.ndim() != 1 || dlc.shape(0) != n) throw std::invalid_argument("dlc must have one value per row of data");
+  py::array_t<std::int8_t> status(n);
+  py::array_t<double> a(n), b(n), c(n);
+  auto d = data.unchecked<2>();
+  auto l = dlc.unchecked<1>();
+  auto st = status.mutable_unchecked<1>();
+  auto A = a.mutable_unchecked<1>(), B = b.mutable_unchecked<1>(), C = c.mutable_unchecked<1>();
+  {
+    py::gil_scoped_release free;
+    for (py::ssize_t i = 0; i < n; ++i) {
+      F f;
+      st(i) = static_cast<std::int8_t>(decode(d.data(i, 0), l(i), f, profile));
+      fill(f, A(i), B(i), C(i));
+    }
+  }
+  py::dict out;
+  out["status"] = status;
+  out[names[0]] = a;
+  out[names[1]] = b;
+  out[names[2]] = c;
+  return out;
 }
 
 template <class F>
@@ -207,6 +240,25 @@ void register_can(py::module_& m) {
         dec_doc);
   c.def("decode_supervisor", &decode_as<SupervisorFrame>, py::arg("data"), py::arg("dlc") = py::none(),
         clutchctl_crc, dec_doc);
+
+  static const char* const sensor_names[] = {"x1_m", "p_pa", "counter"};
+  static const char* const valve_names[] = {"supply", "exhaust", "counter"};
+  const char* many_doc = "decode of each row of an (n, 8) uint8 array with its dlc: a dict of arrays, 'status' "
+                         "(DecodeStatus values as int8) and the frame's fields";
+  c.def("decode_sensor_many", [](const U8Rows& data, const U8Rows& dlc, E2EProfile profile) {
+        return decode_rows<SensorFrame>(data, dlc, profile, sensor_names, [](const SensorFrame& f, double& a, double& b, double& k) {
+          a = f.x1_m;
+          b = f.p_pa;
+          k = f.counter;
+        });
+      }, py::arg("data"), py::arg("dlc"), clutchctl_crc, many_doc);
+  c.def("decode_valve_cmd_many", [](const U8Rows& data, const U8Rows& dlc, E2EProfile profile) {
+        return decode_rows<ValveCmdFrame>(data, dlc, profile, valve_names, [](const ValveCmdFrame& f, double& a, double& b, double& k) {
+          a = f.supply;
+          b = f.exhaust;
+          k = f.counter;
+        });
+      }, py::arg("data"), py::arg("dlc"), clutchctl_crc, many_doc);
 
   c.def("crc8_j1850", [](const py::bytes& b) {
         const std::string s = b;

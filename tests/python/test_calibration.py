@@ -384,3 +384,45 @@ def test_supply_bar_is_the_models_supply(tmp_path, capsys):
         err_line = out.err.strip()
         assert code == 2 and "--supply-bar" in err_line and "\n" not in err_line, (bad, out.err)
     assert not (tmp_path / "c.toml").exists()
+
+
+def test_the_fast_candump_reader_reads_what_python_can_reads(tmp_path):
+    """candump -L is read without python-can's reader (it took half a calibration's time), so
+    it must give the very record python-can's messages give: on a log with bad CRCs, a short
+    frame, a repeated counter, lost frames, an extended ID of the sensor's number, an error
+    frame and foreign traffic."""
+    from clutchctl.calibration.record import candump_frames, record_from_frames
+    from clutchctl.replay import read_log
+    canc, ids = cc._core.can, cc._core.node.CanIds()
+    lines = []
+    for k in range(400):
+        t = 1.7e9 + k * 1e-3
+        s = bytearray(canc.encode(canc.SensorFrame(0.002 + 1e-5 * k, 2e5 + 10 * k, (k - (k > 200)) % 15)))
+        if k % 37 == 5:
+            s[3] ^= 0x40  # CRC broken
+        if k % 53 == 9:
+            continue      # lost
+        data = bytes(s)[:6] if k == 77 else bytes(s)  # a short frame
+        lines.append(f"({t:.6f}) can0 {ids.sensor:03X}#{data.hex().upper()}")
+        v = canc.encode(canc.ValveCmdFrame(k % 7 == 0, k % 11 == 0 and k % 7 != 0, k % 15))
+        lines.append(f"({t + 2e-4:.6f}) can0 {ids.valve_cmd:03X}#{v.hex()}")
+        if k % 50 == 0:
+            lines.append(f"({t + 3e-4:.6f}) can0 {ids.sensor:08X}#{bytes(s).hex()}")  # extended
+            lines.append(f"({t + 4e-4:.6f}) can0 20000080#0000000000000000")         # error frame
+            lines.append(f"({t + 5e-4:.6f}) can0 7E0#1122")                          # foreign
+    path = tmp_path / "bench.log"
+    path.write_text("\n".join(lines) + "\n")
+    fast = record_from_frames(candump_frames(str(path)))
+    slow = record_from_messages(read_log(str(path)))
+    assert fast.frames.as_dict() == slow.frames.as_dict()
+    f = fast.frames
+    assert f.error_frames == 8 and f.other == 16 and f.dropped["sensor bad_dlc"] == 1
+    assert f.dropped["sensor bad_crc"] > 5 and f.dropped["sensor repeated"] == 1 and f.lost["sensor"] > 5
+    for k in ("x1", "p", "cmd", "cmd_known"):
+        np.testing.assert_array_equal(getattr(fast, k), getattr(slow, k), err_msg=k)
+    # Beyond plain classic frames (direction flags, remote or FD frames): python-can reads it.
+    for extra in (f"(1.7e9) can0 {ids.sensor:03X}#00 T", f"(1.7e9) can0 {ids.sensor:03X}#R",
+                  f"(1.7e9) can0 {ids.sensor:03X}##1" + "00" * 12, "not a candump line"):
+        other = tmp_path / "other.log"
+        other.write_text("\n".join(lines[:10] + [extra]) + "\n")
+        assert candump_frames(str(other)) is None, extra

@@ -2,8 +2,10 @@
 CAN frame codec (can/clutchctl.dbc), SI units
 """
 from __future__ import annotations
+import numpy
+import numpy.typing
 import typing
-__all__: list[str] = ['COUNTER_INVALID', 'COUNTER_MAX', 'CRC_INIT', 'CRC_POLY', 'CRC_XOR_OUT', 'CounterStatus', 'CounterTracker', 'DecodeStatus', 'E2EProfile', 'LOAD_ESTIMATE_ID', 'LawCode', 'LoadEstimateFrame', 'OffReasonCode', 'REFERENCE_ID', 'ReferenceFrame', 'RobustModeCode', 'SENSOR_ID', 'STATUS_ID', 'SUPERVISOR_ID', 'SensorFrame', 'StatusFrame', 'SupervisorFrame', 'TypeCode', 'VALVE_CMD_ID', 'ValveCmdFrame', 'check_counter', 'counter_delta', 'crc8_j1850', 'decode_load_estimate', 'decode_reference', 'decode_sensor', 'decode_status', 'decode_supervisor', 'decode_valve_cmd', 'e2e_crc', 'encode', 'escalation_bits', 'fault_bits', 'frames', 'layout', 'next_counter']
+__all__: list[str] = ['COUNTER_INVALID', 'COUNTER_MAX', 'CRC_INIT', 'CRC_POLY', 'CRC_XOR_OUT', 'CounterStatus', 'CounterTracker', 'DecodeStatus', 'E2EProfile', 'LOAD_ESTIMATE_ID', 'LawCode', 'LoadEstimateFrame', 'OffReasonCode', 'REFERENCE_ID', 'ReferenceFrame', 'RobustModeCode', 'SENSOR_ID', 'STATUS_ID', 'SUPERVISOR_ID', 'SensorFrame', 'StatusFrame', 'SupervisorFrame', 'TypeCode', 'VALVE_CMD_ID', 'ValveCmdFrame', 'check_counter', 'counter_delta', 'crc8_j1850', 'decode_load_estimate', 'decode_reference', 'decode_sensor', 'decode_sensor_many', 'decode_status', 'decode_supervisor', 'decode_valve_cmd', 'decode_valve_cmd_many', 'e2e_crc', 'encode', 'escalation_bits', 'fault_bits', 'frames', 'layout', 'next_counter']
 class DecodeStatus:
     """
     Members:
@@ -667,6 +669,10 @@ def decode_sensor(data: bytes, dlc: typing.SupportsInt | typing.SupportsIndex | 
     """
     (DecodeStatus, frame); dlc defaults to len(data)
     """
+def decode_sensor_many(data: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], dlc: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], profile: E2EProfile = ...) -> dict:
+    """
+    decode of each row of an (n, 8) uint8 array with its dlc: a dict of arrays, 'status' (DecodeStatus values as int8) and the frame's fields
+    """
 def decode_status(data: bytes, dlc: typing.SupportsInt | typing.SupportsIndex | None = None, profile: E2EProfile = ...) -> tuple[DecodeStatus, StatusFrame]:
     """
     (DecodeStatus, frame); dlc defaults to len(data)
@@ -678,6 +684,10 @@ def decode_supervisor(data: bytes, dlc: typing.SupportsInt | typing.SupportsInde
 def decode_valve_cmd(data: bytes, dlc: typing.SupportsInt | typing.SupportsIndex | None = None, profile: E2EProfile = ...) -> tuple[DecodeStatus, ValveCmdFrame]:
     """
     (DecodeStatus, frame); dlc defaults to len(data)
+    """
+def decode_valve_cmd_many(data: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], dlc: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], profile: E2EProfile = ...) -> dict:
+    """
+    decode of each row of an (n, 8) uint8 array with its dlc: a dict of arrays, 'status' (DecodeStatus values as int8) and the frame's fields
     """
 def e2e_crc(data_id: typing.SupportsInt | typing.SupportsIndex, data: bytes, profile: E2EProfile = ...) -> int:
     """

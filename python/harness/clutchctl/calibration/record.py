@@ -97,15 +97,108 @@ def _counter_step(prev: Optional[int], now: int) -> int:
     return (now - prev - 1) % 15
 
 
+@dataclass
+class Frames:
+    """A log's frames as columns, in log order (the sender's own echoes left out)."""
+    ts: np.ndarray          # [s]
+    can_id: np.ndarray      # int64, without the flag bits
+    extended: np.ndarray    # bool
+    error: np.ndarray       # bool: an error frame
+    dlc: np.ndarray         # uint8
+    data: np.ndarray        # (n, 8) uint8, zero padded
+
+    def __len__(self) -> int:
+        return int(self.ts.size)
+
+
+def frames_from_messages(messages: Sequence[Any]) -> Frames:
+    """python-can messages as :class:`Frames` (echoes of the sender's own frames skipped)."""
+    from ..replay import skip_echoes
+    msgs = skip_echoes(messages)
+    n = len(msgs)
+    data = bytearray(8 * n)
+    dlc = np.zeros(n, np.uint8)
+    for i, m in enumerate(msgs):
+        d = bytes(m.data) if m.data is not None else b""
+        if len(d) > 8:
+            raise ValueError("a classic CAN frame has at most 8 data bytes")
+        data[8 * i:8 * i + len(d)] = d
+        dlc[i] = len(d)
+    return Frames(ts=np.array([float(m.timestamp) for m in msgs], float),
+                  can_id=np.array([int(m.arbitration_id) for m in msgs], np.int64),
+                  extended=np.array([bool(m.is_extended_id) for m in msgs], bool),
+                  error=np.array([bool(m.is_error_frame) for m in msgs], bool),
+                  dlc=dlc, data=np.frombuffer(bytes(data), np.uint8).reshape(n, 8))
+
+
+_CAN_ERR_FLAG, _CAN_ERR_BUSERROR = 0x20000000, 0x00000080
+
+
+def candump_frames(path: str) -> Optional[Frames]:
+    """The frames of a candump -L file of classic data frames without direction flags, read as
+    python-can's CanutilsLogReader reads them, 3-4x faster (a bench's 120 s log is 240 000 lines:
+    0.45 s CPU here, 1.6-2.1 s in python-can's reader, of a calibration's 8-11 s). None for
+    anything else in it (remote or FD frames, direction flags, not candump -L): python-can
+    reads that."""
+    ts: List[float] = []
+    ids: List[int] = []
+    lens: List[int] = []
+    data = bytearray()
+    try:
+        with open(path, "r", encoding="ascii") as f:
+            for line in f:
+                parts = line.split()
+                if not parts:
+                    continue
+                if len(parts) != 3 or parts[0][0] != "(" or parts[0][-1] != ")":
+                    return None
+                cid, sep, hexdata = parts[2].partition("#")
+                if not sep or len(hexdata) > 16 or len(hexdata) % 2 or hexdata[:1] in ("#", "R", "r"):
+                    return None
+                d = bytes.fromhex(hexdata)
+                ts.append(float(parts[0][1:-1]))
+                ids.append(int(cid, 16) | (1 << 40 if len(cid) > 3 else 0))  # bit 40: extended
+                lens.append(len(d))
+                data += d.ljust(8, b"\0")
+    except (ValueError, UnicodeDecodeError, IndexError):
+        return None
+    raw = np.array(ids, np.int64)
+    ext = (raw >> 40).astype(bool)
+    raw &= (1 << 40) - 1
+    err = ((raw & _CAN_ERR_FLAG) != 0) & ((raw & _CAN_ERR_BUSERROR) != 0)
+    return Frames(ts=np.array(ts, float), can_id=np.where(err, 0, raw & 0x1FFFFFFF), extended=ext & ~err,
+                  error=err, dlc=np.array(lens, np.uint8),
+                  data=np.frombuffer(bytes(data), np.uint8).reshape(len(ts), 8))
+
+
 def record_from_messages(messages: Sequence[Any], name: str = "log", ids: Any = None,
                          profile: Any = None) -> Record:
     """A :class:`Record` from python-can messages in log order (see the module text)."""
-    from ..replay import skip_echoes
+    return record_from_frames(frames_from_messages(messages), name, ids, profile)
+
+
+def record_from_frames(fr: Frames, name: str = "log", ids: Any = None, profile: Any = None) -> Record:
+    """A :class:`Record` from a log's :class:`Frames` (see the module text)."""
     canc, node = _core.can, _core.node
     ids = ids if ids is not None else node.CanIds()
     profile = profile if profile is not None else canc.E2EProfile.CLUTCHCTL
     counts = FrameCounts()
-    ok = canc.DecodeStatus.OK
+    ok = int(canc.DecodeStatus.OK)
+    status_name = {int(v): k.lower() for k, v in canc.DecodeStatus.__members__.items()}
+    counts.error_frames = int(fr.error.sum())
+    is_sensor = ~fr.error & ~fr.extended & (fr.can_id == ids.sensor)
+    is_valve = ~fr.error & ~fr.extended & (fr.can_id == ids.valve_cmd)
+    counts.other = int(np.sum(~fr.error & ~is_sensor & ~is_valve))
+    # Every frame of the two kinds decoded at once in C++ (the same decode() clutchd runs).
+    sens = canc.decode_sensor_many(fr.data[is_sensor], fr.dlc[is_sensor], profile)
+    valv = canc.decode_valve_cmd_many(fr.data[is_valve], fr.dlc[is_valve], profile)
+    kind = np.zeros(len(fr), np.int8)
+    kind[is_sensor], kind[is_valve] = 1, 2
+    row = np.zeros(len(fr), np.int64)
+    row[is_sensor] = np.arange(int(is_sensor.sum()))
+    row[is_valve] = np.arange(int(is_valve.sum()))
+    s_st, s_x, s_p, s_c = (sens[k].tolist() for k in ("status", "x1_m", "p_pa", "counter"))
+    v_st, v_s, v_e, v_c = (valv[k].tolist() for k in ("status", "supply", "exhaust", "counter"))
     xs: List[float] = []
     ps: List[float] = []
     cmds: List[int] = []
@@ -116,50 +209,46 @@ def record_from_messages(messages: Sequence[Any], name: str = "log", ids: Any = 
     last_ctr: Dict[str, Optional[int]] = {"sensor": None, "valve": None}
 
     def grow(k: int) -> None:  # ticks up to k exist; new ones unknown (never interpolated)
-        while len(xs) <= k:
-            xs.append(math.nan)
-            ps.append(math.nan)
-            cmds.append(0)
-            known.append(False)
+        if len(xs) <= k:
+            add = k + 1 - len(xs)
+            xs.extend([math.nan] * add)
+            ps.extend([math.nan] * add)
+            cmds.extend([0] * add)
+            known.extend([False] * add)
 
-    for m in skip_echoes(messages):
-        if m.is_error_frame:
-            counts.error_frames += 1
-            continue
-        if m.is_extended_id or m.arbitration_id not in (ids.sensor, ids.valve_cmd):
-            counts.other += 1
-            continue
-        data = bytes(m.data)
-        ts = float(m.timestamp)
-        if m.arbitration_id == ids.sensor:
-            st, f = canc.decode_sensor(data, None, profile)
+    for kd, r, ts in zip(kind.tolist(), row.tolist(), fr.ts.tolist()):
+        if kd == 1:
+            st = s_st[r]
             if st != ok:
-                counts.drop(f"sensor {st.name.lower()}")
+                counts.drop(f"sensor {status_name[st]}")
                 continue
-            if not (math.isfinite(f.x1_m) and math.isfinite(f.p_pa)):
+            x1, p = s_x[r], s_p[r]
+            if not (math.isfinite(x1) and math.isfinite(p)):
                 counts.drop("sensor not finite")
                 continue
-            lost = _counter_step(last_ctr["sensor"], int(f.counter))
+            ctr = int(s_c[r])
+            lost = _counter_step(last_ctr["sensor"], ctr)
             if lost == 14:  # the same counter again: a repeated frame, not a new sample
                 counts.drop("sensor repeated")
                 continue
             if lost:
                 counts.lost["sensor"] = counts.lost.get("sensor", 0) + lost
-            last_ctr["sensor"] = int(f.counter)
+            last_ctr["sensor"] = ctr
             k = 0 if last_k < 0 else last_k + max(1, int(round((ts - last_ts) / PERIOD)))
             grow(k)
-            xs[k], ps[k] = f.x1_m, f.p_pa
+            xs[k], ps[k] = x1, p
             last_k, last_ts = k, ts
             counts.sensor_ok += 1
-        else:
-            st, f = canc.decode_valve_cmd(data, None, profile)
+        elif kd == 2:
+            st = v_st[r]
             if st != ok:
-                counts.drop(f"valve {st.name.lower()}")
+                counts.drop(f"valve {status_name[st]}")
                 continue
-            lost = _counter_step(last_ctr["valve"], int(f.counter))
+            ctr = int(v_c[r])
+            lost = _counter_step(last_ctr["valve"], ctr)
             if lost and lost != 14:
                 counts.lost["valve"] = counts.lost.get("valve", 0) + lost
-            last_ctr["valve"] = int(f.counter)
+            last_ctr["valve"] = ctr
             counts.valve_ok += 1
             if last_k < 0:  # a command before the first sensor frame has no tick
                 continue
@@ -167,7 +256,7 @@ def record_from_messages(messages: Sequence[Any], name: str = "log", ids: Any = 
             # frame was lost (the command then holds over that tick, not the one before it).
             k = last_k + max(0, int(math.floor((ts - last_ts) / PERIOD + 0.02)))
             grow(k)
-            cmds[k], known[k] = int(bool(f.supply)) | int(bool(f.exhaust)) << 1, True
+            cmds[k], known[k] = int(bool(v_s[r])) | int(bool(v_e[r])) << 1, True
     return Record(name=name, x1=np.asarray(xs, float), p=np.asarray(ps, float),
                   cmd=np.asarray(cmds, np.uint8), cmd_known=np.asarray(known, bool), frames=counts)
 
@@ -236,8 +325,12 @@ def load_record(source: Union[str, os.PathLike, Any]) -> Record:
             rec = record_from_run(_run_columns(path), name=name)
             rec.kind = "run"
         else:
-            from ..replay import read_log
-            rec = record_from_messages(read_log(path), name=name)
+            fast = candump_frames(path) if not path.lower().endswith(".gz") else None
+            if fast is not None and len(fast):
+                rec = record_from_frames(fast, name=name)
+            else:
+                from ..replay import read_log
+                rec = record_from_messages(read_log(path), name=name)
     except CalibrationInputError:
         raise
     except (ValueError, OSError, KeyError) as e:
