@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <initializer_list>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -158,6 +159,22 @@ std::vector<double> reference_copy(const py::array_t<double, py::array::c_style 
   return std::vector<double>(ref.data(), ref.data() + ref.shape(0));
 }
 
+// A plant change schedule from Python's [(t [s], PlantChange), ...] (validated by the plant).
+using ChangeList = std::vector<std::pair<double, PlantChange>>;
+ChangeSchedule change_schedule(const ChangeList& knots) {
+  ChangeSchedule s;
+  for (const auto& [t, c] : knots)
+    if (!s.add(t, c))
+      throw std::invalid_argument("change schedule: at most " + std::to_string(ChangeSchedule::kMaxKnots) + " knots");
+  return s;
+}
+RunOptions run_options(bool full_state, const ChangeList& changes) {
+  RunOptions o;
+  o.full_state = full_state;
+  o.changes = change_schedule(changes);
+  return o;
+}
+
 // The batch table's metrics (sim/table_metrics.hpp) as the dict clutchctl.batch.run_metrics gives.
 py::dict metrics_dict(const TableMetrics& t) {
   py::dict d;
@@ -199,10 +216,11 @@ void register_table_metrics(py::module_& m) {
         py::arg("air_out"), py::arg("bands"),
         "The batch table's metrics of a run's samples (clutchctl.batch.run_metrics, bit for bit); a dict.");
   m.def("run_table_metrics",
-        [](const ControllerParams& cp, const PlantParams& pp, F64 ref, bool full_state, const MetricBands& bands) {
+        [](const ControllerParams& cp, const PlantParams& pp, F64 ref, bool full_state, const MetricBands& bands,
+           const ChangeList& changes) {
           LogOptions lo;
           lo.signals = {"x1", "supply_cmd", "exhaust_cmd", "air_in", "air_out"};
-          ClosedLoop loop(cp, pp, RunOptions{full_state}, lo);
+          ClosedLoop loop(cp, pp, run_options(full_state, changes), lo);
           const std::vector<double> r = reference_copy(ref);
           if (r.empty()) throw std::invalid_argument("reference must not be empty");
           TableMetrics t;
@@ -215,6 +233,7 @@ void register_table_metrics(py::module_& m) {
           return metrics_dict(t);
         },
         py::arg("controller"), py::arg("plant"), py::arg("reference"), py::arg("full_state"), py::arg("bands"),
+        py::arg("changes") = ChangeList{},
         "A closed-loop run logging only what the batch metrics read, and its metrics (table_metrics); a dict.");
 }
 
@@ -335,8 +354,47 @@ void register_runtime(py::module_& m) {
       .def_readonly("p", &Measurement::p, "[Pa]")
       .def("__repr__", &bindings::properties_repr);
 
+  py::class_<PlantChange>(m, "PlantChange",
+                          "The plant's parameters at one time of a change schedule, relative to its own: "
+                          "factors on Kl, Ml, Ll, on both valves' rated flows and on both closing delays, "
+                          "and a ceiling on the supply pressure [Pa abs] (inf: none). Defaults: no change.")
+      .def(py::init([](double Kl, double Ml, double Ll, double supply_capacity, double exhaust_capacity,
+                       double close_delay, double supply_max) {
+             return PlantChange{Kl, Ml, Ll, supply_capacity, exhaust_capacity, close_delay, supply_max};
+           }),
+           py::kw_only(), py::arg("Kl") = 1.0, py::arg("Ml") = 1.0, py::arg("Ll") = 1.0,
+           py::arg("supply_capacity") = 1.0, py::arg("exhaust_capacity") = 1.0, py::arg("close_delay") = 1.0,
+           py::arg("supply_max") = std::numeric_limits<double>::infinity())
+      .def_readwrite("Kl", &PlantChange::Kl, "factor on the load's Kl")
+      .def_readwrite("Ml", &PlantChange::Ml, "factor on the load's Ml")
+      .def_readwrite("Ll", &PlantChange::Ll, "factor on the load's Ll")
+      .def_readwrite("supply_capacity", &PlantChange::supply_capacity, "factor on the supply valve's rated flow")
+      .def_readwrite("exhaust_capacity", &PlantChange::exhaust_capacity, "factor on the exhaust valve's rated flow")
+      .def_readwrite("close_delay", &PlantChange::close_delay, "factor on both valves' closing delays")
+      .def_readwrite("supply_max", &PlantChange::supply_max, "ceiling on the supply pressure [Pa abs] (inf: none)")
+      .def("__repr__", [](const PlantChange& c) {
+        char b[200];
+        std::snprintf(b, sizeof b,
+                      "PlantChange(Kl=%g, Ml=%g, Ll=%g, supply_capacity=%g, exhaust_capacity=%g, close_delay=%g, "
+                      "supply_max=%g)",
+                      c.Kl, c.Ml, c.Ll, c.supply_capacity, c.exhaust_capacity, c.close_delay, c.supply_max);
+        return std::string(b);
+      });
+
+  m.def("change_at",
+        [](const ChangeList& knots, double t) {
+          std::size_t cursor = 0;
+          return change_schedule(knots).at(t, cursor);
+        },
+        py::arg("changes"), py::arg("t"), "the PlantChange of a change schedule at time t [s]");
+
   py::class_<Plant>(m, "Plant")
       .def(py::init<const PlantParams&>(), py::arg("params"))
+      .def("set_changes", [](Plant& p, const ChangeList& knots) { p.set_changes(change_schedule(knots)); },
+           py::arg("changes"),
+           "a plant that changes while it runs: [(t [s], PlantChange), ...] in increasing time, linear "
+           "between knots, applied at the start of every period (plant/change_schedule.hpp); [] for none")
+      .def_property_readonly("change", &Plant::change, "the PlantChange in force now")
       .def("reset", &Plant::reset)
       .def("set_state",
            [](Plant& p, double x1, double x2, double x3) {
@@ -366,11 +424,11 @@ void register_runtime(py::module_& m) {
   py::class_<ClosedLoop>(m, "ClosedLoop",
                          "The closed loop kept alive between run() calls, for long runs in chunks.")
       .def(py::init([](const ControllerParams& cp, const PlantParams& pp, bool full_state,
-                       std::optional<std::vector<std::string>> signals, std::size_t every) {
-             return ClosedLoop(cp, pp, RunOptions{full_state}, log_options(signals, every));
+                       std::optional<std::vector<std::string>> signals, std::size_t every, const ChangeList& changes) {
+             return ClosedLoop(cp, pp, run_options(full_state, changes), log_options(signals, every));
            }),
            py::arg("controller"), py::arg("plant"), py::arg("full_state") = false,
-           py::arg("signals") = py::none(), py::arg("every") = 1)
+           py::arg("signals") = py::none(), py::arg("every") = 1, py::arg("changes") = ChangeList{})
       .def("run",
            [](ClosedLoop& loop, py::array_t<double, py::array::c_style | py::array::forcecast> ref) {
              const std::vector<double> r = reference_copy(ref);
@@ -423,9 +481,8 @@ void register_runtime(py::module_& m) {
   m.def("run_closed_loop",
         [](const ControllerParams& cp, const PlantParams& pp,
            py::array_t<double, py::array::c_style | py::array::forcecast> ref, bool full_state,
-           std::optional<std::vector<std::string>> signals, std::size_t every) {
-          RunOptions opt;
-          opt.full_state = full_state;
+           std::optional<std::vector<std::string>> signals, std::size_t every, const ChangeList& changes) {
+          const RunOptions opt = run_options(full_state, changes);
           const LogOptions lo = log_options(signals, every);
           // The loop holds its own copies of the parameters and this of the reference, so that
           // no Python thread can change what the run reads without the GIL.
@@ -439,9 +496,10 @@ void register_runtime(py::module_& m) {
           return log_dict(log, loop);
         },
         py::arg("controller"), py::arg("plant"), py::arg("reference"), py::arg("full_state") = false,
-        py::arg("signals") = py::none(), py::arg("every") = 1,
+        py::arg("signals") = py::none(), py::arg("every") = 1, py::arg("changes") = ChangeList{},
         "Whole closed-loop run in C++; returns a dict of numpy arrays, one entry per 1 ms (per "
-        "`every` periods), only the named `signals` if given. The arrays own the C++ buffers.");
+        "`every` periods), only the named `signals` if given. The arrays own the C++ buffers. "
+        "changes: a plant that changes during the run, [(t [s], PlantChange), ...] (Plant.set_changes).");
 
   register_table_metrics(m);
 }

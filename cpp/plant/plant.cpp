@@ -48,14 +48,43 @@ Plant::Plant(const PlantParams& p) : p_(p), rhs_(p.model) {
   psi_a_ = 2.0 / k;
   psi_b_ = (k + 1.0) / k;
   // Calibrated so that choked flow from the supply pressure is the valve's rated Umax.
-  k_supply_ = p.umax_supply / (p.model.PS * psi_max_);
-  k_exhaust_ = p.umax_exhaust / (p.model.PS * psi_max_);
-  k_supply_ps_ = k_supply_ * p.model.PS;
   truck_ = p.friction.enabled || p.supply_tank.enabled;
   reset();
 }
 
+void Plant::apply_change(const PlantChange& c) noexcept {
+  change_ = c;
+  ActuatorModel m = p_.model;
+  m.Kl *= c.Kl;
+  m.Ml *= c.Ml;
+  m.Ll *= c.Ll;
+  rhs_ = ModelRhs(m);
+  umax_supply_ = p_.umax_supply * c.supply_capacity;
+  umax_exhaust_ = p_.umax_exhaust * c.exhaust_capacity;
+  // Calibrated so that choked flow from the supply pressure is the valve's rated Umax.
+  k_supply_ = umax_supply_ / (p_.model.PS * psi_max_);
+  k_exhaust_ = umax_exhaust_ / (p_.model.PS * psi_max_);
+  k_supply_ps_ = k_supply_ * p_.model.PS;
+  supply_close_delay_ = p_.supply_close_delay * c.close_delay;
+  exhaust_close_delay_ = p_.exhaust_close_delay * c.close_delay;
+}
+
+void Plant::set_changes(const ChangeSchedule& s) {
+  std::string e = s.validate(p_.model.P0);
+  double longest = 1.0;
+  for (std::size_t i = 0; i < s.n; ++i) longest = std::max(longest, s.knots[i].c.close_delay);
+  if (e.empty() && p_.dead_time + longest * std::max(p_.supply_close_delay, p_.exhaust_close_delay) >
+                       double(kEventQueue - 4) * p_.period)
+    e = "change schedule: dead_time + the longest closing delay after its change must be <= 28 periods";
+  if (!e.empty()) throw std::invalid_argument(e);
+  changes_ = s;
+  change_cursor_ = 0;
+  apply_change(changes_.at(time(), change_cursor_));
+}
+
 void Plant::reset() noexcept {
+  change_cursor_ = 0;
+  apply_change(changes_.at(0.0, change_cursor_));  // the identity without a schedule
   const double p0 = std::isnan(p_.p_init) ? p_.model.P0 : p_.p_init;
   set_state(State(p_.x1_init, p_.x2_init, p0 * p_.model.V(p_.x1_init)));
   m_in_ = m_out_ = m_comp_ = 0.0;
@@ -99,8 +128,8 @@ template <bool S, bool E, bool O>
 inline void Plant::flows_at(double p, double ps, double& in, double& out) const noexcept {
   // Venting cannot take the chamber below ambient, nor filling above supply.
   in = out = 0.0;
-  if (S && p < ps) in = O ? k_supply_ * ps * psi(p / ps) : p_.umax_supply;
-  if (E && p > p_.model.P0) out = O ? k_exhaust_ * p * psi(p_.model.P0 / p) : p_.umax_exhaust;
+  if (S && p < ps) in = O ? k_supply_ * ps * psi(p / ps) : umax_supply_;
+  if (E && p > p_.model.P0) out = O ? k_exhaust_ * p * psi(p_.model.P0 / p) : umax_exhaust_;
 }
 
 void Plant::flows_from(const State& x, double ps, bool supply, bool exhaust, double& in,
@@ -224,11 +253,12 @@ void Plant::rk4(double h) noexcept {
 
 void Plant::step(ValveCommand cmd) noexcept {
   const double t0 = time();
+  if (changes_.n > 0) apply_change(changes_.at(t0, change_cursor_));
   // schedule() ignores a command equal to the last one, the common case: tested here first.
   if (cmd.supply != valve_[0].commanded)
-    schedule(valve_[0], cmd.supply, t0 + p_.dead_time + (cmd.supply ? p_.supply_open_delay : p_.supply_close_delay));
+    schedule(valve_[0], cmd.supply, t0 + p_.dead_time + (cmd.supply ? p_.supply_open_delay : supply_close_delay_));
   if (cmd.exhaust != valve_[1].commanded)
-    schedule(valve_[1], cmd.exhaust, t0 + p_.dead_time + (cmd.exhaust ? p_.exhaust_open_delay : p_.exhaust_close_delay));
+    schedule(valve_[1], cmd.exhaust, t0 + p_.dead_time + (cmd.exhaust ? p_.exhaust_open_delay : exhaust_close_delay_));
   const int n = p_.substeps;
   if (!truck_) {
     // What the loop below does first (ta of substep 0 is t0); done here, it is a no-op there.

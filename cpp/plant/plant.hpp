@@ -11,6 +11,7 @@
 #include "model/actuator.hpp"
 #include "model/fields.hpp"
 #include "model/valve_command.hpp"
+#include "plant/change_schedule.hpp"
 #include "plant/friction.hpp"
 #include "plant/rng.hpp"
 #include "plant/supply_tank.hpp"
@@ -169,6 +170,16 @@ class Plant {
   // now on, whatever the tank holds (P0: vented to atmosphere; a check valve keeps the chamber
   // from venting back through it); NaN restores the normal supply. Real-time safe.
   void set_supply_override(double ps) noexcept { ps_override_ = ps; }
+  // A clutch that changes while it runs (plant/change_schedule.hpp): applied now, and every
+  // period from now on starts by applying the schedule's change at its start time (the load, the
+  // valves' capacities and closing delays, a supply ceiling; the parameters above stay the
+  // plant's own). reset() starts the schedule again from t = 0; an empty schedule is none.
+  // Throws std::invalid_argument (configure time: validate() of the schedule, or closing delays
+  // that would exceed the valve event queue).
+  void set_changes(const ChangeSchedule& s);
+  const ChangeSchedule& changes() const noexcept { return changes_; }
+  // The change in force now (identity without a schedule).
+  const PlantChange& change() const noexcept { return change_; }
   bool stuck() const noexcept { return stuck_; }
   bool compressor_on() const noexcept { return loaded_; }
   double air_compressor() const noexcept { return m_comp_; }
@@ -200,8 +211,11 @@ class Plant {
   double psi(double r) const noexcept;
   // The supply pressure with tank pressure pt: the override, the tank's, or model.PS.
   double supply_from(double pt) const noexcept {
-    return !std::isnan(ps_override_) ? ps_override_ : p_.supply_tank.enabled ? pt : p_.model.PS;
+    const double ps = !std::isnan(ps_override_) ? ps_override_ : p_.supply_tank.enabled ? pt : p_.model.PS;
+    return std::fmin(ps, change_.supply_max);  // the supply ceiling of a change (inf: none)
   }
+  // The load, valve gains and closing delays of change c over the plant's own parameters.
+  void apply_change(const PlantChange& c) noexcept;
   // The friction / tank integration (plant/truck.cpp): used only when an option is on.
   struct Piece;
   Piece rk4_piece(double h, bool stuck, double dir) const noexcept;
@@ -218,6 +232,11 @@ class Plant {
   ModelRhs rhs_;
   double k_supply_ = 0.0, k_exhaust_ = 0.0;  // orifice flow gains [kg/(s Pa)]
   double k_supply_ps_ = 0.0;                 // k_supply_ * model.PS [kg/s]
+  // The rated flows and closing delays in force (the parameters', or a change's).
+  double umax_supply_ = 0.0, umax_exhaust_ = 0.0, supply_close_delay_ = 0.0, exhaust_close_delay_ = 0.0;
+  ChangeSchedule changes_;
+  PlantChange change_;
+  std::size_t change_cursor_ = 0;
   // psi(r): choked below b_crit_ (psi_max_), else sqrt(psi_gain_ max(0, r^psi_a_ - r^psi_b_)).
   double psi_max_ = 0.0, b_crit_ = 0.0, psi_gain_ = 0.0, psi_a_ = 0.0, psi_b_ = 0.0;
   bool truck_ = false;     // friction or tank on

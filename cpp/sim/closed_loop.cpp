@@ -37,6 +37,7 @@ ClosedLoop::ClosedLoop(const ControllerParams& cp, const PlantParams& pp, const 
                        const LogOptions& log)
     : c_(cp), plant_(pp), opt_(opt), every_(log.every) {
   if (every_ == 0) throw std::invalid_argument("every must be at least 1");
+  if (opt.changes.n > 0) plant_.set_changes(opt.changes);
   shape_.has_ps = pp.supply_tank.enabled;
   shape_.has_robust = cp.type == ControllerType::Robust;
   std::vector<std::string> names;

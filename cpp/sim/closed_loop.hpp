@@ -52,6 +52,8 @@ struct RunLog {
 
 struct RunOptions {
   bool full_state = false;  // give the controller the true velocity instead of the filter's
+  // A plant that changes during the run (Plant::set_changes); empty: none.
+  ChangeSchedule changes;
 };
 
 // What a run logs: every `every`-th period (counted from the run's first period, so chunks

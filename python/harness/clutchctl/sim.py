@@ -75,6 +75,7 @@ class Run(Signals):
         super().__init__(signals)
         self.controller = controller
         self.plant = plant
+        self.changes: List[Tuple[float, Any]] = []  # the plant change schedule it ran with (simulate)
 
     # Other formats: clutchctl.interop (pandas, python-control, MDF4 and parquet are extras).
     @property
@@ -156,7 +157,8 @@ def _log_options(signals: Optional[Sequence[str]], every: int) -> Tuple[Optional
 def simulate(reference: Any, controller: Union[ControllerKind, _core.ControllerParams] = "III",
              valveset: Valveset = 1, *, realistic: Optional[bool] = None,
              plant: Union[_core.PlantParams, PlantKind, None] = None, full_state: bool = False,
-             signals: Optional[Sequence[str]] = None, every: int = 1, **overrides: Any) -> Run:
+             signals: Optional[Sequence[str]] = None, every: int = 1,
+             changes: Optional[Sequence[Tuple[float, Any]]] = None, **overrides: Any) -> Run:
     """Runs the closed loop on ``reference`` (positions [m] at 1 ms) and returns a :class:`Run`.
 
     controller: 'I' (local), 'II' (global), 'III' (dual mode), 'IV' (robust), 'PID' or 'SMC'
@@ -172,10 +174,26 @@ def simulate(reference: Any, controller: Union[ControllerKind, _core.ControllerP
     signals: log only these columns, e.g. ``("t", "x1", "p")`` (default all); every: log every
     N-th period only (samples at t = 0, N, 2N, ... ms; the loop itself still runs every 1 ms, so
     the kept samples equal those of the full run). The metrics expect full, undecimated runs.
+    changes: a plant that changes while the run goes on (the controller is not told):
+    ``[(t, change), ...]`` in increasing time [s], each change a ``_core.PlantChange`` or a dict of
+    its fields (factors on Kl, Ml, Ll, supply_capacity, exhaust_capacity, close_delay; a supply
+    ceiling supply_max [Pa abs]), linear between knots, applied in C++ at the start of every
+    period (``Plant.set_changes``); ``run.changes`` keeps them.
     """
     cp, pp, ref = _resolve(reference, controller, valveset, realistic, plant, overrides)
     names, every = _log_options(signals, every)
-    return Run(_core.run_closed_loop(cp, pp, ref, full_state, names, every), cp, pp)
+    knots = change_knots(changes)
+    run = Run(_core.run_closed_loop(cp, pp, ref, full_state, names, every, knots), cp, pp)
+    run.changes = knots
+    return run
+
+
+def change_knots(changes: Optional[Sequence[Tuple[float, Any]]]) -> List[Tuple[float, Any]]:
+    """[(t [s], PlantChange), ...] from (t, PlantChange or dict of its fields) pairs; [] for None."""
+    out = []
+    for t, c in changes or ():
+        out.append((float(t), c if isinstance(c, _core.PlantChange) else _core.PlantChange(**dict(c))))
+    return out
 
 
 def simulate_to_file(reference: Any, path: Union[str, Path], controller: Union[ControllerKind, _core.ControllerParams] = "III",
