@@ -190,9 +190,18 @@ def test_smooth_sequence_is_an_engagement_ramp():
 
 
 def test_matrix_definition():
-    assert len(evaluate.FULL) == len(evaluate.FULL.cases()) == 2 * 3 * 8 * 3 * 5 * 11
+    constant, changing = evaluate.FULL.parts
+    assert len(constant) == 2 * 3 * 8 * 3 * 5 * 11 and len(changing) == 2 * 3 * 1 * 3 * 2 * 4
+    assert len(evaluate.FULL) == len(evaluate.FULL.cases()) == len(constant) + len(changing)
     keys = {tuple(c.values()) for c in evaluate.FULL.cases()}
     assert len(keys) == len(evaluate.FULL)
+    # The load errors of issue 21: x0.75 / x1.25.
+    assert {"Kl x0.75", "Kl x1.25", "Ml x0.75", "Ml x1.25", "Ll x0.75", "Ll x1.25"} <= set(evaluate.LOADS)
+    # Tuning and evaluation share no sequence and no noise seed.
+    tuning = {(c["sequence"], c["seed"]) for c in evaluate.TUNING.cases()}
+    assert not {c["sequence"] for c in evaluate.FULL.cases()} & {s for s, _ in tuning}
+    assert not set(evaluate.SEEDS) & {s for _, s in tuning}
+    assert len(evaluate.with_axes(evaluate.FULL, controllers=("IV",))) == len(constant) // 11 + len(changing) // 4
     assert evaluate.CONTROLLERS[:3] == ("II", "III", "IV")
     assert {f"IV-{a}" for a in evaluate.ABLATIONS} | {"PID", "SMC"} <= set(evaluate.CONTROLLERS)
 
@@ -239,22 +248,30 @@ def test_reduced_matrix_runs_quickly(reduced):
     assert np.all(table["engage_steps"] > 0)
 
 
-def test_targets_of_controller_iv_are_measured_and_iv_beats_ii(reduced):
-    # IV does not yet meet every target of issue 9 (docs/CONTROL.md lists which, with numbers).
-    # The three it meets on the reduced matrix are gated: every reachable engage-area step
-    # passes, at most 30 openings per 4.5 s on the benchmark, no cell with more air than II's.
-    # The other four (pass rate of all steps, worst end error, limit cycle, the nominal paper
-    # plant against II) are measured and reported; IV must pass more engage-area steps than II.
+def test_targets_of_controller_iv_are_measured(reduced):
+    # Every target of issue 21 is measured on the reduced matrix (docs/CONTROL.md has the full
+    # matrix's); the gate below decides.
     table, _ = reduced
     targets = {t.name: t for t in evaluate.check_targets(table)}
     assert set(targets) == {"pass rate", "pass rate, reachable steps", "worst end error (engage)",
-                            "limit cycle (engage steps)",
+                            "end error <= 0.1 mm (engage steps)", "limit cycle (engage steps)",
                             "openings / 4.5 s (benchmark)", "air vs II (same cell)",
-                            "nominal paper plant vs II"}
+                            "nominal paper plant vs II", "load estimate at a bound", "trips (refused inputs)"}
     for t in targets.values():
         assert t.measured is not None and str(t.measured) != "nan"
-    for name in ("pass rate, reachable steps", "openings / 4.5 s (benchmark)", "air vs II (same cell)"):
-        assert targets[name].met, (name, targets[name].measured, targets[name].cells)
+    assert "by design, not counted" in targets["nominal paper plant vs II"].measured
+
+
+def test_the_gate_of_controller_iv_holds_with_its_margins(reduced, capsys):
+    """The CI gate: each of IV's targets as a number (not a pass count, which one step's
+    micrometre flips) that must hold with the margin evaluate.GATE states. The exact numbers are
+    printed (pytest -s, or the failure message)."""
+    table, _ = reduced
+    rows = evaluate.gate(table)
+    report = "\n".join(r.line() for r in rows)
+    with capsys.disabled():
+        print("\nIV's gate on the reduced matrix:\n" + report)
+    assert all(r.passed for r in rows), report
 
 
 def test_no_worse_than_the_baseline_names_each_worse_metric(reduced):
@@ -333,6 +350,46 @@ def test_dask_executor_gives_the_same_table():
     a = evaluate.run(small, executor="dask", max_workers=1, progress=False)
     b = evaluate.run(small, executor="serial", progress=False)
     _same_table(a, b)
+
+
+# ---------------------------------------------------------------------------------------------
+# A clutch that changes during a run (issue 21, part 3)
+
+def test_changing_sequences_and_their_schedules():
+    assert [t for t, _ in evaluate.changes("wear 1")] == [0.0, evaluate.WEAR_S]
+    assert evaluate.changes("wear 1")[1][1] == {"Kl": 0.75, "Ll": 1.15, "supply_capacity": 0.8,
+                                                 "exhaust_capacity": 0.8, "close_delay": 1.4}
+    assert [c["supply_max"] for _, c in evaluate.changes("sag 1")] == [9.5e5, 9.5e5, 7e5, 7e5, 9.5e5]
+    assert evaluate.changes("random 1") == [] and not evaluate.is_changing("smooth")
+    wear, sag = evaluate.reference("wear 1"), evaluate.reference("sag 1")
+    assert len(wear) == 1_200_000 and len(sag) == 120_000
+    # The long sequences are the random ones of the same seed, only longer.
+    steps = evaluate.random_steps(1, evaluate.SAG_S)
+    assert steps[:5] == evaluate.random_steps(1)[:5] and steps[-1][0] == evaluate.SAG_S
+    with pytest.raises(ValueError, match="unknown sequence"):
+        evaluate.reference("wear x")
+
+
+def test_a_changing_cell_reaches_the_plant_and_is_reproducible():
+    ref = evaluate.reference("sag 1")[:60_000]
+    knots = evaluate.changes("sag 1")
+    a = cc.simulate(ref, "IV", 1, plant="truck", changes=knots, signals=("x1", "ps"))
+    b = cc.simulate(ref, "IV", 1, plant="truck", changes=knots, signals=("x1", "ps"))
+    np.testing.assert_array_equal(a.x1, b.x1)
+    assert a.ps[:20_000].max() <= 9.5e5 and a.ps[50_000:].max() <= 7e5 + 1e-6
+    assert a.ps[55_000] == pytest.approx(7e5)
+    none = cc.simulate(ref, "IV", 1, plant="truck", signals=("x1", "ps"))
+    assert none.ps[55_000] > 7.5e5 and not np.array_equal(none.x1, a.x1)
+    # The identity schedule is no schedule, bit for bit.
+    same = cc.simulate(ref[:9000], "IV", 2, plant="realistic", changes=[(0.0, {}), (5.0, {})], signals=("x1",))
+    np.testing.assert_array_equal(same.x1, cc.simulate(ref[:9000], "IV", 2, plant="realistic", signals=("x1",)).x1)
+    with pytest.raises(ValueError, match="times must increase"):
+        cc.simulate(ref[:100], "IV", 1, changes=[(1.0, {}), (0.5, {})])
+    with pytest.raises(TypeError):
+        cc.simulate(ref[:100], "IV", 1, changes=[(0.0, {"Kx": 2.0})])
+    # A step's reach bound is the plant's at that time: a 7 bar supply reaches slower.
+    change = _core.change_at(evaluate.changes("sag 1"), 60.0)
+    assert change.supply_max == 7e5 and _core.change_at(evaluate.changes("sag 1"), 10.0).supply_max == 9.5e5
 
 
 def test_ablations_are_the_registrys_flagged_switches():

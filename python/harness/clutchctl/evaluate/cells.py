@@ -12,7 +12,7 @@ import numpy as np
 from .. import _core, batch, metrics
 from ..params import controller_params, plant_params
 from ..sim import simulate
-from .matrix import ABLATIONS, FILL_TARGET, FULL, NOISE, PER, Matrix, reference
+from .matrix import ABLATIONS, FILL_TARGET, FULL, NOISE, PER, AnyMatrix, changes, reference
 
 # ---------------------------------------------------------------------------------------------
 # Controller and plant of a cell
@@ -52,9 +52,9 @@ def plant_for(plant: str, valveset: int, load: str, seed: int) -> _core.PlantPar
 
 def simulate_cell(case: Mapping[str, Any]) -> Any:
     """The Run of one cell (for the figures; the matrix itself keeps only the metrics)."""
-    vs, plant = int(case["valveset"]), str(case["plant"])
-    return simulate(reference(str(case["sequence"])), controller_for(str(case["controller"]), vs, plant),
-                    plant=plant_for(plant, vs, str(case["load"]), int(case["seed"])))
+    vs, plant, seq = int(case["valveset"]), str(case["plant"]), str(case["sequence"])
+    return simulate(reference(seq), controller_for(str(case["controller"]), vs, plant),
+                    plant=plant_for(plant, vs, str(case["load"]), int(case["seed"])), changes=changes(seq))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -68,6 +68,30 @@ def _max(values: Sequence[float]) -> float:
     return float(max(vals))
 
 
+# Refused inputs: the tick's plausibility checks tripped (both valves closed, no command).
+TRIP_REASONS = tuple(int(getattr(_core.OffReason, n)) for n in
+                     ("BAD_REFERENCE", "BAD_POSITION", "BAD_PRESSURE", "BAD_VELOCITY"))
+# A fine end error: the issue's "at most 0.1 mm on >= 99 % of the engage-area steps".
+END_FINE_MM = 0.1
+
+
+def at_bound(run: Any) -> bool:
+    """Whether IV's load estimate touched a bound of its range (``load_range``: Kl, Ml, Ll either
+    bound, Fc its upper one; Fc's lower bound 0 is the frictionless estimate) in any period;
+    False for the other controllers."""
+    if "Kl_hat" not in run.keys():
+        return False
+    lo, hi = _core.load_range(run.controller.model, run.controller.robust)
+    for key in ("Kl", "Ml", "Ll", "Fc"):
+        v = np.asarray(run[key + "_hat"])
+        low, high = getattr(lo, key), getattr(hi, key)
+        tol = 1e-9 * max(abs(high), 1.0)
+        hit = (v >= high - tol) if key == "Fc" else ((v <= low + tol) | (v >= high - tol))
+        if hit.any():
+            return True
+    return False
+
+
 def cell_metrics(run: Any) -> Dict[str, Any]:
     """The metrics of one cell's run (see docs/CONTROL.md). Engage-area values are nan when the
     sequence has no engage-area step; t_02 values are nan when a step never gets there."""
@@ -79,6 +103,7 @@ def cell_metrics(run: Any) -> Dict[str, Any]:
     return {
         "engage_steps": len(area),
         "engage_met": sum(1 for s in area if s.meets_requirement),
+        "engage_end_fine": sum(1 for s in area if s.end_error_mm <= END_FINE_MM),
         "end_error_max_mm": _max([s.end_error_mm for s in area]),
         "end_error_median_mm": float(np.median([s.end_error_mm for s in area])) if area else math.nan,
         "t02_max_s": _max([s.t_02 - s.ramp_s for s in area]),
@@ -90,6 +115,9 @@ def cell_metrics(run: Any) -> Dict[str, Any]:
         "t02_16mm_s": fill[0].t_02 if fill else math.nan,   # the first 0 -> 16 mm step
         "t04_16mm_s": fill[0].t_04 if fill else math.nan,
         "unsettled": sum(1 for s in steps if math.isnan(s.t_02)),
+        "trips": int(np.isin(np.asarray(run.reason), TRIP_REASONS).sum()),
+        "at_bound": int(at_bound(run)),
+        "duration_s": float(totals["duration_s"]),
     }
 
 
@@ -98,8 +126,11 @@ def reach_bound(pp: _core.PlantParams, run: Any, start: int, target: float,
     """The fastest any controller could reach ``target`` [m] from the plant's state at sample
     ``start`` of ``run``: the valve towards the target held open until |x1 - target| < band,
     through the plant's own delays [s] (nan: not within ``t_max``). A step whose bound exceeds
-    the requirement's 0.1 s cannot meet it with these valves, whatever the controller."""
+    the requirement's 0.1 s cannot meet it with these valves, whatever the controller. On a
+    changing plant (``run.changes``) the plant as it is at that sample, held."""
     p = _core.Plant(pp)
+    if getattr(run, "changes", None):
+        p.set_changes([(0.0, _core.change_at(run.changes, start * metrics.PERIOD))])
     p.set_state(float(run.x1[start]), float(run.x2[start]), float(run.x3[start]))
     up = target > float(run.x1[start])
     cmd = _core.ValveCommand(up, not up)
@@ -115,6 +146,7 @@ def feasibility(case: Mapping[str, Any], run: Any) -> Dict[str, Any]:
     (reach_bound <= ramp + 0.1 s), and how many of those the run met."""
     pp = plant_for(str(case["plant"]), int(case["valveset"]), str(case["load"]), int(case["seed"]))
     feasible = met = 0
+    end, late, lag = [], [], []
     for s in metrics.step_metrics(run):
         if not s.in_engage_area:
             continue
@@ -122,7 +154,16 @@ def feasibility(case: Mapping[str, Any], run: Any) -> Dict[str, Any]:
         if bound <= s.ramp_s + metrics.REQ_REACH_TIME:
             feasible += 1
             met += bool(s.meets_requirement)
-    return {"engage_feasible": feasible, "engage_met_feasible": met}
+            end.append(s.end_error_mm)
+            late.append(s.t_02 - s.ramp_s)
+            lag.append(s.t_02 - s.ramp_s - bound)
+    # The requirement's two parts as numbers over the reachable steps (the CI gate's margins):
+    # a pass count flips on one step's micrometre, these move by it. lag: t_02 - ramp behind the
+    # held-open valve's bound (a reachable step whose bound is 99 ms leaves 1 ms to any controller).
+    return {"engage_feasible": feasible, "engage_met_feasible": met,
+            "end_error_reachable_max_mm": _max(end) if end else 0.0,
+            "t02_reachable_max_s": _max(late) if late else 0.0,
+            "lag_reachable_max_s": _max(lag) if lag else 0.0}
 
 
 def run_cell(case: Mapping[str, Any]) -> Dict[str, Any]:
@@ -150,7 +191,7 @@ def _dask_executor(max_workers: Optional[int]) -> Tuple[Any, Any]:
     return client, cluster
 
 
-def run(matrix: Matrix = FULL, *, executor: Any = None, max_workers: Optional[int] = None,
+def run(matrix: AnyMatrix = FULL, *, executor: Any = None, max_workers: Optional[int] = None,
         progress: bool = True) -> np.ndarray:
     """Runs every cell of ``matrix``; one table row per cell (batch.run_batch's table, the cell's
     keys and the :func:`cell_metrics` columns). executor: None (a process pool), 'serial',

@@ -6,14 +6,13 @@ import json
 import logging
 import os
 import time
-from dataclasses import replace
 from typing import Any
 
 from ..calibration.result import read_clutch_toml
 from ..cli_common import plots, positive_int as _positive_int
 from ..params import controller_list, plant_argument
 from .cells import controller_for, run
-from .matrix import CONTROLLERS, FULL, REDUCED
+from .matrix import CONTROLLERS, FULL, REDUCED, TUNING, parts_of, with_axes
 from .report import plot_heatmap, plot_worst, report, to_json
 
 log = logging.getLogger("clutchctl.evaluate")  # the name the command's messages always had
@@ -22,17 +21,23 @@ log = logging.getLogger("clutchctl.evaluate")  # the name the command's messages
 # CLI
 
 def _cmd(args: argparse.Namespace) -> int:
-    matrix = REDUCED if args.reduced else FULL
+    matrix = REDUCED if args.reduced else TUNING if args.set == "tuning" else FULL
+    if args.part is not None:
+        parts = parts_of(matrix)
+        if args.part >= len(parts):
+            raise ValueError(f"--part {args.part}: this matrix has {len(parts)} part(s), 0 to {len(parts) - 1}")
+        matrix = parts[args.part]
     if args.controller:
-        matrix = replace(matrix, controllers=tuple(args.controller))
+        matrix = with_axes(matrix, controllers=tuple(args.controller))
     if args.plant:
         # A calibration (clutch.toml) is a plant of the matrix on its own valveset.
         files = [p for p in args.plant if p.lower().endswith(".toml")]
         vsets = {read_clutch_toml(f)["valveset"] for f in files}
         if len(vsets) > 1:
             raise ValueError("--plant: the calibration files are of different valvesets")
-        matrix = replace(matrix, plants=tuple(args.plant), valvesets=tuple(vsets) or matrix.valvesets)
-    for name in matrix.controllers:  # a bad name fails here, not in a worker
+        matrix = with_axes(matrix, plants=tuple(args.plant),
+                           valvesets=tuple(vsets) or parts_of(matrix)[0].valvesets)
+    for name in {c for m in parts_of(matrix) for c in m.controllers}:  # a bad name fails here, not in a worker
         controller_for(name, 1, "paper")
     if args.plot_dir:
         plots()  # matplotlib checked before the runs
@@ -66,6 +71,11 @@ def register_cli(subparsers: Any) -> None:
                               description="Runs every controller on every valveset, plant, load error, noise "
                                           "seed and sequence (docs/CONTROL.md) and prints markdown tables.")
     s.add_argument("--reduced", action="store_true", help="the small CI matrix (II and IV, a few cells per plant)")
+    s.add_argument("--set", choices=("eval", "tuning"), default="eval",
+                   help="the evaluation matrix (default) or the tuning matrix (random 1001-1005, wear/sag 1001, "
+                        "noise seeds 101, 102: what IV is tuned on)")
+    s.add_argument("--part", type=int, default=None, metavar="N",
+                   help="only part N of the matrix: 0 the constant plant, 1 the changing plant (wear, sag)")
     s.add_argument("--plant", action="append", type=plant_argument, metavar="{paper,realistic,truck,FILE.toml}",
                    help="the matrix's plants (repeatable; default all three presets); a calibration of "
                         "`clutchctl calibrate` (clutch.toml) runs on its own valveset, its loads perturbed as a "

@@ -10,7 +10,7 @@ import numpy as np
 
 from .. import batch, metrics
 from .cells import simulate_cell
-from .matrix import TARGET_CONTROLLER, Matrix
+from .matrix import TARGET_CONTROLLER, AnyMatrix, is_changing, parts_of
 from .table import format_value, markdown_table, summary
 from .targets import CELL_KEYS, cell_label, check_targets, fill_times
 
@@ -108,7 +108,7 @@ def plot_worst(table: np.ndarray, plot_dir: str, worst_n: int = 3) -> List[Tuple
 
 def report(table: np.ndarray, *, figures: Sequence[Tuple[str, str]] = (), heatmap: Optional[str] = None,
            link_dir: Optional[str] = None, wall_s: Optional[float] = None, workers: Optional[int] = None,
-           matrix: Optional[Matrix] = None) -> str:
+           matrix: Optional[AnyMatrix] = None) -> str:
     """The markdown report: tables per controller (overall, per plant, per sequence), IV's
     targets, the fill times, and links to the figures (relative to ``link_dir``)."""
     def link(path: str) -> str:
@@ -116,10 +116,16 @@ def report(table: np.ndarray, *, figures: Sequence[Tuple[str, str]] = (), heatma
 
     lines: List[str] = []
     if matrix is not None:
-        lines += [f"Matrix: {len(matrix)} cells: valvesets {', '.join(map(str, matrix.valvesets))} x plants "
-                  f"{', '.join(matrix.plants)} x loads ({', '.join(matrix.loads)}) x noise seeds "
-                  f"{', '.join(map(str, matrix.seeds))} x sequences ({', '.join(matrix.sequences)}) x "
-                  f"controllers ({', '.join(matrix.controllers)}).", ""]
+        parts = parts_of(matrix)
+        head = f"Matrix: {len(matrix)} cells" + (f", in {len(parts)} parts" if len(parts) > 1 else "")
+        desc = [f"{len(m)} cells: valvesets {', '.join(map(str, m.valvesets))} x plants "
+                f"{', '.join(m.plants)} x loads ({', '.join(m.loads)}) x noise seeds "
+                f"{', '.join(map(str, m.seeds))} x sequences ({', '.join(m.sequences)}) x "
+                f"controllers ({', '.join(m.controllers)})" for m in parts]
+        lines += [head + ": " + "; and ".join(desc) + ".", ""]
+        if any(is_changing(q) for m in parts for q in m.sequences):
+            lines += ["Sequences 'wear N' and 'sag N' run one controller object on a plant that changes "
+                      "during the run (docs/CONTROL.md, \"A clutch that changes during a run\").", ""]
     if wall_s is not None:
         lines += [f"Wall time {wall_s:.1f} s on {workers or os.cpu_count()} worker processes "
                   f"({float(np.sum(table['wall_s'])):.1f} s of run time in the workers).", ""]
