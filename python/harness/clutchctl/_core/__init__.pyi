@@ -8,7 +8,7 @@ import numpy.typing
 import typing
 from . import can
 from . import node
-__all__: list[str] = ['ActuatorModel', 'BacksteppingZ', 'ClosedLoop', 'Controller', 'ControllerOutput', 'ControllerParams', 'ControllerType', 'EXHAUST_VALVE_FLOW_LPS', 'FILTER_POLE', 'FlowModel', 'FrictionParams', 'Gains', 'Law', 'LoadEstimate', 'Measurement', 'MetricBands', 'OffReason', 'PidParams', 'Plant', 'PlantParams', 'PlantPreset', 'RobustMode', 'RobustParams', 'SmcParams', 'SupplyTankParams', 'V1', 'V2', 'VALVESET2_MIN_OPEN_INTERVAL', 'VALVE_FLOW_LPS', 'ValveBelief', 'ValveCommand', 'ValveTimingParams', 'a_of_z', 'backstepping_z', 'can', 'controller_type_names', 'derivative', 'load_range', 'loop_period', 'mass_flow_from_lps', 'mass_flow_rates', 'node', 'phi2_dot', 'plant_rates', 'rated_umax', 'run_closed_loop', 'run_open_loop', 'run_table_metrics', 's_of', 'table_metrics', 'to_string', 'tune_malloc', 'valve_flows', 'valveset_controller', 'valveset_model', 'valveset_plant']
+__all__: list[str] = ['ActuatorModel', 'BacksteppingZ', 'ClosedLoop', 'Controller', 'ControllerOutput', 'ControllerParams', 'ControllerType', 'EXHAUST_VALVE_FLOW_LPS', 'FILTER_POLE', 'FlowModel', 'FrictionParams', 'Gains', 'Law', 'LoadEstimate', 'Measurement', 'MetricBands', 'OffReason', 'PidParams', 'Plant', 'PlantChange', 'PlantParams', 'PlantPreset', 'RobustMode', 'RobustParams', 'SmcParams', 'SupplyTankParams', 'V1', 'V2', 'VALVESET2_MIN_OPEN_INTERVAL', 'VALVE_FLOW_LPS', 'ValveBelief', 'ValveCommand', 'ValveTimingParams', 'a_of_z', 'backstepping_z', 'can', 'change_at', 'controller_type_names', 'derivative', 'load_range', 'loop_period', 'mass_flow_from_lps', 'mass_flow_rates', 'node', 'phi2_dot', 'plant_rates', 'rated_umax', 'run_closed_loop', 'run_open_loop', 'run_table_metrics', 's_of', 'table_metrics', 'to_string', 'tune_malloc', 'valve_flows', 'valveset_controller', 'valveset_model', 'valveset_plant']
 class ActuatorModel:
     """
     Parameters of model (1), SI units.
@@ -1645,6 +1645,70 @@ class Measurement:
         """
         [m]
         """
+class PlantChange:
+    """
+    The plant's parameters at one time of a change schedule, relative to its own: factors on Kl, Ml, Ll, on both valves' rated flows and on both closing delays, and a ceiling on the supply pressure [Pa abs] (inf: none). Defaults: no change.
+    """
+    def __init__(self, *, Kl: typing.SupportsFloat | typing.SupportsIndex = 1.0, Ml: typing.SupportsFloat | typing.SupportsIndex = 1.0, Ll: typing.SupportsFloat | typing.SupportsIndex = 1.0, supply_capacity: typing.SupportsFloat | typing.SupportsIndex = 1.0, exhaust_capacity: typing.SupportsFloat | typing.SupportsIndex = 1.0, close_delay: typing.SupportsFloat | typing.SupportsIndex = 1.0, supply_max: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def Kl(self) -> float:
+        """
+        factor on the load's Kl
+        """
+    @Kl.setter
+    def Kl(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def Ll(self) -> float:
+        """
+        factor on the load's Ll
+        """
+    @Ll.setter
+    def Ll(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def Ml(self) -> float:
+        """
+        factor on the load's Ml
+        """
+    @Ml.setter
+    def Ml(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def close_delay(self) -> float:
+        """
+        factor on both valves' closing delays
+        """
+    @close_delay.setter
+    def close_delay(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def exhaust_capacity(self) -> float:
+        """
+        factor on the exhaust valve's rated flow
+        """
+    @exhaust_capacity.setter
+    def exhaust_capacity(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def supply_capacity(self) -> float:
+        """
+        factor on the supply valve's rated flow
+        """
+    @supply_capacity.setter
+    def supply_capacity(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def supply_max(self) -> float:
+        """
+        ceiling on the supply pressure [Pa abs] (inf: none)
+        """
+    @supply_max.setter
+    def supply_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class Plant:
     def __init__(self, params: PlantParams) -> None:
         ...
@@ -1656,6 +1720,10 @@ class Plant:
         """
     def reset(self) -> None:
         ...
+    def set_changes(self, changes: collections.abc.Sequence[tuple[typing.SupportsFloat | typing.SupportsIndex, PlantChange]]) -> None:
+        """
+        a plant that changes while it runs: [(t [s], PlantChange), ...] in increasing time, linear between knots, applied at the start of every period (plant/change_schedule.hpp); [] for none
+        """
     def set_state(self, x1: typing.SupportsFloat | typing.SupportsIndex, x2: typing.SupportsFloat | typing.SupportsIndex, x3: typing.SupportsFloat | typing.SupportsIndex) -> None:
         """
         state now: x1 [m], x2 [m/s], x3 = p V [J]
@@ -1677,6 +1745,11 @@ class Plant:
     @property
     def air_out(self) -> float:
         ...
+    @property
+    def change(self) -> PlantChange:
+        """
+        the PlantChange in force now
+        """
     @property
     def compressor_on(self) -> bool:
         """
@@ -1714,7 +1787,7 @@ class ClosedLoop:
     """
     The closed loop kept alive between run() calls, for long runs in chunks.
     """
-    def __init__(self, controller: ControllerParams, plant: PlantParams, full_state: bool = False, signals: collections.abc.Sequence[str] | None = None, every: typing.SupportsInt | typing.SupportsIndex = 1) -> None:
+    def __init__(self, controller: ControllerParams, plant: PlantParams, full_state: bool = False, signals: collections.abc.Sequence[str] | None = None, every: typing.SupportsInt | typing.SupportsIndex = 1, changes: collections.abc.Sequence[tuple[typing.SupportsFloat | typing.SupportsIndex, PlantChange]] = []) -> None:
         ...
     def run(self, reference: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> dict:
         """
@@ -2001,6 +2074,10 @@ def backstepping_z(model: ActuatorModel, gains: Gains, x1: typing.Annotated[nump
     """
     eqs (23), (27), (35)
     """
+def change_at(changes: collections.abc.Sequence[tuple[typing.SupportsFloat | typing.SupportsIndex, PlantChange]], t: typing.SupportsFloat | typing.SupportsIndex) -> PlantChange:
+    """
+    the PlantChange of a change schedule at time t [s]
+    """
 def controller_type_names() -> list:
     """
     (paper numeral, word, ControllerType) of every controller: the names clutchd, the C API and clutchctl.params accept
@@ -2043,15 +2120,15 @@ def rated_umax(model: ActuatorModel) -> float:
     """
     the paper's Umax [kg/s]: the valves' rated VALVE_FLOW_LPS as mass flow of the model's air
     """
-def run_closed_loop(controller: ControllerParams, plant: PlantParams, reference: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], full_state: bool = False, signals: collections.abc.Sequence[str] | None = None, every: typing.SupportsInt | typing.SupportsIndex = 1) -> dict:
+def run_closed_loop(controller: ControllerParams, plant: PlantParams, reference: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], full_state: bool = False, signals: collections.abc.Sequence[str] | None = None, every: typing.SupportsInt | typing.SupportsIndex = 1, changes: collections.abc.Sequence[tuple[typing.SupportsFloat | typing.SupportsIndex, PlantChange]] = []) -> dict:
     """
-    Whole closed-loop run in C++; returns a dict of numpy arrays, one entry per 1 ms (per `every` periods), only the named `signals` if given. The arrays own the C++ buffers.
+    Whole closed-loop run in C++; returns a dict of numpy arrays, one entry per 1 ms (per `every` periods), only the named `signals` if given. The arrays own the C++ buffers. changes: a plant that changes during the run, [(t [s], PlantChange), ...] (Plant.set_changes).
     """
 def run_open_loop(plant: PlantParams, cmd: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], begin: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], end: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], x1: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
     """
     Recorded valve commands replayed open loop through the plant, segment by segment (sim/open_loop.hpp): cmd per tick (bit 0 supply, bit 1 exhaust); each segment [begin, end) starts at rest at x1 [m] and absolute pressure p [Pa], valves closed. Returns (x1, p) arrays [m], [Pa] of len(cmd), NaN outside the segments.
     """
-def run_table_metrics(controller: ControllerParams, plant: PlantParams, reference: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], full_state: bool, bands: MetricBands) -> dict:
+def run_table_metrics(controller: ControllerParams, plant: PlantParams, reference: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], full_state: bool, bands: MetricBands, changes: collections.abc.Sequence[tuple[typing.SupportsFloat | typing.SupportsIndex, PlantChange]] = []) -> dict:
     """
     A closed-loop run logging only what the batch metrics read, and its metrics (table_metrics); a dict.
     """
