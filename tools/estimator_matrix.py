@@ -14,6 +14,7 @@ import sys
 
 import numpy as np
 
+import clutchctl as cc
 from clutchctl import _core, batch, evaluate
 
 # name -> RobustParams overrides
@@ -42,7 +43,7 @@ def worker(case):
         for k, v in VARIANTS[name.partition(":")[2]].items():
             setattr(cp.robust, k, v)
     pp = evaluate.plant_for(plant, vs, str(case["load"]), int(case["seed"]))
-    run = evaluate.simulate(evaluate.reference(str(case["sequence"])), cp, plant=pp)
+    run = cc.simulate(evaluate.reference(str(case["sequence"])), cp, plant=pp)
     out = evaluate.cell_metrics(run)
     out.update(evaluate.feasibility(case, run))
     at_bound = 0.0
@@ -85,7 +86,7 @@ def main(argv=None):
         print(f"  cells with the estimate on a bound: {int(rows['at_bound'].sum())}/{len(rows)}")
         bad = rows[rows["at_bound"] > 0]
         for r in bad[:8]:
-            print("    ", evaluate._cell_label(r))
+            print("    ", evaluate.cell_label(r))
     return 0
 
 
