@@ -47,7 +47,7 @@ from .matrix import (ABLATIONS, CHANGE_KINDS, CHANGING, CHANGING_CONTROLLERS, CH
                      RANDOM_ENGAGE_SHARE, RANDOM_MIN_STEP, RANDOM_SEEDS, RANDOM_STROKE, REDUCED,
                      REFERENCE_CONTROLLER, SEEDS, SEQUENCE_S, SEQUENCES, SMOOTH_POINTS, TARGET_CONTROLLER,
                      VALVESETS, Matrix, random_steps, reference)
-from .report import extreme_cell, plot_heatmap, plot_worst, report, to_json, worst_cells
+from .report import extreme_cell, table_from_json, plot_heatmap, plot_worst, report, to_json, worst_cells
 from .table import COLUMNS, markdown_table, summary
 from .targets import (BY_DESIGN, CELL_KEYS, GATE, GateRow, cell_label, gate, END_ERROR_MAX_MM, END_FINE_SHARE, LIMIT_CYCLE_MAX_MM, OPENINGS_MAX,
                       Target, _no_worse, check_targets, fill_times)

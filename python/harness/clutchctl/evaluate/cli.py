@@ -13,7 +13,7 @@ from ..cli_common import plots, positive_int as _positive_int
 from ..params import controller_list, plant_argument
 from .cells import controller_for, run
 from .matrix import CONTROLLERS, FULL, REDUCED, TUNING, parts_of, with_axes
-from .report import plot_heatmap, plot_worst, report, to_json
+from .report import plot_heatmap, plot_worst, report, table_from_json, to_json
 
 log = logging.getLogger("clutchctl.evaluate")  # the name the command's messages always had
 
@@ -43,9 +43,19 @@ def _cmd(args: argparse.Namespace) -> int:
         plots()  # matplotlib checked before the runs
         os.makedirs(args.plot_dir, exist_ok=True)
     t0 = time.monotonic()
-    table = run(matrix, executor=None if args.executor == "process" else args.executor,
-                max_workers=args.workers)
-    wall = time.monotonic() - t0
+    if args.from_json:
+        docs = []
+        for path in args.from_json:
+            with open(path) as f:
+                docs.append(json.load(f))
+        table = table_from_json(docs)
+        if len(table) != len(matrix):
+            raise ValueError(f"--from-json: the files hold {len(table)} cells, the matrix {len(matrix)}")
+        wall = None
+    else:
+        table = run(matrix, executor=None if args.executor == "process" else args.executor,
+                    max_workers=args.workers)
+        wall = time.monotonic() - t0
     heat, figs = None, []
     if args.plot_dir:
         heat = plot_heatmap(table, os.path.join(args.plot_dir, "pass_rate_heatmap.png"))
@@ -61,7 +71,7 @@ def _cmd(args: argparse.Namespace) -> int:
     if args.json:
         with open(args.json, "w") as f:
             json.dump(to_json(table), f, indent=1)
-    log.info("%d cells in %.1f s", len(matrix), wall)
+    log.info("%d cells in %.1f s", len(matrix), time.monotonic() - t0)
     return 0
 
 
@@ -89,4 +99,7 @@ def register_cli(subparsers: Any) -> None:
     s.add_argument("--plot-dir", metavar="DIR", help="write the heat map and the worst cells' trajectories here")
     s.add_argument("--markdown", metavar="FILE", help="write the report here instead of stdout")
     s.add_argument("--json", metavar="FILE", help="every cell, the summaries and the targets as JSON")
+    s.add_argument("--from-json", nargs="+", metavar="FILE",
+                   help="report the cells of these --json files (the matrix's parts, in order) instead of running "
+                        "them; the matrix options say which matrix they are")
     s.set_defaults(fn=_cmd)

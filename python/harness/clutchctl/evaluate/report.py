@@ -129,6 +129,8 @@ def report(table: np.ndarray, *, figures: Sequence[Tuple[str, str]] = (), heatma
     if wall_s is not None:
         lines += [f"Wall time {wall_s:.1f} s on {workers or os.cpu_count()} worker processes "
                   f"({float(np.sum(table['wall_s'])):.1f} s of run time in the workers).", ""]
+    elif "wall_s" in table.dtype.names:
+        lines += [f"Reported from saved runs: {float(np.sum(table['wall_s'])):.1f} s of run time in the workers.", ""]
     lines += ["### Per controller", "", markdown_table(summary(table), ("controller",)), ""]
     lines += ["### Per plant", "", markdown_table(summary(table, ("plant", "controller")), ("plant", "controller")), ""]
     lines += ["### Per valveset and plant", "",
@@ -167,6 +169,18 @@ def report(table: np.ndarray, *, figures: Sequence[Tuple[str, str]] = (), heatma
         for label, path in figures:
             lines += [f"{label}:", "", f"![{os.path.basename(path)}]({link(path)})", ""]
     return "\n".join(lines)
+
+
+def table_from_json(docs: Sequence[Dict[str, Any]]) -> np.ndarray:
+    """The table of one or more :func:`to_json` documents (the matrix run in parts, or again
+    reported without running it): their cells in order, JSON's nulls back to nan."""
+    from .cells import run_cell
+    keys = CELL_KEYS + ("controller",)
+    cells = [c for d in docs for c in d["cells"]]
+    cases = [{k: c[k] for k in keys} for c in cells]
+    results = [{k: (math.nan if v is None else v) for k, v in c.items() if k not in keys + ("index",)}
+               for c in cells]
+    return batch._table(cases, results, record=False, worker=run_cell)
 
 
 def to_json(table: np.ndarray) -> Dict[str, Any]:

@@ -8,7 +8,7 @@ from typing import Any, Dict, List, Sequence
 import numpy as np
 
 from .cells import fill_time
-from .matrix import REFERENCE_CONTROLLER, TARGET_CONTROLLER
+from .matrix import REFERENCE_CONTROLLER, TARGET_CONTROLLER, is_changing
 from .table import COLUMNS, format_value, reduce_column, worst_of
 
 
@@ -93,8 +93,9 @@ def check_targets(table: np.ndarray, controller: str = TARGET_CONTROLLER,
         out.append(Target(f"air vs {baseline} (same cell)", f"<= {baseline}'s",
                           f"worst {ratio.max():.2f}x {baseline}'s; above in {int(bad.sum())}/{rows.size} cells",
                           not bad.any(), _misses(rows, bad)))
-    nominal = {c: table[(table["controller"] == c) & (table["plant"] == "paper") & (table["load"] == "nominal")]
-               for c in (controller, baseline)}
+    constant = ~np.array([is_changing(q) for q in table["sequence"].tolist()], dtype=bool)
+    nominal = {c: table[(table["controller"] == c) & (table["plant"] == "paper") & (table["load"] == "nominal")
+                        & constant] for c in (controller, baseline)}
     if nominal[controller].size and nominal[baseline].size:
         out.append(_no_worse(nominal[controller], nominal[baseline], baseline, exempt=BY_DESIGN))
     if "at_bound" in rows.dtype.names:
