@@ -171,7 +171,8 @@ class Plant {
   // from venting back through it); NaN restores the normal supply. Real-time safe.
   void set_supply_override(double ps) noexcept { ps_override_ = ps; }
   // A clutch that changes while it runs (plant/change_schedule.hpp): applied now, and every
-  // period from now on starts by applying the schedule's change at its start time (the load, the
+  // period from now on starts by applying the schedule's change at its start time (so what is
+  // read between two periods, e.g. supply_pressure(), is still the last period's) (the load, the
   // valves' capacities and closing delays, a supply ceiling; the parameters above stay the
   // plant's own). reset() starts the schedule again from t = 0; an empty schedule is none.
   // Throws std::invalid_argument (configure time: validate() of the schedule, or closing delays

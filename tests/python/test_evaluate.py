@@ -191,7 +191,7 @@ def test_smooth_sequence_is_an_engagement_ramp():
 
 def test_matrix_definition():
     constant, changing = evaluate.FULL.parts
-    assert len(constant) == 2 * 3 * 8 * 3 * 5 * 11 and len(changing) == 2 * 3 * 1 * 3 * 2 * 4
+    assert len(constant) == 2 * 3 * 8 * 3 * 5 * 11 and len(changing) == 2 * 3 * 1 * 3 * 2 * 2
     assert len(evaluate.FULL) == len(evaluate.FULL.cases()) == len(constant) + len(changing)
     keys = {tuple(c.values()) for c in evaluate.FULL.cases()}
     assert len(keys) == len(evaluate.FULL)
@@ -201,7 +201,7 @@ def test_matrix_definition():
     tuning = {(c["sequence"], c["seed"]) for c in evaluate.TUNING.cases()}
     assert not {c["sequence"] for c in evaluate.FULL.cases()} & {s for s, _ in tuning}
     assert not set(evaluate.SEEDS) & {s for _, s in tuning}
-    assert len(evaluate.with_axes(evaluate.FULL, controllers=("IV",))) == len(constant) // 11 + len(changing) // 4
+    assert len(evaluate.with_axes(evaluate.FULL, controllers=("IV",))) == len(constant) // 11 + len(changing) // 2
     assert evaluate.CONTROLLERS[:3] == ("II", "III", "IV")
     assert {f"IV-{a}" for a in evaluate.ABLATIONS} | {"PID", "SMC"} <= set(evaluate.CONTROLLERS)
 
@@ -366,6 +366,7 @@ def test_changing_sequences_and_their_schedules():
     # The long sequences are the random ones of the same seed, only longer.
     steps = evaluate.random_steps(1, evaluate.SAG_S)
     assert steps[:5] == evaluate.random_steps(1)[:5] and steps[-1][0] == evaluate.SAG_S
+    np.testing.assert_array_equal(evaluate.reference("sag 1"), cc.sequences.from_steps(steps))
     with pytest.raises(ValueError, match="unknown sequence"):
         evaluate.reference("wear x")
 
@@ -376,7 +377,9 @@ def test_a_changing_cell_reaches_the_plant_and_is_reproducible():
     a = cc.simulate(ref, "IV", 1, plant="truck", changes=knots, signals=("x1", "ps"))
     b = cc.simulate(ref, "IV", 1, plant="truck", changes=knots, signals=("x1", "ps"))
     np.testing.assert_array_equal(a.x1, b.x1)
-    assert a.ps[:20_000].max() <= 9.5e5 and a.ps[50_000:].max() <= 7e5 + 1e-6
+    # The change of t_k is applied as period k starts: the sample logged at t_k shows the last
+    # period's supply.
+    assert a.ps[:20_001].max() <= 9.5e5 and a.ps[50_001:].max() <= 7e5
     assert a.ps[55_000] == pytest.approx(7e5)
     none = cc.simulate(ref, "IV", 1, plant="truck", signals=("x1", "ps"))
     assert none.ps[55_000] > 7.5e5 and not np.array_equal(none.x1, a.x1)
@@ -388,8 +391,8 @@ def test_a_changing_cell_reaches_the_plant_and_is_reproducible():
     with pytest.raises(TypeError):
         cc.simulate(ref[:100], "IV", 1, changes=[(0.0, {"Kx": 2.0})])
     # A step's reach bound is the plant's at that time: a 7 bar supply reaches slower.
-    change = _core.change_at(evaluate.changes("sag 1"), 60.0)
-    assert change.supply_max == 7e5 and _core.change_at(evaluate.changes("sag 1"), 10.0).supply_max == 9.5e5
+    knots = cc.sim.change_knots(evaluate.changes("sag 1"))
+    assert _core.change_at(knots, 60.0).supply_max == 7e5 and _core.change_at(knots, 10.0).supply_max == 9.5e5
 
 
 def test_ablations_are_the_registrys_flagged_switches():
