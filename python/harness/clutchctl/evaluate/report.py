@@ -118,7 +118,7 @@ def report(table: np.ndarray, *, figures: Sequence[Tuple[str, str]] = (), heatma
     if matrix is not None:
         parts = parts_of(matrix)
         head = f"Matrix: {len(matrix)} cells" + (f", in {len(parts)} parts" if len(parts) > 1 else "")
-        desc = [f"{len(m)} cells: valvesets {', '.join(map(str, m.valvesets))} x plants "
+        desc = [("" if len(parts) == 1 else f"{len(m)} cells: ") + f"valvesets {', '.join(map(str, m.valvesets))} x plants "
                 f"{', '.join(m.plants)} x loads ({', '.join(m.loads)}) x noise seeds "
                 f"{', '.join(map(str, m.seeds))} x sequences ({', '.join(m.sequences)}) x "
                 f"controllers ({', '.join(m.controllers)})" for m in parts]

@@ -81,9 +81,10 @@ def check_targets(table: np.ndarray, controller: str = TARGET_CONTROLLER,
                       _misses(rows, eng & ~(rows["limit_cycle_engage_mm"] <= lim))))
     bench = rows["sequence"] == "benchmark"
     op = rows["openings_per_4s5"][bench]
-    worst = float(np.max(op)) if op.size else 0.0
-    out.append(Target("openings / 4.5 s (benchmark)", f"<= {OPENINGS_MAX:.0f}", f"{worst:.1f}",
-                      worst <= OPENINGS_MAX, _misses(rows, bench & (rows["openings_per_4s5"] > OPENINGS_MAX))))
+    if op.size:  # (a matrix without the benchmark, e.g. the tuning one, does not measure it)
+        worst = float(np.max(op))
+        out.append(Target("openings / 4.5 s (benchmark)", f"<= {OPENINGS_MAX:.0f}", f"{worst:.1f}",
+                          worst <= OPENINGS_MAX, _misses(rows, bench & (rows["openings_per_4s5"] > OPENINGS_MAX))))
     base = {tuple(r[k].item() for k in CELL_KEYS): float(r["air_per_4s5_g"])
             for r in table[table["controller"] == baseline]}
     if base:
