@@ -104,11 +104,25 @@ TEST_CASE("a bad schedule is refused at configure time") {
   l.supply_max = 0.5e5;  // below ambient
   low.add(0.0, l);
   CHECK(refused(low));
-  ChangeSchedule slow;
-  PlantChange d;
-  d.close_delay = 10.0;  // 25 ms closing on top of the dead time: beyond the event queue
-  slow.add(0.0, d);
-  CHECK(refused(slow));
+  // Closing delays of 5 ms made 6 times longer: 30 ms with the dead time, beyond the valve
+  // event queue's 28 periods; 5 times (25 ms) fits.
+  PlantParams five = valveset_plant(1, PlantPreset::Realistic);
+  five.supply_close_delay = five.exhaust_close_delay = 5e-3;
+  Plant plant5(five);
+  auto refused5 = [&](double factor) {
+    ChangeSchedule s;
+    PlantChange d;
+    d.close_delay = factor;
+    s.add(0.0, d);
+    try {
+      plant5.set_changes(s);
+    } catch (const std::invalid_argument&) {
+      return true;
+    }
+    return false;
+  };
+  CHECK(refused5(6.0));
+  CHECK(!refused5(5.0));
   ChangeSchedule full;
   for (std::size_t i = 0; i < ChangeSchedule::kMaxKnots; ++i) CHECK(full.add(double(i), PlantChange{}));
   CHECK(!full.add(99.0, PlantChange{}));
