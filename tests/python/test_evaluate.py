@@ -342,6 +342,32 @@ def test_cli_evaluate(capsys, caplog, tmp_path):
     assert rc == 2 and "ablation" in err
 
 
+def test_cli_evaluate_in_parts_and_from_json(capsys, tmp_path, reduced):
+    # The reduced matrix's parts: the constant part's IV cells from the fixture's table, the
+    # changing part (the supply sag) run here; then both reported together from their JSON.
+    table, _ = reduced
+    part0, part1 = tmp_path / "part0.json", tmp_path / "part1.json"
+    constant = table[~np.isin(table["sequence"], list(evaluate.parts_of(evaluate.REDUCED)[1].sequences))]
+    part0.write_text(json.dumps(evaluate.to_json(constant[constant["controller"] == "IV"])))
+    rc, _, err = _cli(capsys, "evaluate", "--reduced", "--part", "1", "--controller", "IV", "--executor", "serial",
+                      "--json", str(part1), "--markdown", str(tmp_path / "p1.md"))
+    assert rc == 0, err
+    md = tmp_path / "both.md"
+    rc, _, err = _cli(capsys, "evaluate", "--reduced", "--controller", "IV", "--from-json", str(part0), str(part1),
+                      "--markdown", str(md))
+    assert rc == 0, err
+    text = md.read_text()
+    assert "Matrix: 30 cells, in 2 parts" in text and "Reported from saved runs" in text and "| sag 1 | IV |" in text
+    both = evaluate.table_from_json([json.loads(part0.read_text()), json.loads(part1.read_text())])
+    iv = table[table["controller"] == "IV"]
+    for name in ("engage_met", "engage_steps", "trips", "at_bound", "end_error_max_mm"):
+        np.testing.assert_array_equal(both[name], iv[name], err_msg=name)
+    rc, _, err = _cli(capsys, "evaluate", "--reduced", "--controller", "IV", "--from-json", str(part1))
+    assert rc == 2 and "the files hold 6 cells, the matrix 30" in err
+    rc, _, err = _cli(capsys, "evaluate", "--reduced", "--part", "2")
+    assert rc == 2 and "0 to 1" in err
+
+
 def test_dask_executor_gives_the_same_table():
     import distributed  # a test dependency: a missing one fails here, it is not skipped
     del distributed
