@@ -4,9 +4,12 @@ of load_range at any period.
 
     .venv/bin/python tools/estimator_matrix.py --set tuning  --variant rls --variant cl8
     .venv/bin/python tools/estimator_matrix.py --set eval    --variant rls --variant cl8
+    .venv/bin/python tools/estimator_matrix.py --set tuning-changing --variant rls --variant cl8
 
 Sets: tuning (random 1001-1005 x noise seeds 101/102, the earlier rounds' tuning matrix), eval
-(the evaluation matrix's sequences and seeds, evaluate.FULL's). A variant is a name of VARIANTS.
+(the evaluation matrix's sequences and seeds, evaluate.FULL's constant part), tuning-changing
+(the tuning matrix's changing plant: wear 1001, sag 1001 x seeds 101/102, nominal load). A variant
+is a name of VARIANTS.
 """
 import argparse
 import math
@@ -33,6 +36,8 @@ VARIANTS = {
 SETS = {
     "tuning": dict(seeds=(101, 102), sequences=tuple(f"random {s}" for s in range(1001, 1006))),
     "eval": dict(seeds=evaluate.SEEDS, sequences=evaluate.SEQUENCES),
+    "tuning-changing": dict(loads=("nominal",), seeds=evaluate.TUNING_SEEDS,
+                            sequences=evaluate.TUNING_CHANGING_SEQUENCES),
 }
 
 
@@ -43,7 +48,8 @@ def worker(case):
         for k, v in VARIANTS[name.partition(":")[2]].items():
             setattr(cp.robust, k, v)
     pp = evaluate.plant_for(plant, vs, str(case["load"]), int(case["seed"]))
-    run = cc.simulate(evaluate.reference(str(case["sequence"])), cp, plant=pp)
+    seq = str(case["sequence"])
+    run = cc.simulate(evaluate.reference(seq), cp, plant=pp, changes=evaluate.changes(seq))
     out = evaluate.cell_metrics(run)
     out.update(evaluate.feasibility(case, run))
     at_bound = 0.0
