@@ -186,7 +186,7 @@ def _dask_executor(max_workers: Optional[int]) -> Tuple[Any, Any]:
     except ModuleNotFoundError:
         raise ValueError("--executor dask needs dask.distributed: pip install 'dask[distributed]'") from None
     cluster = distributed.LocalCluster(n_workers=max_workers or (os.cpu_count() or 1), threads_per_worker=1,
-                                       processes=True, dashboard_address=None)
+                                       processes=True, dashboard_address=":0")  # any free port: None still binds 8787
     client = distributed.Client(cluster)
     return client, cluster
 
