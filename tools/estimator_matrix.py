@@ -4,9 +4,12 @@ of load_range at any period.
 
     .venv/bin/python tools/estimator_matrix.py --set tuning  --variant rls --variant cl8
     .venv/bin/python tools/estimator_matrix.py --set eval    --variant rls --variant cl8
+    .venv/bin/python tools/estimator_matrix.py --set tuning-changing --variant rls --variant cl8
 
 Sets: tuning (random 1001-1005 x noise seeds 101/102, the earlier rounds' tuning matrix), eval
-(the evaluation matrix's sequences and seeds, evaluate.FULL's). A variant is a name of VARIANTS.
+(the evaluation matrix's sequences and seeds, evaluate.FULL's constant part), tuning-changing
+(the tuning matrix's changing plant: wear 1001, sag 1001 x seeds 101/102, nominal load). A variant
+is a name of VARIANTS.
 """
 import argparse
 import math
@@ -14,6 +17,7 @@ import sys
 
 import numpy as np
 
+import clutchctl as cc
 from clutchctl import _core, batch, evaluate
 
 # name -> RobustParams overrides
@@ -32,6 +36,8 @@ VARIANTS = {
 SETS = {
     "tuning": dict(seeds=(101, 102), sequences=tuple(f"random {s}" for s in range(1001, 1006))),
     "eval": dict(seeds=evaluate.SEEDS, sequences=evaluate.SEQUENCES),
+    "tuning-changing": dict(loads=("nominal",), seeds=evaluate.TUNING_SEEDS,
+                            sequences=evaluate.TUNING_CHANGING_SEQUENCES),
 }
 
 
@@ -42,7 +48,8 @@ def worker(case):
         for k, v in VARIANTS[name.partition(":")[2]].items():
             setattr(cp.robust, k, v)
     pp = evaluate.plant_for(plant, vs, str(case["load"]), int(case["seed"]))
-    run = evaluate.simulate(evaluate.reference(str(case["sequence"])), cp, plant=pp)
+    seq = str(case["sequence"])
+    run = cc.simulate(evaluate.reference(seq), cp, plant=pp, changes=evaluate.changes(seq))
     out = evaluate.cell_metrics(run)
     out.update(evaluate.feasibility(case, run))
     at_bound = 0.0
@@ -85,7 +92,7 @@ def main(argv=None):
         print(f"  cells with the estimate on a bound: {int(rows['at_bound'].sum())}/{len(rows)}")
         bad = rows[rows["at_bound"] > 0]
         for r in bad[:8]:
-            print("    ", evaluate._cell_label(r))
+            print("    ", evaluate.cell_label(r))
     return 0
 
 

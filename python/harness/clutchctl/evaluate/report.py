@@ -10,7 +10,7 @@ import numpy as np
 
 from .. import batch, metrics
 from .cells import simulate_cell
-from .matrix import TARGET_CONTROLLER, Matrix
+from .matrix import TARGET_CONTROLLER, AnyMatrix, is_changing, parts_of
 from .table import format_value, markdown_table, summary
 from .targets import CELL_KEYS, cell_label, check_targets, fill_times
 
@@ -108,7 +108,7 @@ def plot_worst(table: np.ndarray, plot_dir: str, worst_n: int = 3) -> List[Tuple
 
 def report(table: np.ndarray, *, figures: Sequence[Tuple[str, str]] = (), heatmap: Optional[str] = None,
            link_dir: Optional[str] = None, wall_s: Optional[float] = None, workers: Optional[int] = None,
-           matrix: Optional[Matrix] = None) -> str:
+           matrix: Optional[AnyMatrix] = None) -> str:
     """The markdown report: tables per controller (overall, per plant, per sequence), IV's
     targets, the fill times, and links to the figures (relative to ``link_dir``)."""
     def link(path: str) -> str:
@@ -116,13 +116,21 @@ def report(table: np.ndarray, *, figures: Sequence[Tuple[str, str]] = (), heatma
 
     lines: List[str] = []
     if matrix is not None:
-        lines += [f"Matrix: {len(matrix)} cells: valvesets {', '.join(map(str, matrix.valvesets))} x plants "
-                  f"{', '.join(matrix.plants)} x loads ({', '.join(matrix.loads)}) x noise seeds "
-                  f"{', '.join(map(str, matrix.seeds))} x sequences ({', '.join(matrix.sequences)}) x "
-                  f"controllers ({', '.join(matrix.controllers)}).", ""]
+        parts = parts_of(matrix)
+        head = f"Matrix: {len(matrix)} cells" + (f", in {len(parts)} parts" if len(parts) > 1 else "")
+        desc = [("" if len(parts) == 1 else f"{len(m)} cells: ") + f"valvesets {', '.join(map(str, m.valvesets))} x plants "
+                f"{', '.join(m.plants)} x loads ({', '.join(m.loads)}) x noise seeds "
+                f"{', '.join(map(str, m.seeds))} x sequences ({', '.join(m.sequences)}) x "
+                f"controllers ({', '.join(m.controllers)})" for m in parts]
+        lines += [head + ": " + "; and ".join(desc) + ".", ""]
+        if any(is_changing(q) for m in parts for q in m.sequences):
+            lines += ["Sequences 'wear N' and 'sag N' run one controller object on a plant that changes "
+                      "during the run (docs/CONTROL.md, \"A clutch that changes during a run\").", ""]
     if wall_s is not None:
         lines += [f"Wall time {wall_s:.1f} s on {workers or os.cpu_count()} worker processes "
                   f"({float(np.sum(table['wall_s'])):.1f} s of run time in the workers).", ""]
+    elif "wall_s" in table.dtype.names:
+        lines += [f"Reported from saved runs: {float(np.sum(table['wall_s'])):.1f} s of run time in the workers.", ""]
     lines += ["### Per controller", "", markdown_table(summary(table), ("controller",)), ""]
     lines += ["### Per plant", "", markdown_table(summary(table, ("plant", "controller")), ("plant", "controller")), ""]
     lines += ["### Per valveset and plant", "",
@@ -161,6 +169,18 @@ def report(table: np.ndarray, *, figures: Sequence[Tuple[str, str]] = (), heatma
         for label, path in figures:
             lines += [f"{label}:", "", f"![{os.path.basename(path)}]({link(path)})", ""]
     return "\n".join(lines)
+
+
+def table_from_json(docs: Sequence[Dict[str, Any]]) -> np.ndarray:
+    """The table of one or more :func:`to_json` documents (the matrix run in parts, or again
+    reported without running it): their cells in order, JSON's nulls back to nan."""
+    from .cells import run_cell
+    keys = CELL_KEYS + ("controller",)
+    cells = [c for d in docs for c in d["cells"]]
+    cases = [{k: c[k] for k in keys} for c in cells]
+    results = [{k: (math.nan if v is None else v) for k, v in c.items() if k not in keys + ("index",)}
+               for c in cells]
+    return batch._table(cases, results, record=False, worker=run_cell)
 
 
 def to_json(table: np.ndarray) -> Dict[str, Any]:
