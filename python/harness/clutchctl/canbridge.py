@@ -450,7 +450,7 @@ def open_bus(interface: Optional[str] = None, channel: Any = None, **kw: Any):
                          f"{e}") from None
 
 
-def _bus_kwargs(items: Optional[List[str]]) -> Dict[str, Any]:
+def bus_kwargs(items: Optional[List[str]]) -> Dict[str, Any]:
     """--bus-kwargs KEY=VALUE ...: values as python-can's tools read them (cast_from_string)."""
     out: Dict[str, Any] = {}
     for item in items or []:
@@ -480,7 +480,7 @@ def _cmd_bridge(args: argparse.Namespace) -> int:
             n = ReferenceSender(seq.ref)
         if args.file_size and not args.log:
             raise ValueError("--file-size rotates the --log FILE: give --log too")
-        cfg = bus_config(args.interface, args.channel, bitrate=args.bitrate, **_bus_kwargs(args.bus_kwargs))
+        cfg = bus_config(args.interface, args.channel, bitrate=args.bitrate, **bus_kwargs(args.bus_kwargs))
         bus = open_bus(**cfg)
     except (ValueError, TypeError, OSError) as e:
         raise UserError(str(e)) from None
@@ -518,6 +518,19 @@ def _cmd_bridge(args: argparse.Namespace) -> int:
     return 0
 
 
+def add_bus_arguments(p: argparse.ArgumentParser) -> None:
+    """-i/--interface, -c/--channel, -b/--bitrate, --bus-kwargs, as python-can's tools take them
+    (give them to :func:`bus_config` with :func:`bus_kwargs` of --bus-kwargs)."""
+    from .cli_common import positive_int as _positive_int
+    bus = p.add_argument_group("bus, as python-can's tools take it (unset: CAN_INTERFACE, CAN_CHANNEL, "
+                               "CAN_BITRATE or python-can's configuration file, ~/.canrc)")
+    bus.add_argument("-i", "--interface", default=None, help="python-can interface (socketcan, virtual, ...)")
+    bus.add_argument("-c", "--channel", default=None, help="python-can channel (vcan0, can0, ...)")
+    bus.add_argument("-b", "--bitrate", type=_positive_int, default=None, help="bit rate [bit/s]")
+    bus.add_argument("--bus-kwargs", nargs="+", metavar="KEY=VALUE",
+                     help="keyword arguments of the bus class, e.g. --bus-kwargs receive_own_messages=True")
+
+
 def register_cli(subparsers: Any) -> None:
     from .cli_common import positive_int as _positive_int, positive_seconds
     p = subparsers.add_parser(
@@ -526,13 +539,7 @@ def register_cli(subparsers: Any) -> None:
                     "stand-in that sends a reference sequence every 10 ms and reads the status, on a "
                     "python-can bus at about 1 ms (a Python loop: not real time).")
     p.add_argument("--node", choices=("controller", "plant", "tcu"), required=True)
-    bus = p.add_argument_group("bus, as python-can's tools take it (unset: CAN_INTERFACE, CAN_CHANNEL, "
-                               "CAN_BITRATE or python-can's configuration file, ~/.canrc)")
-    bus.add_argument("-i", "--interface", default=None, help="python-can interface (socketcan, virtual, ...)")
-    bus.add_argument("-c", "--channel", default=None, help="python-can channel (vcan0, can0, ...)")
-    bus.add_argument("-b", "--bitrate", type=_positive_int, default=None, help="bit rate [bit/s]")
-    bus.add_argument("--bus-kwargs", nargs="+", metavar="KEY=VALUE",
-                     help="keyword arguments of the bus class, e.g. --bus-kwargs receive_own_messages=True")
+    add_bus_arguments(p)
     p.add_argument("--config", help="controller: clutchd's TOML configuration (docs/DEPLOY.md)")
     p.add_argument("--valveset", type=int, choices=(1, 2), default=1)
     p.add_argument("--controller", default="III", help=f"controller: {controller_list('III')} (without --config)")
