@@ -7,7 +7,7 @@ BUILD  := build/cpp
 SOURCES := $(shell find cpp python -name '*.cpp' -o -name '*.hpp' -o -name '*.py' -o -name '*.pyi') \
            CMakeLists.txt pyproject.toml $(wildcard cpp/*/CMakeLists.txt) $(wildcard can/*.dbc)
 
-.PHONY: demo test install cpp cpp-test py-test vm-setup wheel-check golden figures params-doc control-doc clean \
+.PHONY: demo test install cpp cpp-test py-test vm-setup browser-setup wheel-check golden figures params-doc control-doc clean \
         sanitize fuzz fuzz-smoke fuzz-build fuzz-corpus consumer-check ecu ecu-test
 
 $(VENV)/.created:
@@ -40,8 +40,17 @@ vm-setup:
 	@if [ "$$CLUTCHCTL_SKIP_VM" = 1 ] || $(PYTHON) tools/vm/can_available.py >/dev/null 2>&1; then :; \
 	else bash tools/vm/setup.sh; fi
 
+# The browser test of clutchctl monitor (tests/python/test_monitor.py) drives Debian's chromium
+# through Playwright (whose own browser download cannot work here); apt-installed when missing
+# (needs root; measured: 84 s with apt-get update on a fresh machine).
+browser-setup:
+	@if [ -x /usr/bin/chromium ]; then :; \
+	elif [ "$$(id -u)" != 0 ]; then echo "chromium is missing: apt-get install chromium (as root)" >&2; exit 1; \
+	else apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
+	    -o DPkg::Lock::Timeout=600 chromium >/dev/null && echo "installed chromium"; fi
+
 # The Python suite drives the deploy binaries (clutchd, clutch-plant) too.
-py-test: cpp vm-setup
+py-test: cpp vm-setup browser-setup
 	$(PY) -m pytest
 
 test: cpp-test py-test

@@ -25,7 +25,8 @@ from clutchctl import sequences
 # test module would fail to import with a traceback; one line naming the extra instead.
 TEST_EXTRA = {"cantools": "cantools", "can": "python-can", "distributed": "dask[distributed]",
               "matplotlib": "matplotlib", "scipy": "scipy", "msgpack": "msgpack", "control": "control",
-              "asammdf": "asammdf", "pandas": "pandas", "pyarrow": "pyarrow", "fmpy": "fmpy"}
+              "asammdf": "asammdf", "pandas": "pandas", "pyarrow": "pyarrow", "fmpy": "fmpy",
+              "aiohttp": "aiohttp", "uplot": "uplot-python", "playwright": "playwright"}
 
 
 def pytest_configure(config):

@@ -153,7 +153,8 @@ def test_extras():
     assert {_requirement_name(r) for r in extras["mdf"]} == {"asammdf"}
     assert {_requirement_name(r) for r in extras["parquet"]} == {"pandas", "pyarrow"}
     assert {_requirement_name(r) for r in extras["fmu"]} == {"fmpy"}
-    assert extras["all"] == ["clutchctl[can,plot,dask,control,mdf,parquet,fmu]"]
+    assert {_requirement_name(r) for r in extras["monitor"]} == {"aiohttp", "uplot-python", "python-can"}
+    assert extras["all"] == ["clutchctl[can,plot,dask,control,mdf,parquet,fmu,monitor]"]
     assert set(metadata.metadata("clutchctl").get_all("Provides-Extra")) >= {
         "can", "plot", "dask", "control", "mdf", "parquet", "fmu", "all", "test"}
 

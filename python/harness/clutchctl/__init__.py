@@ -29,7 +29,7 @@ __version__ = _version()
 # The submodules not imported above, imported on first use as attributes (PEP 562), so that
 # `import clutchctl` stays light and `cc.fmu`, `cc.replay`, ... work without an import of their own.
 _LAZY = ("batch", "calibration", "canbridge", "cli", "cli_common", "evaluate", "fitting", "fmu", "interop",
-         "model", "montecarlo", "plots", "progress", "regression", "replay", "stability", "xcp")
+         "model", "monitor", "montecarlo", "plots", "progress", "regression", "replay", "stability", "xcp")
 # Functions of lazy submodules that are the package's own API: name -> submodule.
 _LAZY_FUNCTIONS = {"calibrate": "calibration"}
 

@@ -17,6 +17,9 @@ EXTRAS = {
     "asammdf": ("asammdf", "mdf"),
     "control": ("control (python-control)", "control"),
     "fmpy": ("fmpy", "fmu"),
+    "aiohttp": ("aiohttp", "monitor"),
+    "aiohttp.web": ("aiohttp", "monitor"),
+    "uplot": ("uplot-python", "monitor"),
 }
 
 

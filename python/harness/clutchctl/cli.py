@@ -46,7 +46,7 @@ EXIT_TEXT = ("exit status: 0 done; 1 a runtime failure or a negative result (rep
              f"{EXIT_PIPE} the reader of stdout went away (as SIGPIPE: nothing printed)")
 # The modules of this package that add subcommands.
 PLUGIN_MODULES = ("stability", "fitting", "canbridge", "replay", "evaluate", "fmu", "montecarlo",
-                  "calibration.cli", "xcp")
+                  "calibration.cli", "xcp", "monitor")
 # Units of the logged signals (the one table is clutchctl.interop.UNITS).
 SIGNAL_UNITS = interop.UNITS
 PLANT_TEXT = {"paper": "paper plant", "realistic": "realistic valves", "truck": "truck plant"}

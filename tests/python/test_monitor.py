@@ -1,0 +1,303 @@
+"""clutchctl monitor (docs/MONITOR.md): the decoding of the bus into what the page shows, the
+command line's errors, and the page in a real browser: Playwright driving Debian's chromium
+(/usr/bin/chromium, headless; Playwright's own browser download cannot work here) against the
+monitor of a python-can virtual bus on which the controller node, the plant twin and a TCU run
+(canbridge, about 1 ms in Python). The browser part needs chromium and playwright (the test
+extra; .ci/run installs chromium through the Makefile): missing, it fails, not skips.
+"""
+import asyncio
+import pathlib
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import can
+
+from clutchctl import _core, canbridge as cb, cli, monitor, replay
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools"))
+import monitor_screenshot  # noqa: E402
+
+C = _core.can
+_channel = iter(range(10**6))
+
+
+def _msg(can_id, data, t=0.0):
+    return can.Message(timestamp=t, arbitration_id=can_id, data=data, is_extended_id=False)
+
+
+def _sensor(x1, p, counter):
+    f = C.SensorFrame()
+    f.x1_m, f.p_pa, f.counter = x1, p, counter
+    return C.encode(f)
+
+
+# ---------------------------------------------------------------------------------------------
+# What the page is given
+
+def test_bus_state_decodes_counts_bad_frames_and_names_faults():
+    s = monitor.BusState(keep_s=1.0, bitrate=500_000)
+    ref = C.ReferenceFrame()
+    ref.x1_ref_m, ref.enable = 7e-3, True
+    s.feed(_msg(0x110, C.encode(ref), 0.0))
+    for k in range(5):
+        s.feed(_msg(0x100, _sensor(1e-3 * k, 2e5 + k, k), 1e-3 * k))
+    v = C.ValveCmdFrame()
+    v.supply = True
+    s.feed(_msg(0x101, C.encode(v), 0.005))
+    st = C.StatusFrame()
+    st.faults = (1 << monitor.FAULTS["SensorE2E"]) | (1 << monitor.FAULTS["Overrun"])
+    st.enabled = True
+    s.feed(_msg(0x180, C.encode(st), 0.006))
+    bad = bytearray(_sensor(2e-3, 2e5, 5))
+    bad[3] ^= 0x40                                            # CRC no longer matches
+    s.feed(_msg(0x100, bytes(bad), 0.007))
+    s.feed(_msg(0x100, _sensor(2e-3, 2e5, 4), 0.008))         # the counter repeated
+    s.feed(_msg(0x100, b"\x00\x01", 0.009))                   # too short
+    s.feed(_msg(0x102, bytes(8), 0.009))                      # a SecOC authentication frame
+    s.feed(_msg(0x333, bytes(8), 0.009))                      # not ours
+    seq, rows, valves = s.since(0)
+    assert [r[1] for r in rows[:5]] == pytest.approx([0, 1, 2, 3, 4])        # x1 [mm]
+    assert all(r[2] == pytest.approx(7.0) for r in rows)                      # the target [mm]
+    assert rows[4][3] == pytest.approx(2.00004)                                # p [bar]
+    assert valves == [[0.005, 1, 0]]
+    assert s.since(seq) == (seq, [], [])                                       # each row once
+    snap = s.snapshot()
+    assert snap["status"]["faults"] == ["SensorE2E", "Overrun"] and snap["status"]["enabled"]
+    assert snap["faults_recent"] == ["Overrun", "SensorE2E"]
+    assert snap["bad"] == {"sensor": {"BAD_CRC": 1, "COUNTER_REPEATED": 1, "BAD_DLC": 1}}
+    assert snap["bad_total"] == 3 and snap["other"] == 1 and snap["secoc"]["sensor"] == 1
+    assert snap["frames"] == 13 and snap["fps"] == 13
+    assert snap["bus_load"] == pytest.approx((12 * (47 + 64) + 47 + 16) / 500_000)
+
+
+def test_rows_older_than_the_window_are_dropped():
+    s = monitor.BusState(keep_s=1.0)
+    for k in range(30):
+        s.feed(_msg(0x100, _sensor(1e-3, 2e5, k % 15), 0.125 * k))   # exact in binary
+    _, rows, _ = s.since(0)
+    assert [r[0] for r in rows] == [0.125 * k for k in range(21, 30)]   # 1 s before the newest, on
+
+
+def test_a_bus_that_fails_is_shown_and_reopened():
+    s, opened = monitor.BusState(), []
+
+    class Failing:
+        def recv(self, timeout):
+            raise can.CanOperationError("the adapter went away")
+
+        def shutdown(self):
+            pass
+
+    def open_bus():
+        opened.append(1)
+        if len(opened) == 1:
+            raise OSError("no such device")
+        return Failing()
+
+    src = monitor.BusSource(s, monitor.Recorder(), open_bus, "test").start()
+    t0 = time.monotonic()
+    while len(opened) < 3 and time.monotonic() - t0 < 20:
+        time.sleep(0.05)
+    src.close()
+    snap = s.snapshot()
+    assert len(opened) >= 3 and not snap["connected"]
+    assert snap["disconnects"] >= 1 and "went away" in snap["last_error"]
+
+
+# ---------------------------------------------------------------------------------------------
+# The command line
+
+@pytest.mark.parametrize("argv, text", [
+    (["--simulate", "-i", "virtual"], "give one source"),
+    (["no-such.blf"], "no-such.blf: no such file"),
+    (["--speed", "2", "--simulate"], "--speed plays a LOG"),
+    (["--simulate", "--record-dir", "/no/such/dir"], "not a directory"),
+    (["--simulate", "--sequence", "nope"], "nope"),
+])
+def test_monitor_mistakes_are_one_line(argv, text, capsys):
+    assert cli.main(["monitor", *argv]) == 2
+    err = capsys.readouterr().err
+    assert text in err and err.count("\n") == 1 and "Traceback" not in err, err
+
+
+def test_monitor_without_its_extra_names_it(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "aiohttp", None)  # import aiohttp -> ModuleNotFoundError
+    assert cli.main(["monitor", "--simulate"]) == 2
+    assert "pip install 'clutchctl[monitor]'" in capsys.readouterr().err
+
+
+def test_monitor_says_when_its_port_is_taken(capsys):
+    import socket
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    s.listen()
+    try:
+        assert cli.main(["monitor", "--simulate", "--port", str(s.getsockname()[1]), "--duration", "5"]) == 2
+    finally:
+        s.close()
+    assert "cannot serve on 127.0.0.1:" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------------------------
+# The page in chromium
+
+class Bench(threading.Thread):
+    """The controller node, the twin and a TCU (steps every 0.4 s between 2 and 12 mm) on a
+    virtual channel at about 1 ms, and the monitor of that channel served on a free port from
+    an event loop of its own."""
+
+    def __init__(self, tmp):
+        super().__init__(daemon=True)
+        self.channel = f"monitor-{next(_channel)}"
+        self.stop_nodes = threading.Event()
+        ref = np.repeat(np.tile([2e-3, 12e-3, 6e-3, 10e-3], 200), 400)
+        self.buses = [can.Bus(interface="virtual", channel=self.channel) for _ in range(4)]
+        self.eps = [cb.Endpoint(cb.ReferenceSender(ref), self.buses[0]),
+                    cb.Endpoint(cb.PlantBridge(valveset=1), self.buses[1]),
+                    cb.Endpoint(cb.ControllerBridge(valveset=1), self.buses[2])]
+        self.state, self.rec = monitor.BusState(), monitor.Recorder()
+        src = monitor.BusSource(self.state, self.rec,
+                                lambda: can.Bus(interface="virtual", channel=self.channel), "test bench")
+        self.monitor = monitor.Monitor(self.state, self.rec, src, record_dir=str(tmp))
+        self.ready = threading.Event()
+        self.nodes = threading.Thread(target=cb.run, args=(self.eps,), kwargs={"stop": self.stop_nodes}, daemon=True)
+
+    def run(self):
+        self.loop = asyncio.new_event_loop()
+        self.stop_ev = None
+
+        async def main():
+            self.stop_ev = asyncio.Event()
+            await monitor.serve(self.monitor, "127.0.0.1", 0, lambda url: self.ready.set(), self.stop_ev)
+        self.loop.run_until_complete(main())
+        self.loop.close()
+
+    def inject_bad_sensor_frames(self, n=20):
+        """Sensor frames with a broken CRC from a fourth node: the controller rejects them
+        (SensorE2E in its next status frame), the monitor counts them."""
+        for k in range(n):
+            bad = bytearray(_sensor(5e-3, 3e5, k % 15))
+            bad[0] ^= 0xFF
+            self.buses[3].send(_msg(0x100, bytes(bad), time.time()))
+            time.sleep(0.001)
+
+    def close(self):
+        self.stop_nodes.set()
+        self.nodes.join(10)
+        if self.stop_ev is not None:
+            self.loop.call_soon_threadsafe(self.stop_ev.set)
+        self.join(20)
+        for b in self.buses:
+            b.shutdown()
+
+
+@pytest.fixture
+def bench(tmp_path):
+    b = Bench(tmp_path)
+    b.nodes.start()
+    b.start()
+    assert b.ready.wait(30), "the monitor did not start"
+    try:
+        yield b
+    finally:
+        b.close()
+
+
+def _rows_on_page(page):
+    return page.evaluate("window.monitorState.rows.length")
+
+
+def test_page_in_chromium_plots_live_values_shows_faults_records_and_exports(bench, tmp_path):
+    with monitor_screenshot.browser() as browser:
+        page = browser.new_page(viewport={"width": 1280, "height": 900}, accept_downloads=True)
+        page.goto(bench.monitor.url)
+        page.wait_for_function("window.monitorState && window.monitorState.rows.length > 500", timeout=60_000)
+        page.wait_for_selector("#conn.ok", timeout=30_000)
+
+        # The curves move: the plot's x range and data follow the bus.
+        x_max = page.evaluate("window.monitorPlots.x.scales.x.max")
+        n0 = _rows_on_page(page)
+        page.wait_for_function(f"window.monitorState.rows.length > {n0 + 300}", timeout=60_000)
+        page.wait_for_function(f"window.monitorPlots.x.scales.x.max > {x_max}", timeout=30_000)
+        # Real values: the page's rows are the sensor frames the monitor decoded (x1, target and
+        # p of the same frame time), and the clutch follows the TCU's steps.
+        page_rows = page.evaluate("window.monitorState.rows.slice(-200)")
+        _, srv_rows, _ = bench.state.since(0)
+        by_t = {round(r[0], 6): r for r in srv_rows}
+        matched = [r for r in page_rows if round(r[0], 6) in by_t]
+        assert len(matched) >= 150
+        for r in matched:   # [t, x1 mm, target mm or None, p bar]
+            want = by_t[round(r[0], 6)]
+            assert [v is None for v in r] == [v is None for v in want]
+            assert [v for v in r if v is not None] == pytest.approx([v for v in want if v is not None])
+        plotted = page.evaluate("window.monitorPlots.x.data")
+        assert len(plotted[0]) > 100 and len(plotted) == 3
+        x1 = [v for v in plotted[1] if v is not None]
+        assert max(x1) > 4.0 and min(x1) < 3.5, (min(x1), max(x1))     # 2 mm <-> 12 mm steps
+        targets = {round(v, 3) for v in plotted[2] if v is not None}
+        assert targets & {2.0, 12.0, 6.0, 10.0}
+        p = [v for v in page.evaluate("window.monitorPlots.p.data[1]") if v is not None]
+        assert 1.0 < min(p) and max(p) < 15.0                          # absolute pressure [bar]
+        valves = page.evaluate("window.monitorPlots.v.data")
+        assert 1 in valves[1] and -1 in valves[2]                      # both valves opened
+        assert page.inner_text("#status").count("III") >= 1
+
+        # A fault on the bus shows its name: the monitor's own part (from the status frame
+        # that names it to the page) within 200 ms, the counter of bad frames too.
+        page.evaluate("""() => { window.faultShown = null;
+            new MutationObserver(() => { if (!window.faultShown &&
+                document.querySelector('.fault.active[data-fault="SensorE2E"]')) window.faultShown = Date.now(); })
+            .observe(document.getElementById('faults'), {subtree: true, childList: true, attributes: true}); }""")
+        t_inject = time.time()
+        bench.inject_bad_sensor_frames()
+        page.wait_for_function("window.faultShown !== null", timeout=30_000)
+        shown = page.evaluate("window.faultShown") / 1e3
+        t_frame = bench.state.fault_fed_wall.get("SensorE2E")
+        print(f"\nSensorE2E on the page {1e3 * (shown - t_inject):.0f} ms after the injection, "
+              f"{1e3 * (shown - t_frame):.0f} ms after its status frame reached the monitor")
+        assert t_frame is not None and shown - t_frame <= 0.2
+        assert int(page.inner_text("#bad-total")) >= 20
+
+        # Pause freezes the plot while the data goes on.
+        page.click("#pause")
+        frozen = page.evaluate("window.monitorPlots.x.data[0].length && window.monitorPlots.x.data[0].slice(-1)[0]")
+        page.wait_for_function(f"window.monitorState.rows.slice(-1)[0][0] > {frozen} + 0.5", timeout=30_000)
+        assert page.evaluate("window.monitorPlots.x.data[0].slice(-1)[0]") == frozen
+        page.click("#pause")
+        page.select_option("#window", "60")
+        page.click("#marker")
+        assert "marker at" in page.inner_text("#msg")
+
+        # Record with one click, stop with another: a BLF that clutchctl replay reads.
+        page.click("#record")
+        page.wait_for_selector("text=recording to", timeout=10_000)
+        n1 = _rows_on_page(page)
+        page.wait_for_function(f"window.monitorState.rows.length > {n1 + 500}", timeout=60_000)
+        page.click("#record")
+        page.wait_for_selector("text=recorded", timeout=10_000)
+        blf = sorted(tmp_path.glob("monitor-*.blf"))
+        assert len(blf) == 1
+        rep = replay.replay(replay.read_log(str(blf[0])))
+        assert rep.clutchctl_frames > 1000 and rep.commands > 300 and rep.sensor_frames > 300
+        assert cli.main(["replay", str(blf[0])]) in (0, 1)   # read and compared (2, 3: not)
+
+        # PNG export: a download of the three plots.
+        with page.expect_download(timeout=30_000) as d:
+            page.click("#png")
+        png = tmp_path / "export.png"
+        d.value.save_as(png)
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+
+
+def test_documented_screenshot_command_serves_the_simulated_loop(tmp_path):
+    """tools/monitor_screenshot.py: `clutchctl monitor --simulate` in a subprocess, the page in
+    chromium, a screenshot once the plot holds data (how docs/monitor.png is made)."""
+    out = tmp_path / "monitor.png"
+    info = monitor_screenshot.main([str(out), "--seconds", "3"])
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert info["rows"] > 1000 and info["source"].startswith("simulated")
