@@ -366,8 +366,8 @@ class LogSource(Source):
 
 class SimSource(Source):
     """The controller node, the plant twin and a TCU playing ``reference`` (positions [m] at
-    1 ms, repeated) on a python-can virtual bus at about 1 ms (canbridge.run, not real time),
-    and a reader of that bus: the whole path of a bench, without one."""
+    1 ms, repeated) on a python-can virtual bus in lock step, paced to about real time, and a
+    reader of that bus: the whole path of a bench, without one."""
 
     def __init__(self, state: BusState, recorder: Recorder, reference: Any, valveset: int = 1,
                  controller: str = "III", channel: Optional[str] = None) -> None:
@@ -407,7 +407,22 @@ class SimSource(Source):
             eps = [cb.Endpoint(Looping(self.reference), buses[0]),
                    cb.Endpoint(cb.PlantBridge(valveset=self.valveset), buses[1]),
                    cb.Endpoint(cb.ControllerBridge(cb.controller_config(self.valveset, self.controller)), buses[2])]
-            cb.run(eps, stop=self.stop)
+            # In lock step (the loop of clutchctl.simulate, every frame used in its period, stamped
+            # with the simulated time), paced to the wall clock: periods that fall behind are
+            # caught up in bursts of at most 50; when the machine cannot keep up at all,
+            # simulated time runs slower than the wall clock instead of the loop missing ticks.
+            k, t0 = 0, time.monotonic_ns()
+            while not self.stop.is_set():
+                due = (time.monotonic_ns() - t0) // cb.PERIOD_NS
+                if due <= k:
+                    self.stop.wait(((k + 1) * cb.PERIOD_NS - (time.monotonic_ns() - t0)) * 1e-9)
+                    continue
+                if due - k > 50:
+                    t0 += (due - k - 50) * cb.PERIOD_NS
+                    due = k + 50
+                for _ in range(due - k):
+                    cb.step_lockstep(eps, k * cb.PERIOD_NS)
+                    k += 1
         finally:
             for b in buses:
                 b.shutdown()
