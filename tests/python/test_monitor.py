@@ -109,6 +109,23 @@ def test_a_bus_that_fails_is_shown_and_reopened():
     assert snap["disconnects"] >= 1 and "went away" in snap["last_error"]
 
 
+def test_a_log_is_played_at_its_speed(tmp_path):
+    path = str(tmp_path / "run.asc")
+    w = can.Logger(path)
+    for k in range(200):   # 0.2 s of sensor frames
+        w.on_message_received(_msg(0x100, _sensor(1e-3 * (k % 10), 2e5, k % 15), 1000.0 + 1e-3 * k))
+    w.stop()
+    s = monitor.BusState()
+    src = monitor.LogSource(s, monitor.Recorder(), path, speed=0.5)   # 0.4 s of wall clock
+    t0 = time.monotonic()
+    src.start()
+    src.thread.join(30)
+    took = time.monotonic() - t0
+    _, rows, _ = s.since(0)
+    assert len(rows) == 200 and s.snapshot()["ended"] and s.snapshot()["bad_total"] == 0
+    assert rows[-1][0] == pytest.approx(0.199) and took >= 0.39      # paced, not as fast as it reads
+
+
 # ---------------------------------------------------------------------------------------------
 # The command line
 
