@@ -66,19 +66,12 @@ def _shares(paths):
     return sorted(set(out))
 
 
-@pytest.fixture(scope="module")
-def artifacts(tmp_path_factory):
+def vcan_run(argv, what, out, bins, vm_timeout=1200):
+    """Runs argv (a scenario script) where vcan0 is: natively if it is here, else in the
+    tools/vm/vmrun guest with ROOT, out, the venv, the binaries and the extension shared; skips
+    only on CLUTCHCTL_SKIP_VM=1, fails when neither is available or the run fails. Returns
+    (CompletedProcess, native, elapsed [s])."""
     native = can_available.native_vcan("vcan0")
-    if not native and os.environ.get("CLUTCHCTL_SKIP_VM") == "1":
-        pytest.skip("no vcan0 here and CLUTCHCTL_SKIP_VM=1: SocketCAN tests skipped on request")
-    bins = _bin_dir()
-    out = tmp_path_factory.mktemp("vcan")
-    # In the guest the scale is calibrated there, now (socketcan_scenarios.calibrate: 8 when the
-    # machine is calm, up to 64 when its cores are loaded); the run takes about 12 s of wall
-    # clock per unit of scale plus the boot (measured), so the timeouts follow the largest one.
-    scale_arg = os.environ.get("CLUTCHCTL_VCAN_TIME_SCALE", "1" if native else "auto")
-    argv = [sys.executable, str(SCENARIOS), "--bin-dir", str(bins), "--out", str(out),
-            "--config", str(VM_CONFIG), "--time-scale", scale_arg]
     t0 = time.monotonic()
     if native:
         r = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, timeout=300)
@@ -89,12 +82,37 @@ def artifacts(tmp_path_factory):
                         "CLUTCHCTL_SKIP_VM=1 to skip these tests knowingly", pytrace=False)
         import clutchctl._core as core_mod
         shares = _shares([ROOT, out, sys.prefix, bins, pathlib.Path(core_mod.__file__).parent])
-        vm = can_available.vmrun_argv(argv, timeout=1200, workdirs=[str(ROOT)] + shares)
-        r = subprocess.run(vm, cwd=ROOT, capture_output=True, text=True, timeout=1260)
+        vm = can_available.vmrun_argv(argv, timeout=vm_timeout, workdirs=[str(ROOT)] + shares)
+        r = subprocess.run(vm, cwd=ROOT, capture_output=True, text=True, timeout=vm_timeout + 60)
     elapsed = time.monotonic() - t0
     if r.returncode != 0:
-        pytest.fail(f"the SocketCAN scenarios failed ({'native' if native else 'VM'}, exit {r.returncode}):\n"
+        pytest.fail(f"{what} failed ({'native' if native else 'VM'}, exit {r.returncode}):\n"
                     f"{r.stdout}\n{r.stderr}", pytrace=False)
+    return r, native, elapsed
+
+
+def skip_unless_vcan_or_vm():
+    """The one way these tests are skipped: no vcan0 here and CLUTCHCTL_SKIP_VM=1."""
+    if not can_available.native_vcan("vcan0") and os.environ.get("CLUTCHCTL_SKIP_VM") == "1":
+        pytest.skip("no vcan0 here and CLUTCHCTL_SKIP_VM=1: SocketCAN tests skipped on request")
+
+
+def time_scale_arg():
+    """--time-scale of the scenarios: 1 natively, calibrated in the guest (CLUTCHCTL_VCAN_TIME_SCALE overrides)."""
+    return os.environ.get("CLUTCHCTL_VCAN_TIME_SCALE", "1" if can_available.native_vcan("vcan0") else "auto")
+
+
+@pytest.fixture(scope="module")
+def artifacts(tmp_path_factory):
+    skip_unless_vcan_or_vm()
+    bins = _bin_dir()
+    out = tmp_path_factory.mktemp("vcan")
+    # In the guest the scale is calibrated there, now (socketcan_scenarios.calibrate: 8 when the
+    # machine is calm, up to 64 when its cores are loaded); the run takes about 12 s of wall
+    # clock per unit of scale plus the boot (measured), so the timeouts follow the largest one.
+    argv = [sys.executable, str(SCENARIOS), "--bin-dir", str(bins), "--out", str(out),
+            "--config", str(VM_CONFIG), "--time-scale", time_scale_arg()]
+    r, native, elapsed = vcan_run(argv, "the SocketCAN scenarios", out, bins)
     m = re.search(r"^time scale (\d+)$", r.stdout, re.M)
     assert m, r.stdout
     scale = int(m.group(1))

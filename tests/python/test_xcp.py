@@ -1,10 +1,10 @@
 """XCP on CAN (docs/XCP.md): pyxcp as the master against the controller node in-process over
 python-can's virtual bus, stepped in lock step by a driver thread; the A2L read by pya2l."""
-import logging
 import os
 import pathlib
 import struct
 import subprocess
+import sys
 import threading
 import time
 
@@ -16,10 +16,12 @@ import can
 from clutchctl import canbridge as cb, cli, xcp
 
 # pyxcp and pya2l are test dependencies (pyproject.toml): missing, these tests fail, not skip.
-from pyxcp.config import create_application_from_config  # noqa: E402
-from pyxcp.daq_stim import DaqList, DaqOnlinePolicy  # noqa: E402
-from pyxcp.master import Master  # noqa: E402
+import pyxcp.master  # noqa: E402,F401
 from pyxcp.master.errorhandler import SystemExit as XcpRefused  # noqa: E402
+
+# The master as the VM scenario builds it (tests/vm/xcp_scenario.py), on the virtual bus here.
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tests" / "vm"))
+import xcp_scenario as xs  # noqa: E402
 
 _channel = iter(range(10**6))
 
@@ -76,57 +78,21 @@ class Driver(threading.Thread):
             b.shutdown()
 
 
-class Samples(DaqOnlinePolicy):
-    def __init__(self, daq_lists):
-        # A logger of its own: without one pyxcp builds its global application from sys.argv.
-        super().__init__(daq_lists, logger=logging.getLogger("test_xcp.daq"))
-        self.pid_off = False  # what pyxcp reads from that application otherwise
-        self.rows = []
-
-    def initialize(self):
-        pass
-
-    def finalize(self):
-        pass
-
-    def on_daq_list(self, daq_list, timestamp0, timestamp1, payload):
-        self.rows.append(tuple(payload))
-
-
 @pytest.fixture
 def session():
     ch = f"xcp-{next(_channel)}"
     drv = Driver(ch)
     drv.start()
-    app = create_application_from_config({"Transport": {"CAN": {
-        "interface": "virtual", "channel": ch, "can_id_master": xcp.CRO_ID, "can_id_slave": xcp.DTO_ID}}})
-    app.transport.layer = "CAN"
-    app.transport.timeout = 2.0
-    sig = {s["name"]: s for s in xcp.node.XcpSlave.signals}
-    daq = DaqList(name="loop", event_num=0, stim=False, enable_timestamps=False, priority=0, prescaler=1,
-                  measurements=[(n, sig[n]["address"], 0, t) for n, t in
-                                (("tick", "U32"), ("x1", "F32"), ("p", "F32"), ("supply", "U8"), ("exhaust", "U8"))])
-    policy = Samples([daq])
+    m, policy = xs.pyxcp_master("virtual", ch, 2.0, signals=(
+        ("tick", "U32"), ("x1", "F32"), ("p", "F32"), ("supply", "U8"), ("exhaust", "U8")))
     try:
-        with Master("can", config=app, policy=policy) as master:  # opens its bus on the channel
+        with m as master:  # opens its bus on the channel
             yield drv, master, policy
     finally:
         drv.close()
 
 
-def _read(master, p):
-    master.setMta(p["address"])
-    raw = bytes(master.upload(p["size"]))[: p["size"]]
-    return struct.unpack("<" + {"FLOAT64_IEEE": "d", "UBYTE": "B", "SLONG": "i", "ULONG": "I", "SBYTE": "b",
-                                "A_UINT64": "Q", "A_INT64": "q", "UWORD": "H"}[p["type"]], raw)[0]
-
-
-def _write_double(master, address, value):
-    """SET_MTA, then DOWNLOAD in pieces of at most MAX_CTO - 2 = 6 bytes."""
-    b = struct.pack("<d", value)
-    master.setMta(address)
-    master.download(b[:6])
-    master.download(b[6:])
+_read, _write_double = xs.read_param, xs.write_double
 
 
 def test_pyxcp_reads_every_characteristic_runs_daq_calibrates_and_is_refused(session):
