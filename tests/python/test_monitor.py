@@ -126,6 +126,24 @@ def test_a_log_is_played_at_its_speed(tmp_path):
     assert rows[-1][0] == pytest.approx(0.199) and took >= 0.39      # paced, not as fast as it reads
 
 
+@pytest.mark.parametrize("suffix", [".blf", ".mf4"])
+def test_the_recorder_writes_what_replay_reads(tmp_path, suffix):
+    rec = monitor.Recorder()
+    path = str(tmp_path / f"rec{suffix}")
+    rec.start(path)
+    with pytest.raises(ValueError, match="already recording"):
+        rec.start(path)
+    sent = [_msg(0x100, _sensor(1e-3 * k, 2e5, k % 15), 100.0 + 1e-3 * k) for k in range(50)]
+    for m in sent:
+        rec.put(m)
+    assert rec.stop() == (path, 50)
+    back = replay.read_log(path)
+    assert [bytes(m.data) for m in back] == [bytes(m.data) for m in sent]
+    assert [m.arbitration_id for m in back] == [0x100] * 50
+    with pytest.raises(ValueError, match="record to .blf or .mf4"):
+        rec.start(str(tmp_path / "x.asc"))
+
+
 # ---------------------------------------------------------------------------------------------
 # The command line
 
