@@ -153,11 +153,19 @@ def test_the_recorder_writes_what_replay_reads(tmp_path, suffix):
     (["--speed", "2", "--simulate"], "--speed plays a LOG"),
     (["--simulate", "--record-dir", "/no/such/dir"], "not a directory"),
     (["--simulate", "--sequence", "nope"], "nope"),
+    (["-i", "nosuch", "-c", "x"], "cannot open CAN bus interface='nosuch'"),
+    (["--speed", "0", "x.blf"], "--speed must be above 0"),
 ])
 def test_monitor_mistakes_are_one_line(argv, text, capsys):
     assert cli.main(["monitor", *argv]) == 2
     err = capsys.readouterr().err
     assert text in err and err.count("\n") == 1 and "Traceback" not in err, err
+
+
+def test_monitor_serves_a_live_bus_and_prints_its_address(capsys):
+    assert cli.main(["monitor", "-i", "virtual", "-c", f"cli-{next(_channel)}", "--port", "0", "--duration", "1"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("clutchctl monitor: virtual:cli-") and "on http://127.0.0.1:" in out
 
 
 def test_monitor_without_its_extra_names_it(monkeypatch, capsys):
