@@ -162,10 +162,18 @@ def test_monitor_mistakes_are_one_line(argv, text, capsys):
     assert text in err and err.count("\n") == 1 and "Traceback" not in err, err
 
 
-def test_monitor_serves_a_live_bus_and_prints_its_address(capsys):
-    assert cli.main(["monitor", "-i", "virtual", "-c", f"cli-{next(_channel)}", "--port", "0", "--duration", "1"]) == 0
+@pytest.mark.parametrize("how", ["options", "environment"])
+def test_monitor_serves_a_live_bus_and_prints_its_address(how, capsys, monkeypatch):
+    ch = f"cli-{next(_channel)}"
+    if how == "options":
+        argv = ["-i", "virtual", "-c", ch]
+    else:   # python-can's convention: CAN_INTERFACE / CAN_CHANNEL where no option is given
+        monkeypatch.setenv("CAN_INTERFACE", "virtual")
+        monkeypatch.setenv("CAN_CHANNEL", ch)
+        argv = []
+    assert cli.main(["monitor", *argv, "--port", "0", "--duration", "1"]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("clutchctl monitor: virtual:cli-") and "on http://127.0.0.1:" in out
+    assert out.startswith(f"clutchctl monitor: virtual:{ch} on http://127.0.0.1:"), out
 
 
 def test_monitor_without_its_extra_names_it(monkeypatch, capsys):
