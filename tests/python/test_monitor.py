@@ -119,8 +119,10 @@ def test_a_log_is_played_at_its_speed(tmp_path):
     src = monitor.LogSource(s, monitor.Recorder(), path, speed=0.5)   # 0.4 s of wall clock
     t0 = time.monotonic()
     src.start()
-    src.thread.join(30)
+    while not s.snapshot()["ended"] and time.monotonic() - t0 < 30:   # at its end it waits for a seek
+        time.sleep(0.01)
     took = time.monotonic() - t0
+    src.close()
     _, rows, _ = s.since(0)
     assert len(rows) == 200 and s.snapshot()["ended"] and s.snapshot()["bad_total"] == 0
     assert rows[-1][0] == pytest.approx(0.199) and took >= 0.39      # paced, not as fast as it reads
@@ -197,13 +199,38 @@ def test_monitor_says_when_its_port_is_taken(capsys):
 # ---------------------------------------------------------------------------------------------
 # The page in chromium
 
-class Bench(threading.Thread):
+class Served(threading.Thread):
+    """A Monitor served on a free port from an event loop of its own."""
+
+    def __init__(self, mon):
+        super().__init__(daemon=True)
+        self.monitor, self.ready, self.stop_ev = mon, threading.Event(), None
+
+    def run(self):
+        self.loop = asyncio.new_event_loop()
+
+        async def main():
+            self.stop_ev = asyncio.Event()
+            await monitor.serve(self.monitor, "127.0.0.1", 0, lambda url: self.ready.set(), self.stop_ev)
+        self.loop.run_until_complete(main())
+        self.loop.close()
+
+    def __enter__(self):
+        self.start()
+        assert self.ready.wait(30), "the monitor did not start"
+        return self
+
+    def __exit__(self, *exc):
+        if self.stop_ev is not None:
+            self.loop.call_soon_threadsafe(self.stop_ev.set)
+        self.join(20)
+
+
+class Bench:
     """The controller node, the twin and a TCU (steps every 0.4 s between 2 and 12 mm) on a
-    virtual channel at about 1 ms, and the monitor of that channel served on a free port from
-    an event loop of its own."""
+    virtual channel at about 1 ms, and the monitor of that channel."""
 
     def __init__(self, tmp):
-        super().__init__(daemon=True)
         self.channel = f"monitor-{next(_channel)}"
         self.stop_nodes = threading.Event()
         ref = np.repeat(np.tile([2e-3, 12e-3, 6e-3, 10e-3], 200), 400)
@@ -215,18 +242,8 @@ class Bench(threading.Thread):
         src = monitor.BusSource(self.state, self.rec,
                                 lambda: can.Bus(interface="virtual", channel=self.channel), "test bench")
         self.monitor = monitor.Monitor(self.state, self.rec, src, record_dir=str(tmp))
-        self.ready = threading.Event()
+        self.server = Served(self.monitor)
         self.nodes = threading.Thread(target=cb.run, args=(self.eps,), kwargs={"stop": self.stop_nodes}, daemon=True)
-
-    def run(self):
-        self.loop = asyncio.new_event_loop()
-        self.stop_ev = None
-
-        async def main():
-            self.stop_ev = asyncio.Event()
-            await monitor.serve(self.monitor, "127.0.0.1", 0, lambda url: self.ready.set(), self.stop_ev)
-        self.loop.run_until_complete(main())
-        self.loop.close()
 
     def inject_bad_sensor_frames(self, n=20):
         """Sensor frames with a broken CRC from a fourth node: the controller rejects them
@@ -240,9 +257,7 @@ class Bench(threading.Thread):
     def close(self):
         self.stop_nodes.set()
         self.nodes.join(10)
-        if self.stop_ev is not None:
-            self.loop.call_soon_threadsafe(self.stop_ev.set)
-        self.join(20)
+        self.server.__exit__()
         for b in self.buses:
             b.shutdown()
 
@@ -251,8 +266,7 @@ class Bench(threading.Thread):
 def bench(tmp_path):
     b = Bench(tmp_path)
     b.nodes.start()
-    b.start()
-    assert b.ready.wait(30), "the monitor did not start"
+    b.server.__enter__()
     try:
         yield b
     finally:
@@ -363,3 +377,36 @@ def test_documented_screenshot_command_serves_the_simulated_loop(tmp_path):
     info = monitor_screenshot.main([str(out), "--seconds", "3"])
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert info["rows"] > 1000 and info["source"].startswith("simulated")
+
+
+def _write_log(path, seconds):
+    """`seconds` of sensor frames at 1 ms, x1 = t [s] in mm (1 mm at 1 s), in a log."""
+    w = can.Logger(path)
+    for k in range(int(seconds * 1000)):
+        w.on_message_received(_msg(0x100, _sensor(1e-6 * k, 2e5, k % 15), 500.0 + 1e-3 * k))
+    w.stop()
+
+
+def test_a_log_is_scrubbed_and_its_speed_changed_from_the_page(tmp_path):
+    path = str(tmp_path / "run.blf")
+    _write_log(path, 20.0)
+    state, rec = monitor.BusState(), monitor.Recorder()
+    src = monitor.LogSource(state, rec, path, speed=1.0)
+    with Served(monitor.Monitor(state, rec, src)) as srv, monitor_screenshot.browser() as browser:
+        page = browser.new_page()
+        page.goto(srv.monitor.url)
+        page.wait_for_selector("#logctl:not([hidden])", timeout=60_000)
+        page.wait_for_function("window.monitorState.rows.length > 50", timeout=60_000)
+        assert page.evaluate("window.monitorState.rows[0][0]") < 1.0
+        # The slider to 15 s: the page starts over there, and x1 (= t in mm) says where it is.
+        page.eval_on_selector("#scrub", "e => { e.value = 15; e.dispatchEvent(new Event('change')); }")
+        page.wait_for_function("window.monitorState.rows.length > 20 && window.monitorState.rows[0][0] >= 14.99",
+                               timeout=60_000)
+        first = page.evaluate("window.monitorState.rows[0]")
+        assert first[0] == pytest.approx(15.0, abs=2e-3) and first[1] == pytest.approx(15.0, abs=0.02)   # s, mm
+        # x10: 2 s of the log in well under 2 s of wall clock.
+        page.select_option("#speed", "10")
+        t0, p0 = time.monotonic(), page.evaluate("window.monitorState.rows.slice(-1)[0][0]")
+        page.wait_for_function(f"window.monitorState.rows.slice(-1)[0][0] > {p0 + 2.0}", timeout=60_000)
+        assert time.monotonic() - t0 < 1.8 and src.speed == 10.0
+        assert "log at" in page.inner_text("#msg")

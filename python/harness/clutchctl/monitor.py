@@ -106,6 +106,7 @@ class BusState:
         # Called (from the reader's thread, outside the lock) when a fault bit becomes active:
         # the server pushes at once instead of at its next 50 ms.
         self.on_fault: Optional[Callable[[], None]] = None
+        self.epoch = 0  # +1 at every clear()
 
     # -- the reader's side ----------------------------------------------------------------
     def feed(self, msg: Any) -> None:
@@ -187,6 +188,17 @@ class BusState:
                 "sensor_e2e_state", "reference_e2e_state", "sensor_ok", "sensor_errors", "reference_ok",
                 "reference_errors", "sensor_lost", "overrun_ticks", "escalation")}
         return False
+
+    def clear(self) -> None:
+        """Drops the rows and the counters' history (a log played from elsewhere): the pages
+        start over (``epoch``)."""
+        with self.lock:
+            self.rows.clear()
+            self.valves.clear()
+            self.counters.clear()
+            self.faults_seen.clear()
+            self.ref_mm = math.nan
+            self.epoch += 1
 
     def disconnected(self, why: str) -> None:
         with self.lock:
@@ -341,7 +353,7 @@ class BusSource(Source):
 
 class LogSource(Source):
     """A recorded log (any python-can format, or candump -L) played at ``speed`` times its own
-    pace."""
+    pace, from any point of it: :meth:`seek` (the page's slider) and :meth:`set_speed`."""
 
     def __init__(self, state: BusState, recorder: Recorder, path: str, speed: float = 1.0) -> None:
         super().__init__(state, recorder)
@@ -349,19 +361,54 @@ class LogSource(Source):
         self.msgs = replay.read_log(path)
         if not self.msgs:
             raise ValueError(f"{path}: no frames in the log")
-        self.speed, state.source = speed, f"log {os.path.basename(path)} x{speed:g}"
+        self.times = [m.timestamp - self.msgs[0].timestamp for m in self.msgs]
+        self.speed, state.source = speed, f"log {os.path.basename(path)}"
+        state.t0 = self.msgs[0].timestamp  # times on the page: the log's own, from its start
+        self.position = 0.0
+        self._seek: Optional[float] = None
+        self._changed = threading.Event()
+
+    def seek(self, t_s: float) -> None:
+        """Play on from t_s [s after the log's first frame]; what the page holds is dropped."""
+        self._seek = min(max(0.0, float(t_s)), self.times[-1])
+        self._changed.set()
+
+    def set_speed(self, speed: float) -> None:
+        if not speed > 0:
+            raise ValueError(f"speed must be above 0, got {speed!r}")
+        self.speed = float(speed)
+        self._changed.set()
+
+    def info(self) -> Dict[str, Any]:
+        return {"duration": self.times[-1], "position": self.position, "speed": self.speed}
 
     def run(self) -> None:
+        import bisect
         with self.state.lock:
             self.state.connected = True
-        t_log0, t_wall0 = self.msgs[0].timestamp, time.monotonic()
-        for msg in self.msgs:
-            due = t_wall0 + (msg.timestamp - t_log0) / self.speed
-            if self.stop.wait(max(0.0, due - time.monotonic())):
-                return
-            self._take(msg)
-        with self.state.lock:
-            self.state.ended = True
+        i, t_from, wall0 = 0, 0.0, time.monotonic()
+        while not self.stop.is_set():
+            if self._changed.is_set():  # a seek or a new speed: re-anchor the pace here
+                self._changed.clear()
+                if self._seek is not None:
+                    t_from, self._seek = self._seek, None
+                    i = bisect.bisect_left(self.times, t_from)
+                    self.state.clear()
+                else:
+                    t_from = self.times[i] if i < len(self.times) else self.times[-1]
+                wall0 = time.monotonic()
+            if i >= len(self.msgs):
+                with self.state.lock:
+                    self.state.ended = True
+                self._changed.wait(0.2)
+                continue
+            due = wall0 + (self.times[i] - t_from) / self.speed
+            if self._changed.wait(max(0.0, due - time.monotonic())):
+                continue
+            self.state.ended = False
+            self._take(self.msgs[i])
+            self.position = self.times[i]
+            i += 1
 
 
 class SimSource(Source):
@@ -480,6 +527,12 @@ class Monitor:
         if self.runner is not None:
             await self.runner.cleanup()
 
+    def _snapshot(self) -> Dict[str, Any]:
+        snap = self.state.snapshot()
+        snap["recording"] = self.recorder.path if self.recorder.active else None
+        snap["log"] = self.source.info() if isinstance(self.source, LogSource) else None
+        return snap
+
     def _wake_all(self) -> None:
         for ev in self.wakes:
             ev.set()
@@ -504,8 +557,16 @@ class Monitor:
             if cmd.get("cmd") == "stop_record":
                 path, n = self.recorder.stop()
                 return {"type": "recorded", "path": path, "frames": n}
+            if cmd.get("cmd") in ("seek", "speed"):
+                if not isinstance(self.source, LogSource):
+                    raise ValueError("seek and speed are for a log")
+                if cmd["cmd"] == "seek":
+                    self.source.seek(float(cmd.get("t", 0.0)))
+                else:
+                    self.source.set_speed(float(cmd.get("x", 1.0)))
+                return {"type": "log", **self.source.info()}
             return {"type": "error", "error": f"unknown command {cmd.get('cmd')!r}"}
-        except (ValueError, OSError, ModuleNotFoundError) as e:
+        except (ValueError, TypeError, OSError, ModuleNotFoundError) as e:
             return {"type": "error", "error": str(e)}
 
     async def _ws(self, request: Any) -> Any:
@@ -514,16 +575,23 @@ class Monitor:
         ws = web.WebSocketResponse(heartbeat=10.0)
         await ws.prepare(request)
         self.clients += 1
-        seq, rows, valves = self.state.since(0)
         names = sorted(FAULTS, key=FAULTS.get)
-        await ws.send_json({"type": "hello", "keep_s": self.state.keep_s, "fault_names": names,
-                            "rows": rows, "valves": valves, "snapshot": self.state.snapshot()})
+
+        def hello() -> Tuple[int, int, Dict[str, Any]]:
+            """Everything the page should hold now (at the start, and after a seek)."""
+            epoch = self.state.epoch
+            seq, rows, valves = self.state.since(0)
+            return seq, epoch, {"type": "hello", "keep_s": self.state.keep_s, "fault_names": names,
+                                "rows": rows, "valves": valves, "snapshot": self._snapshot()}
+
+        seq, epoch, first = hello()
+        await ws.send_json(first)
 
         wake = asyncio.Event()
         self.wakes.add(wake)
 
         async def push() -> None:
-            nonlocal seq
+            nonlocal seq, epoch
             try:
                 while not ws.closed:
                     try:
@@ -531,11 +599,12 @@ class Monitor:
                     except asyncio.TimeoutError:
                         pass
                     wake.clear()
-                    seq2, rows, valves = self.state.since(seq)
-                    seq = seq2
-                    snap = self.state.snapshot()
-                    snap["recording"] = self.recorder.path if self.recorder.active else None
-                    await ws.send_json({"type": "data", "rows": rows, "valves": valves, "snapshot": snap})
+                    if self.state.epoch != epoch:  # a seek: the page starts over
+                        seq, epoch, again = hello()
+                        await ws.send_json(again)
+                        continue
+                    seq, rows, valves = self.state.since(seq)
+                    await ws.send_json({"type": "data", "rows": rows, "valves": valves, "snapshot": self._snapshot()})
             except (ConnectionResetError, RuntimeError):  # the page went away while we sent
                 pass
 

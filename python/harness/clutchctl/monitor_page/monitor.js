@@ -154,6 +154,14 @@ function showSnapshot(s) {
     row("Fc [N]", fmt(ld.Fc_N, 0)) + row("mode", ld.mode);
   const rec = $("record");
   if (s.recording) { rec.classList.add("on"); rec.textContent = "stop recording"; }
+  if (s.log) {  // a recorded log: the slider scrubs it, the speed plays it faster or slower
+    $("logctl").hidden = false;
+    const scrub = $("scrub");
+    scrub.max = s.log.duration;
+    if (!state.scrubbing) scrub.value = s.log.position;
+    $("logpos").textContent = `${s.log.position.toFixed(2)} / ${s.log.duration.toFixed(2)} s`;
+    if (document.activeElement !== $("speed")) $("speed").value = String(s.log.speed);
+  }
 }
 
 function trim(rows) {
@@ -183,6 +191,8 @@ function connect() {
       $("msg").textContent = `recorded ${m.frames} frames to ${m.path}`;
       for (const b of ["record", "record-mf4"]) { $(b).classList.remove("on"); }
       $("record").textContent = "record BLF";
+    } else if (m.type === "log") {
+      $("msg").textContent = `log at ${m.position.toFixed(2)} s, ×${m.speed}`;
     } else if (m.type === "error") {
       $("msg").textContent = "error: " + m.error;
     }
@@ -212,6 +222,9 @@ for (const id of ["record", "record-mf4"]) {
     else send({ cmd: "record", format: e.target.dataset.format });
   };
 }
+$("scrub").oninput = () => { state.scrubbing = true; };
+$("scrub").onchange = (e) => { state.scrubbing = false; send({ cmd: "seek", t: Number(e.target.value) }); };
+$("speed").onchange = (e) => send({ cmd: "speed", x: Number(e.target.value) });
 $("png").onclick = () => {
   const cs = [plots.x, plots.p, plots.v].map((u) => u.ctx.canvas);
   const out = document.createElement("canvas");
