@@ -157,6 +157,7 @@ def test_the_recorder_writes_what_replay_reads(tmp_path, suffix):
     (["--simulate", "--sequence", "nope"], "nope"),
     (["-i", "nosuch", "-c", "x"], "cannot open CAN bus interface='nosuch'"),
     (["--speed", "0", "x.blf"], "--speed must be above 0"),
+    (["--simulate", "--controller", "V"], "V"),
 ])
 def test_monitor_mistakes_are_one_line(argv, text, capsys):
     assert cli.main(["monitor", *argv]) == 2

@@ -420,7 +420,10 @@ class SimSource(Source):
                  controller: str = "III", channel: Optional[str] = None) -> None:
         super().__init__(state, recorder)
         self.channel = channel or f"clutchctl-monitor-{os.getpid()}-{id(self)}"
+        from . import canbridge
         self.reference, self.valveset, self.controller = reference, valveset, controller
+        # Built here, so that a bad controller is the command's error, not the thread's.
+        self.config = canbridge.controller_config(valveset, controller)
         state.source = f"simulated: controller {controller}, valveset {valveset}"
         self.reader = BusSource(state, recorder, self._bus, state.source)
 
@@ -453,7 +456,7 @@ class SimSource(Source):
         try:
             eps = [cb.Endpoint(Looping(self.reference), buses[0]),
                    cb.Endpoint(cb.PlantBridge(valveset=self.valveset), buses[1]),
-                   cb.Endpoint(cb.ControllerBridge(cb.controller_config(self.valveset, self.controller)), buses[2])]
+                   cb.Endpoint(cb.ControllerBridge(self.config), buses[2])]
             # In lock step (the loop of clutchctl.simulate, every frame used in its period, stamped
             # with the simulated time), paced to the wall clock: periods that fall behind are
             # caught up in bursts of at most 50; when the machine cannot keep up at all,
