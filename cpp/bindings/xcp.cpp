@@ -13,7 +13,7 @@
 
 namespace py = pybind11;
 using namespace clutchctl;
-using namespace clutchctl::runtime;
+using namespace clutchctl::node;
 
 namespace {
 
