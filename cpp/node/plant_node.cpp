@@ -26,19 +26,13 @@ const char* to_string(PlantFaultKind k) noexcept {
     case PlantFaultKind::CrcError: return "crc";
     case PlantFaultKind::CounterError: return "counter";
     case PlantFaultKind::ForgedSender: return "forged-sender";
+    case PlantFaultKind::PositionDrift: return "position-drift";
+    case PlantFaultKind::PressureDrift: return "pressure-drift";
   }
   return "?";
 }
 
-namespace {
-
-// The unit of a kind's value at the command line and its factor to SI; "" takes no value.
-struct ValueUnit {
-  const char* unit;
-  double to_si;
-  double lo, hi;  // accepted range, in the user's unit
-};
-ValueUnit value_unit(PlantFaultKind k) noexcept {
+FaultValueUnit fault_value_unit(PlantFaultKind k) noexcept {
   switch (k) {
     case PlantFaultKind::SupplyLoss: return {"bar", 1e5, 0.0, 20.0};
     case PlantFaultKind::PositionOffset: return {"mm", 1e-3, -30.0, 30.0};
@@ -47,63 +41,11 @@ ValueUnit value_unit(PlantFaultKind k) noexcept {
     case PlantFaultKind::PressureNoise: return {"bar", 1e5, 0.0, 20.0};
     case PlantFaultKind::CrcError:
     case PlantFaultKind::CounterError: return {"fraction", 1.0, 0.0, 1.0};
+    case PlantFaultKind::PositionDrift: return {"mm/s", 1e-3, -100.0, 100.0};
+    case PlantFaultKind::PressureDrift: return {"bar/s", 1e5, -100.0, 100.0};
     default: return {"", 1.0, 0.0, 0.0};
   }
 }
-
-// A finite number filling all of `s` (no trailing garbage).
-bool number(const std::string& s, double& v) {
-  if (s.empty()) return false;
-  char* end = nullptr;
-  v = std::strtod(s.c_str(), &end);
-  return end == s.c_str() + s.size() && std::isfinite(v);
-}
-
-}  // namespace
-
-std::string parse_plant_fault(const std::string& spec, PlantFault& out) {
-  const std::string what = "--fault '" + spec + "': ";
-  const std::size_t at = spec.find('@');
-  if (at == std::string::npos) return what + "expected KIND@T[+D][:V]";
-  const std::string kind = spec.substr(0, at);
-  PlantFault f;
-  bool known = false;
-  for (int i = 0; i < kPlantFaultKinds; ++i)
-    if (kind == to_string(static_cast<PlantFaultKind>(i))) f.kind = static_cast<PlantFaultKind>(i), known = true;
-  if (!known) {
-    std::string names;
-    for (int i = 0; i < kPlantFaultKinds; ++i) names += std::string(i ? ", " : "") + to_string(static_cast<PlantFaultKind>(i));
-    return what + "unknown kind '" + kind + "' (one of " + names + ")";
-  }
-  std::string rest = spec.substr(at + 1), value;
-  const std::size_t colon = rest.find(':');
-  const bool has_value = colon != std::string::npos;
-  if (has_value) value = rest.substr(colon + 1), rest = rest.substr(0, colon);
-  const std::size_t plus = rest.find('+');
-  if (plus != std::string::npos) {
-    if (!number(rest.substr(plus + 1), f.duration) || !(f.duration > 0.0))
-      return what + "the duration D must be a positive number of seconds";
-    rest = rest.substr(0, plus);
-  }
-  if (!number(rest, f.start) || f.start < 0.0) return what + "the onset T must be a number of seconds >= 0";
-  const ValueUnit u = value_unit(f.kind);
-  if (has_value) {
-    double v = 0.0;
-    if (u.unit[0] == '\0') return what + kind + " takes no value";
-    if (!number(value, v) || v < u.lo || v > u.hi) {
-      char range[96];
-      std::snprintf(range, sizeof range, "the value must be a number in [%g, %g] (%s)", u.lo, u.hi, u.unit);
-      return what + range;
-    }
-    f.value = v * u.to_si;
-  } else if (u.unit[0] != '\0' && f.kind != PlantFaultKind::SupplyLoss && f.kind != PlantFaultKind::CrcError &&
-             f.kind != PlantFaultKind::CounterError) {
-    return what + kind + " needs a value (:V in " + u.unit + ")";
-  }
-  out = f;
-  return {};
-}
-
 
 std::string PlantNodeConfig::validate() const {
   std::string e = plant.validate();
@@ -318,6 +260,8 @@ void PlantNode::apply_sensor_faults(can::SensorFrame& s) noexcept {
       case PlantFaultKind::PressureOffset: s.p_pa += f->value; break;
       case PlantFaultKind::PositionNoise: s.x1_m += f->value * fault_rng_.normal(); break;
       case PlantFaultKind::PressureNoise: s.p_pa += f->value * fault_rng_.normal(); break;
+      case PlantFaultKind::PositionDrift: s.x1_m += f->value * (time_ - f->start); break;
+      case PlantFaultKind::PressureDrift: s.p_pa += f->value * (time_ - f->start); break;
       case PlantFaultKind::SensorSilent: sent_ = false; break;
       case PlantFaultKind::CounterError:
         if (prev_counter_ != can::kCounterInvalid && spaced(counter_acc_, f->value))

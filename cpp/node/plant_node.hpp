@@ -38,8 +38,9 @@ enum class PlantFaultKind : std::uint8_t {
   CounterError,                    // value: fraction repeating the previous counter (NaN: 1), spaced
   ForgedSender,                    // a second sender: after each genuine frame, one with the
                                    // next counter and the reading frozen at the onset
+  PositionDrift, PressureDrift,    // value [m/s] / [Pa/s]: value * (time since the onset) added
 };
-constexpr int kPlantFaultKinds = 17;
+constexpr int kPlantFaultKinds = 19;
 const char* to_string(PlantFaultKind k) noexcept;  // the --fault name, e.g. "supply-stuck-open"
 
 struct PlantFault {
@@ -71,9 +72,14 @@ class PlantFaults {
   int n_ = 0;
 };
 
-// "KIND@T[+D][:V]" (T, D in s; V in the user's units: mm for position, bar for pressure, a
-// fraction 0..1 for a rate) into `out` (SI). Returns "" or a one-line error (configure time).
-std::string parse_plant_fault(const std::string& spec, PlantFault& out);
+// The unit of a kind's value at the command line (clutch-plant --fault, runtime/plant_fault.hpp)
+// and its factor to SI; "" takes no value.
+struct FaultValueUnit {
+  const char* unit;
+  double to_si;
+  double lo, hi;  // accepted range, in the user's unit
+};
+FaultValueUnit fault_value_unit(PlantFaultKind k) noexcept;
 
 struct PlantNodeConfig {
   PlantParams plant;

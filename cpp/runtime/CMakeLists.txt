@@ -1,7 +1,7 @@
 # The deploy runtime, what touches the OS: the 1 ms loop, the real-time setup and the two
 # binaries clutchd and clutch-plant (Linux only). The node logic they run is cpp/node.
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
-  add_library(clutchctl_runtime STATIC rt.cpp summary.cpp robust_state.cpp secoc_setup.cpp)
+  add_library(clutchctl_runtime STATIC rt.cpp summary.cpp robust_state.cpp secoc_setup.cpp plant_fault.cpp)
   target_include_directories(clutchctl_runtime PUBLIC ${PROJECT_SOURCE_DIR}/cpp)
   target_link_libraries(clutchctl_runtime PUBLIC clutchctl_nodes clutchctl_socketcan clutchctl_secoc
                         clutchctl_nlohmann_json)
@@ -19,6 +19,6 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
 
   if(BUILD_TESTING)
     clutchctl_cpp_tests(runtime clutchctl_runtime test_loop test_runtime_no_alloc test_sim_port test_robust_state
-                      test_secoc_key)
+                      test_secoc_key test_plant_fault)
   endif()
 endif()

@@ -14,6 +14,7 @@
 #include "node/calibration_file.hpp"
 #include "runtime/cli.hpp"
 #include "runtime/loop.hpp"
+#include "runtime/plant_fault.hpp"
 #include "runtime/rt.hpp"
 #include "runtime/secoc_setup.hpp"
 #include "runtime/summary.hpp"
