@@ -93,12 +93,16 @@ template <class T, class... O> void def_fields(py::class_<T, O...>& c) {
       d["nan_ok"] = f.nan_ok();
       d["ablation"] = f.ablation();
       d["limits"] = rule_text_for<V>(f);
+      d["key"] = f.key ? py::object(py::str(f.key)) : py::object(py::none());
+      d["key_scale"] = f.key_scale;
+      d["key_unit"] = f.key_unit;
       out.append(d);
     });
     return out;
   }, "Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', "
      "'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, "
-     "max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).");
+     "max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), "
+     "key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).");
   c.def("__repr__", [](py::object self) {
     std::vector<std::pair<std::string, std::string>> fields;
     T::for_each_field([&](const FieldInfo& f, auto) { fields.emplace_back(f.name, value_repr(self.attr(f.name))); });

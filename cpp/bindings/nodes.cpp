@@ -86,23 +86,16 @@ void register_nodes(py::module_& m) {
   bindings::def_params<E2EParams>(n, "E2EParams", "E2E supervision: CRC variant, sensor and reference windows");
   bindings::def_params<EscalationParams>(n, "EscalationParams", "escalation of persistent loop overruns [ticks]");
 
-  py::class_<ControllerNodeConfig>(n, "ControllerNodeConfig", "controller node configuration, SI units")
-      .def(py::init<>())
-      .def_readwrite("controller", &ControllerNodeConfig::controller)
-      .def_readwrite("ids", &ControllerNodeConfig::ids)
-      .def_readwrite("sensor_timeout", &ControllerNodeConfig::sensor_timeout, "[s]")
-      .def_readwrite("reference_timeout", &ControllerNodeConfig::reference_timeout, "[s]")
-      .def_readwrite("e2e_error_limit", &ControllerNodeConfig::e2e_error_limit)
-      .def_readwrite("sensor_max_delta", &ControllerNodeConfig::sensor_max_delta)
-      .def_readwrite("reference_max_delta", &ControllerNodeConfig::reference_max_delta)
-      .def_readwrite("status_every", &ControllerNodeConfig::status_every, "[ticks]")
-      .def_readwrite("safe_state", &ControllerNodeConfig::safe_state)
-      .def_readwrite("recovery", &ControllerNodeConfig::recovery)
-      .def_readwrite("recovery_frames", &ControllerNodeConfig::recovery_frames)
-      .def_readwrite("stale_hold_ticks", &ControllerNodeConfig::stale_hold_ticks,
-                     "[ticks] a missing sample holds the last command this long, then closes")
-      .def_readwrite("e2e", &ControllerNodeConfig::e2e)
-      .def_readwrite("escalation", &ControllerNodeConfig::escalation)
+  bindings::def_params<RationalityParams>(n, "RationalityParams",
+                                           "the rationality monitors' bounds (docs/SAFETY.md), SI units");
+  bindings::def_params<TrackingParams>(n, "TrackingParams", "the tracking monitor (docs/SAFETY.md)");
+  bindings::def_params<DriftParams>(n, "DriftParams", "the slow-drift monitor (docs/SAFETY.md)");
+
+  // Every field from its description (ControllerNodeConfig::for_each_field), and the CAN IDs.
+  py::class_<ControllerNodeConfig> node_cfg(n, "ControllerNodeConfig", "controller node configuration, SI units");
+  node_cfg.def(py::init<>());
+  bindings::def_fields(node_cfg);
+  node_cfg.def_readwrite("ids", &ControllerNodeConfig::ids)
       .def("validate", &ControllerNodeConfig::validate);
 
   n.def("parse_config", [](const std::string& text, const std::string& filename) {
@@ -201,6 +194,9 @@ void register_nodes(py::module_& m) {
         d["sensor_e2e_state"] = s.sensor_e2e_state;
         d["reference_e2e_state"] = s.reference_e2e_state;
         d["sender_conflicts"] = s.sender_conflicts;
+        d["tracking_trips"] = s.tracking_trips;
+        d["drift_trips"] = s.drift_trips;
+        d["bus_latches"] = s.bus_latches;
         d["robust_ticks"] = s.robust_ticks;
         return d;
       });

@@ -233,10 +233,11 @@ constexpr std::uint8_t kReferenceSenders = 1u << 3;  // two senders on the refer
 constexpr std::uint8_t kSensorLoss = 1u << 4;        // persistent sensor frame loss
 constexpr std::uint8_t kReferenceLoss = 1u << 5;     // persistent reference frame loss
 constexpr std::uint8_t kOverrun = 1u << 6;           // persistent loop overruns
+constexpr std::uint8_t kBusTrouble = 1u << 7;        // repeated bus-off / error passive / failed sends: latched
 struct Bit { std::uint8_t bit; const char* name; };
 inline constexpr Bit kBits[] = {{0, "SensorWindow"},   {1, "ReferenceWindow"}, {2, "SensorSenders"},
                                 {3, "ReferenceSenders"}, {4, "SensorLoss"},    {5, "ReferenceLoss"},
-                                {6, "Overrun"}};
+                                {6, "Overrun"},          {7, "BusTrouble"}};
 }  // namespace escalation
 
 // The supervisor's state, sent with every status frame: the E2E state machine of each received

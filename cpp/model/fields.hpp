@@ -24,6 +24,11 @@ struct FieldInfo {
   unsigned flags;
   const char* doc;
   const char* rule;  // replaces the "must be ..." text made from the limits; nullptr: made
+  // A configuration key of its own (clutchd's node keys, field::keyed): the full key when it is
+  // not "<table>.<name>", and the factor from the key's unit to the field's (ms: 1e-3).
+  const char* key = nullptr;
+  double key_scale = 1.0;
+  const char* key_unit = "";
 
   bool min_open() const noexcept { return flags & kMinOpen; }
   bool max_open() const noexcept { return flags & kMaxOpen; }
@@ -50,6 +55,14 @@ constexpr FieldInfo range(const char* n, const char* unit, double lo, double hi,
 // A bool, an unbounded integer, or a nested parameter struct (checked by its own validate()).
 constexpr FieldInfo plain(const char* n, const char* doc, unsigned flags = 0) {
   return {n, "", -kNoLimit, kNoLimit, flags, doc, nullptr};
+}
+// The field under the configuration key `key`, whose value is in `unit` (`scale` of the
+// field's unit per unit of the key: "ms" with 1e-3 for a field in s).
+constexpr FieldInfo keyed(FieldInfo f, const char* key, double scale = 1.0, const char* unit = "") {
+  f.key = key;
+  f.key_scale = scale;
+  f.key_unit = unit;
+  return f;
 }
 }  // namespace field
 

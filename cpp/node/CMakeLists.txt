@@ -1,7 +1,7 @@
 # clutchctl_nodes: the deploy node logic (controller node, plant node, the configuration file).
 # Pure: no OS, no clock (times come in as arguments), so clutchd, clutch-plant, the Python
 # bindings and the tests run the very same objects.
-add_library(clutchctl_nodes STATIC controller_node.cpp supervisor.cpp e2e.cpp rationality.cpp plant_node.cpp toml_doc.cpp config.cpp
+add_library(clutchctl_nodes STATIC controller_node.cpp node_config.cpp supervisor.cpp e2e.cpp rationality.cpp tracking.cpp plant_node.cpp toml_doc.cpp config.cpp
             calibration_file.cpp xcp.cpp a2l.cpp)
 target_include_directories(clutchctl_nodes PUBLIC ${PROJECT_SOURCE_DIR}/cpp)
 target_link_libraries(clutchctl_nodes PUBLIC clutchctl_core clutchctl_can PRIVATE clutchctl_tomlplusplus)
@@ -23,7 +23,7 @@ if(NOT SKBUILD AND BUILD_TESTING)
   unset(CMAKE_REQUIRED_FLAGS)
   unset(CMAKE_REQUIRED_LINK_OPTIONS)
   add_executable(test_node_time_wrap ${PROJECT_SOURCE_DIR}/tests/cpp/node/test_node_time_wrap.cpp
-                 controller_node.cpp supervisor.cpp e2e.cpp rationality.cpp plant_node.cpp)
+                 controller_node.cpp node_config.cpp supervisor.cpp e2e.cpp rationality.cpp tracking.cpp plant_node.cpp)
   target_include_directories(test_node_time_wrap PRIVATE ${PROJECT_SOURCE_DIR}/cpp ${PROJECT_SOURCE_DIR}/tests/cpp)
   target_link_libraries(test_node_time_wrap PRIVATE clutchctl_core clutchctl_can)
   target_compile_options(test_node_time_wrap PRIVATE ${CLUTCHCTL_WARNINGS})

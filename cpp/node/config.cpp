@@ -43,12 +43,6 @@ struct Ctx {
     if (v.kind != Kind::String) fail(key, v, "expected a \"string\", got " + v.text);
     return v.text;
   }
-  double ms(const std::string& key, const Value& v, double lo, double hi) const {
-    const double x = number(key, v);
-    if (!(x >= lo && x <= hi))
-      fail(key, v, "must be in " + toml_num(lo) + ".." + toml_num(hi) + " ms, got " + v.text);
-    return x * 1e-3;
-  }
   static std::string toml_num(double x) {
     char b[32];
     std::snprintf(b, sizeof b, "%g", x);
@@ -92,6 +86,31 @@ void read(const Ctx& x, const std::string& k, const Value& v, can::E2EProfile& o
   else x.fail(k, v, "must be \"clutchctl\" or \"autosar_p1\", got \"" + s + "\"");
 }
 
+// A node key of its own (field::keyed), checked against the field's limits in the key's unit,
+// with the wording the keys always had ("must be in 1..14, got 15", "must be in 1..10000 ms").
+template <class V>
+void read_key(const FieldInfo& f, const Ctx& x, const std::string& k, const Value& v, V& out) {
+  if constexpr (std::is_enum_v<V>) {
+    const std::string s = x.string(k, v);
+    for (int i = int(f.min); i <= int(f.max); ++i)
+      if (s == to_string(static_cast<V>(i))) {
+        out = static_cast<V>(i);
+        return;
+      }
+    x.fail(k, v, std::string("must be ") + (f.rule ? f.rule : rule_text(f).c_str()) + ", got \"" + s + "\"");
+  } else if constexpr (std::is_integral_v<V>) {
+    out = static_cast<V>(x.integer(k, v, static_cast<long long>(f.min), static_cast<long long>(f.max)));
+  } else {
+    const double in_key = x.number(k, v);
+    if (!within(f, in_key * f.key_scale)) {
+      const std::string unit = *f.key_unit ? std::string(" ") + f.key_unit : std::string();
+      x.fail(k, v, "must be in " + Ctx::toml_num(f.min / f.key_scale) + ".." + Ctx::toml_num(f.max / f.key_scale) +
+                       unit + ", got " + v.text);
+    }
+    out = in_key * f.key_scale;
+  }
+}
+
 // "<table>.<field>" for every field of S (reached from the config by get), from its visitor:
 // the plain fields first, then each nested struct's as the table "<table>.<field>".
 template <class S, class Get>
@@ -117,15 +136,16 @@ std::vector<Key> make_keys() {
          c.valveset = static_cast<int>(x.integer(n, v, 1, 2));
        }},
   };
-  add_fields<ControllerParams>(k, "controller", [](DaemonConfig& c) -> ControllerParams& {
-    return c.node.controller;
-  });
-  add_fields<RationalityParams>(k, "safety.rationality", [](DaemonConfig& c) -> RationalityParams& {
-    return c.node.rationality;
-  });
-  add_fields<E2EParams>(k, "safety.e2e", [](DaemonConfig& c) -> E2EParams& { return c.node.e2e; });
-  add_fields<EscalationParams>(k, "safety.escalation", [](DaemonConfig& c) -> EscalationParams& {
-    return c.node.escalation;
+  // The node's keys, each from its description (ControllerNodeConfig::for_each_field): the
+  // controller.* table first, then the safety keys and tables.
+  ControllerNodeConfig::for_each_field([&](const FieldInfo& f, auto mp) {
+    using V = member_t<decltype(mp)>;
+    if constexpr (std::is_class_v<V>)
+      add_fields<V>(k, f.key, [mp](DaemonConfig& c) -> V& { return c.node.*mp; });
+    else
+      k.push_back({f.key, [f, mp](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
+                     read_key(f, x, n, v, c.node.*mp);
+                   }});
   });
   const std::vector<Key> rest = {
       {"can.sensor_id", can_id(&CanIds::sensor)},
@@ -139,42 +159,6 @@ std::vector<Key> make_keys() {
       {"can.reference_auth_id", can_id(&CanIds::reference_auth)},
       {"can.error_frames", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
          c.error_frames = x.boolean(n, v);
-       }},
-      {"safety.safe_state", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
-         const std::string s = x.string(n, v);
-         if (s == "hold") c.node.safe_state = SafeState::Hold;
-         else if (s == "exhaust") c.node.safe_state = SafeState::Exhaust;
-         else x.fail(n, v, "must be \"hold\" or \"exhaust\", got \"" + s + "\"");
-       }},
-      {"safety.recovery", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
-         const std::string s = x.string(n, v);
-         if (s == "auto") c.node.recovery = Recovery::Auto;
-         else if (s == "enable_toggle") c.node.recovery = Recovery::EnableToggle;
-         else x.fail(n, v, "must be \"auto\" or \"enable_toggle\", got \"" + s + "\"");
-       }},
-      {"safety.recovery_frames", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
-         c.node.recovery_frames = static_cast<int>(x.integer(n, v, 1, 60000));
-       }},
-      {"safety.stale_hold_ticks", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
-         c.node.stale_hold_ticks = static_cast<int>(x.integer(n, v, 0, 9999));
-       }},
-      {"safety.sensor_timeout_ms", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
-         c.node.sensor_timeout = x.ms(n, v, 1.0, 10000.0);
-       }},
-      {"safety.reference_timeout_ms", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
-         c.node.reference_timeout = x.ms(n, v, 1.0, 10000.0);
-       }},
-      {"safety.e2e_error_limit", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
-         c.node.e2e_error_limit = static_cast<int>(x.integer(n, v, 1, 1000));
-       }},
-      {"safety.sensor_max_delta", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
-         c.node.sensor_max_delta = static_cast<int>(x.integer(n, v, 1, 14));
-       }},
-      {"safety.reference_max_delta", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
-         c.node.reference_max_delta = static_cast<int>(x.integer(n, v, 1, 14));
-       }},
-      {"status.period_ms", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
-         c.node.status_every = static_cast<int>(x.integer(n, v, 1, 60000));
        }},
       {"rt.priority", [](DaemonConfig& c, const Ctx& x, const std::string& n, const Value& v) {
          c.rt.priority = static_cast<int>(x.integer(n, v, 0, 99));

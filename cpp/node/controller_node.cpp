@@ -12,38 +12,13 @@ namespace fault = can::fault;
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-ControllerParams with_type(ControllerParams p, ControllerType t) {
-  p.type = t;
-  return p;
-}
-
-constexpr ControllerType kTypes[] = {ControllerType::Local, ControllerType::Global, ControllerType::Combined,
-                                     ControllerType::Robust, ControllerType::Pid,    ControllerType::Smc};
-
 int type_index(ControllerType t) noexcept { return static_cast<int>(t) - 1; }
-
-bool bad_id(std::uint32_t id) noexcept { return id > 0x7FFu; }
 
 // No controller output this tick (a gap tick): law off, no reason, diagnostics unknown.
 ControllerOutput no_output() noexcept {
   ControllerOutput o;
   o.x2_hat = o.x3 = o.x3_err = o.z1 = o.z2 = o.z3 = o.V1 = o.V2 = o.s = kNaN;
   return o;
-}
-
-// A signal's coded range in SI units.
-double coded_min(const can::SignalLayout& s) noexcept { return s.minimum() * s.unit_si; }
-double coded_max(const can::SignalLayout& s) noexcept { return s.maximum() * s.unit_si; }
-
-// "<key> must be <above|below> <limit> <unit>, the <what>: ... (got <value> <unit>)".
-std::string outside_coded(const char* key, const char* rel, double limit, const char* what,
-                          double value, double to_unit, const char* unit) {
-  char b[320];
-  std::snprintf(b, sizeof b,
-                "%s must be %s %g %s, the %s: a value beyond it decodes saturated at the limit and "
-                "would pass as plausible (got %g %s)",
-                key, rel, limit * to_unit, unit, what, value * to_unit, unit);
-  return b;
 }
 
 // Numbers the frame with `counter` (then advanced) and encodes it under `id`.
@@ -78,75 +53,6 @@ const char* to_string(RxResult r) noexcept {
   return "?";
 }
 
-const char* to_string(SafeState s) noexcept { return s == SafeState::Hold ? "hold" : "exhaust"; }
-const char* to_string(Recovery r) noexcept { return r == Recovery::Auto ? "auto" : "enable_toggle"; }
-
-std::string ControllerNodeConfig::validate() const {
-  std::string e = controller.validate();
-  if (!e.empty()) return "controller." + e;
-  // The node builds every type (a type request may select one): each one's parameters count.
-  for (const ControllerType t : kTypes) {
-    if (t != controller.type) e = with_type(controller, t).validate();
-    if (!e.empty()) return "controller." + e;
-  }
-  if (std::fabs(controller.period - 1e-3) > 1e-12)
-    return "controller.period must be 0.001 s: the bus frames are scheduled per 1 ms";
-  const struct { const char* n; double v; } times[] = {{"sensor_timeout", sensor_timeout},
-                                                       {"reference_timeout", reference_timeout}};
-  for (const auto& t : times)
-    if (!(std::isfinite(t.v) && t.v >= controller.period && t.v <= 10.0))
-      return std::string(t.n) + " must be between one period (1 ms) and 10 s";
-  if (e2e_error_limit < 1 || e2e_error_limit > 1000) return "e2e_error_limit must be in 1..1000";
-  if (sensor_max_delta < 1 || sensor_max_delta > can::kCounterMax)
-    return "sensor_max_delta must be in 1..14";
-  if (reference_max_delta < 1 || reference_max_delta > can::kCounterMax)
-    return "reference_max_delta must be in 1..14";
-  if (status_every < 1 || status_every > 60000) return "status_every must be in 1..60000 ticks";
-  if (recovery_frames < 1 || recovery_frames > 60000) return "recovery_frames must be in 1..60000";
-  // The plausible ranges must lie strictly inside what the frames can carry: a sensor beyond
-  // the coded range is sent saturated at its edge, and an edge value must still be refused.
-  namespace sig = can::sig;
-  if (!(controller.x1_meas_min > coded_min(sig::kSnsPosition)))
-    return outside_coded("controller.x1_meas_min", "above", coded_min(sig::kSnsPosition),
-                         "sensor frame's coded minimum", controller.x1_meas_min, 1e3, "mm");
-  if (!(controller.x1_meas_max < coded_max(sig::kSnsPosition)))
-    return outside_coded("controller.x1_meas_max", "below", coded_max(sig::kSnsPosition),
-                         "sensor frame's coded maximum", controller.x1_meas_max, 1e3, "mm");
-  if (!(controller.p_meas_min > coded_min(sig::kSnsPressure)))
-    return outside_coded("controller.p_meas_min", "above", coded_min(sig::kSnsPressure),
-                         "sensor frame's coded minimum", controller.p_meas_min, 1e-5, "bar");
-  if (!(controller.p_meas_max < coded_max(sig::kSnsPressure)))
-    return outside_coded("controller.p_meas_max", "below", coded_max(sig::kSnsPressure),
-                         "sensor frame's coded maximum", controller.p_meas_max, 1e-5, "bar");
-  if (!(controller.model.x1_max < coded_max(sig::kRefPosition)))
-    return outside_coded("controller.model.x1_max", "below", coded_max(sig::kRefPosition),
-                         "reference frame's coded maximum", controller.model.x1_max, 1e3, "mm");
-  // Whole ticks of silence before the timeout trips (5 ms: 5; the 6th trips).
-  const long long timeout_ticks =
-      static_cast<long long>(std::floor(sensor_timeout / controller.period + 1e-9));
-  if (stale_hold_ticks < 0 || stale_hold_ticks >= timeout_ticks)
-    return "stale_hold_ticks must be in 0.." + std::to_string(timeout_ticks - 1) +
-           " (below sensor_timeout / period, so that the valves close before the timeout trips), got " +
-           std::to_string(stale_hold_ticks);
-  e = rationality.validate();
-  if (!e.empty()) return "rationality." + e;
-  e = this->e2e.validate();
-  if (!e.empty()) return "e2e." + e;
-  e = escalation.validate();
-  if (!e.empty()) return "escalation." + e;
-  const std::uint32_t id[] = {ids.sensor,      ids.valve_cmd,  ids.reference,      ids.status,
-                              ids.load_estimate, ids.supervisor, ids.sensor_auth, ids.valve_cmd_auth,
-                              ids.reference_auth};
-  for (int i = 0; i < 9; ++i) {
-    if (bad_id(id[i])) return "CAN IDs must be standard 11-bit identifiers (0..0x7FF)";
-    for (int j = 0; j < i; ++j)
-      if (id[i] == id[j])
-        return i < 6 ? "the six CAN IDs must differ"
-                     : "the three SecOC authentication IDs must differ from each other and from the six CAN IDs";
-  }
-  return {};
-}
-
 // checked() first (in the state base, built before any member): everything is built from a
 // validated configuration (a NaN or huge timeout must not reach the float -> int64 conversion of
 // seconds_to_ns).
@@ -166,9 +72,9 @@ ControllerNodeState::ControllerNodeState(const ControllerNodeConfig& cfg)
 ControllerNode::ControllerNode(const ControllerNodeConfig& cfg)
     : detail::ControllerNodeState(checked(cfg)),
       cfg_(cfg),
-      ctrl_{Controller(with_type(cfg.controller, kTypes[0])), Controller(with_type(cfg.controller, kTypes[1])),
-            Controller(with_type(cfg.controller, kTypes[2])), Controller(with_type(cfg.controller, kTypes[3])),
-            Controller(with_type(cfg.controller, kTypes[4])), Controller(with_type(cfg.controller, kTypes[5]))} {}
+      ctrl_{Controller(with_type(cfg.controller, kNodeTypes[0])), Controller(with_type(cfg.controller, kNodeTypes[1])),
+            Controller(with_type(cfg.controller, kNodeTypes[2])), Controller(with_type(cfg.controller, kNodeTypes[3])),
+            Controller(with_type(cfg.controller, kNodeTypes[4])), Controller(with_type(cfg.controller, kNodeTypes[5]))} {}
 
 ControllerNode::ControllerNode(const ControllerNodeConfig& cfg, can::secoc::Mac& mac,
                                std::uint64_t freshness_start, std::uint64_t reference)

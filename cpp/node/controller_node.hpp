@@ -23,46 +23,10 @@
 #include "controller/controller.hpp"
 #include "controller/valve_timing.hpp"
 #include "node/node_common.hpp"
+#include "node/node_config.hpp"
 #include "node/supervisor.hpp"
 
 namespace clutchctl::node {
-
-// What the valves do while the node does not trust its inputs (docs/DEPLOY.md, "Safe state").
-enum class SafeState : std::uint8_t {
-  Hold = 0,     // both valves closed: the chamber keeps its air, the clutch stays where it is
-  Exhaust = 1,  // supply closed at once, exhaust open (within the valve timing): the clutch engages
-};
-// How the node leaves the safe state once every fault condition has cleared.
-enum class Recovery : std::uint8_t {
-  Auto = 0,          // after recovery_frames good sensor frames in a row and a fresh reference
-  EnableToggle = 1,  // as Auto, and the TCU must also send enable = 0 then enable = 1
-};
-const char* to_string(SafeState s) noexcept;
-const char* to_string(Recovery r) noexcept;
-
-struct ControllerNodeConfig {
-  ControllerParams controller;   // law, model, gains, valve timing limits, plausibility ranges
-  CanIds ids;
-  double sensor_timeout = 5e-3;       // [s] no accepted sensor frame for longer: fault
-  double reference_timeout = 50e-3;   // [s] no accepted reference frame for longer: fault
-  int e2e_error_limit = 2;            // consecutive rejected frames of one kind: fault
-  int sensor_max_delta = 3;           // counter jumps up to this accepted (delta - 1 lost), 1..14
-  int reference_max_delta = 3;
-  int status_every = 10;              // status frame every this many ticks (10 = 10 ms)
-  SafeState safe_state = SafeState::Hold;
-  Recovery recovery = Recovery::Auto;
-  int recovery_frames = 10;           // good sensor frames in a row needed to recover
-  // Ticks without a new sensor sample (the frame came late or was rejected) for which the
-  // last command is held; from the next one on both valves close (through the valve limits)
-  // until a sample arrives. Must end before the sensor timeout: 0 .. timeout / period - 1.
-  int stale_hold_ticks = 1;
-  RationalityParams rationality;      // plausibility of valid sensor frames (node/rationality.hpp)
-  E2EParams e2e;                      // E2E windows per stream and the CRC variant (node/e2e.hpp)
-  EscalationParams escalation;        // persistent overruns (node/supervisor.hpp)
-
-  // "" if usable, else one line naming the field (configure time).
-  std::string validate() const;
-};
 
 struct ControllerTick {
   TxFrame valve;                  // send every tick
@@ -103,6 +67,9 @@ struct ControllerNodeStats {
   std::uint8_t sensor_e2e_state = 0;   // E2EState of each stream at the latest tick
   std::uint8_t reference_e2e_state = 0;
   std::uint64_t sender_conflicts = 0;  // frames that were two-sender evidence (both streams)
+  // The long-horizon monitors (node/tracking.hpp), each counted when it set ModelInconsistent,
+  // and the bus-trouble latches (safety.escalation.bus_*).
+  std::uint64_t tracking_trips = 0, drift_trips = 0, bus_latches = 0;
   // Largest age of the latest accepted sensor sample at a tick [ns, node time]: how close the
   // stream came to sensor_timeout (bus silence, kernel delivery and this loop's lateness).
   std::int64_t max_sensor_age_ns = 0;
@@ -195,6 +162,8 @@ class ControllerNode : private detail::ControllerNodeState {
   const ControllerNodeStats& stats() const noexcept { return stats_; }
   bool safe() const noexcept { return supervisor_.safe(); }
   const Rationality& rationality() const noexcept { return supervisor_.rationality(); }
+  const TrackingMonitor& tracking() const noexcept { return supervisor_.tracking(); }
+  const DriftMonitor& drift() const noexcept { return supervisor_.drift(); }
   // The supervisor's state now (what the next supervisor frame carries, counter aside).
   can::SupervisorFrame supervisor_state() const noexcept { return supervisor_.supervisor_state(); }
   const E2EMonitor& e2e(Input in) const noexcept { return supervisor_.e2e(in); }

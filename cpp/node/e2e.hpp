@@ -86,7 +86,10 @@ struct E2EWindowParams {
 struct E2EParams {
   can::E2EProfile profile = can::E2EProfile::Clutchctl;  // CRC init / xor: clutchctl or autosar_p1
   E2EWindowParams sensor;
-  E2EWindowParams reference;
+  // The reference acts on the first piece of two-sender evidence (sender_limit 1): a genuine
+  // TCU never repeats a counter with other content nor steps it back, and a forged target that
+  // waited for the third (300 ms at 100 ms between forgeries) moved the piston each time.
+  E2EWindowParams reference = first_evidence();
 
   template <class F> static void for_each_field(F&& fn) {
     using namespace field;
@@ -100,6 +103,13 @@ struct E2EParams {
     fn(plain("reference", "the reference stream's E2E windows"), &S::reference);
   }
   std::string validate() const { return validate_fields(*this); }
+
+ private:
+  static E2EWindowParams first_evidence() noexcept {
+    E2EWindowParams p;
+    p.sender_limit = 1;
+    return p;
+  }
 };
 
 // E2E_SMCheck over a window of kE2EMaxWindow slots at most; counts kept incrementally.

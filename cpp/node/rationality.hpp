@@ -99,6 +99,10 @@ class Rationality {
   // Diagnostics for tests and docs.
   double innovation() const noexcept { return innov_; }
   double max_innovation() const noexcept { return max_innov_; }  // largest |innovation| [J] so far
+  // The surest mass flows [kg/s] into and out of a chamber at p (the reading's band against it):
+  // the orifice law from the lowest supply pressure relied on, times flow_min_factor.
+  double w_supply_min(double p) const noexcept;
+  double w_exhaust_min(double p) const noexcept;
 
  private:
   struct Entry {
@@ -106,8 +110,6 @@ class Rationality {
     double lo, hi;          // cumulative air bounds R T0 m [J] up to this sample
     int gap;                // ticks since the sample before it (1: consecutive)
   };
-  double w_supply_min(double p) const noexcept;
-  double w_exhaust_min(double p) const noexcept;
   double w_nominal(bool s, bool e, double p) const noexcept;
   std::uint16_t rate(const Entry& now) const noexcept;
   std::uint16_t balance(const Entry& now) noexcept;

@@ -38,7 +38,11 @@ Supervisor::Supervisor(const ControllerNodeConfig& cfg) noexcept
       rationality_(cfg.rationality, cfg.controller),
       e2e_{E2EMonitor(cfg.e2e.sensor), E2EMonitor(cfg.e2e.reference)},
       overruns_(cfg.escalation.overrun_window),
-      overrun_limit_(cfg.escalation.overrun_limit) {}
+      overrun_limit_(cfg.escalation.overrun_limit),
+      tracking_(cfg.tracking, cfg.rationality, cfg.controller),
+      drift_(cfg.drift, cfg.rationality, cfg.controller),
+      bus_(cfg.escalation.bus_window),
+      bus_limit_(cfg.escalation.bus_limit) {}
 
 bool Supervisor::plausible(const can::SensorFrame& f) const noexcept {
   return in_range(f.x1_m, x1_meas_min_, x1_meas_max_) && in_range(f.p_pa, p_meas_min_, p_meas_max_);
@@ -90,6 +94,14 @@ void Supervisor::accepted(const can::ReferenceFrame& f, std::int64_t now_ns, Con
     // back to true readings) is not judged again, or it re-trips the acknowledged fault.
     rational_latched_ = 0;
     rationality_.reset();
+    drift_.reset();
+    tracking_.reset();
+  }
+  // The TCU's enable = 0 is also the explicit reset of a bus-trouble latch: its window starts
+  // empty (a bus still failing latches again at bus_limit new events).
+  if (!f.enable && bus_latched_) {
+    bus_latched_ = false;
+    bus_.reset();
   }
 }
 
@@ -98,9 +110,11 @@ void Supervisor::on_bus_event(BusEvent e, ControllerNodeStats& st) noexcept {
     case BusEvent::ErrorPassive:
       ++st.bus_events;
       seen_ |= fault::kCanErrorPassive;
+      bus_event();
       break;
     case BusEvent::BusOff:
       ++st.bus_events;
+      if (!bus_off_) bus_event();
       bus_off_ = true;
       bus_off_tx_run_ = bus_off_rx_ = 0;
       seen_ |= fault::kCanBusOff;
@@ -111,6 +125,7 @@ void Supervisor::on_bus_event(BusEvent e, ControllerNodeStats& st) noexcept {
       break;
     case BusEvent::TxFailed:
       ++st.tx_failed;
+      if (!tx_failing_) bus_event();
       tx_failing_ = true;
       bus_off_tx_run_ = 0;
       seen_ |= fault::kTxFailed;
@@ -129,6 +144,10 @@ void Supervisor::on_bus_event(BusEvent e, ControllerNodeStats& st) noexcept {
 // does not): traffic in both directions clears it too. A queued send alone proves little
 // (the TX queue accepts frames while the controller is off the bus); an accepted frame read
 // after the bus-off error frame (one socket queue, in order) was received after it.
+void Supervisor::bus_event() noexcept {
+  if (bus_events_ < 255) ++bus_events_;
+}
+
 void Supervisor::bus_traffic_ok(ControllerNodeStats& st) noexcept {
   if (bus_off_tx_run_ >= kBusOffClearFrames && bus_off_rx_ >= kBusOffClearFrames) {
     bus_off_ = false;
@@ -177,6 +196,7 @@ std::uint8_t Supervisor::escalation() const noexcept {
   if (s.lossy()) e |= esc::kSensorLoss;
   if (r.lossy()) e |= esc::kReferenceLoss;
   if (overruns_.sum() >= overrun_limit_) e |= esc::kOverrun;
+  if (bus_latched_) e |= esc::kBusTrouble;
   return e;
 }
 
@@ -185,11 +205,18 @@ Verdict Supervisor::tick(std::int64_t now_ns, const can::SensorFrame& sample, co
   Verdict v;
   overruns_.push(overran_ ? 1 : 0);
   overran_ = false;
+  bus_.push(bus_events_);
+  bus_events_ = 0;
+  if (bus_.sum() >= bus_limit_ && !bus_latched_) {
+    bus_latched_ = true;
+    ++st.bus_latches;
+  }
   v.escalation = escalation();
   v.active = evaluate(now_ns, sample, ref, st);
   if (v.escalation & kSensorEscalation) v.active |= fault::kSensorE2E;
   if (v.escalation & kReferenceEscalation) v.active |= fault::kReferenceE2E;
   if (v.escalation & esc::kOverrun) v.active |= fault::kOverrun;
+  if (v.escalation & esc::kBusTrouble) v.active |= fault::kCanBusOff;
   st.escalation_ever |= v.escalation;
   const E2EMonitor& s = e2e_[static_cast<std::uint8_t>(Input::Sensor)];
   const E2EMonitor& r = e2e_[static_cast<std::uint8_t>(Input::Reference)];
@@ -201,10 +228,26 @@ Verdict Supervisor::tick(std::int64_t now_ns, const can::SensorFrame& sample, co
   sample_fresh_ = false;
   const bool gap = gap_;
   gap_ = false;
-  if ((v.active & kSensorFaults) || gap)
+  if ((v.active & kSensorFaults) || gap) {
     rationality_.reset();
-  else
+    drift_.reset();
+  } else {
     rational_latched_ |= rationality_.tick(fresh, sample.x1_m, sample.p_pa);
+    if (drift_.tick(fresh, sample.x1_m, sample.p_pa) && !(rational_latched_ & fault::kModelInconsistent)) {
+      rational_latched_ |= fault::kModelInconsistent;
+      ++st.drift_trips;
+    }
+  }
+  // Tracking: only while the node acts on a valid, enabled target with a trusted sample.
+  if (!safe_ && !(v.active & (kSensorFaults | kReferenceFaults)) && stream(Input::Reference).have && ref.enable) {
+    if (tracking_.tick(sample.x1_m, ref.x1_ref_m, last_supply_, last_exhaust_) &&
+        !(rational_latched_ & fault::kModelInconsistent)) {
+      rational_latched_ |= fault::kModelInconsistent;
+      ++st.tracking_trips;
+    }
+  } else {
+    tracking_.reset();
+  }
   v.active |= rational_latched_;
   seen_ |= v.active;
   st.faults_ever |= seen_;

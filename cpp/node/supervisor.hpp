@@ -12,13 +12,13 @@
 #include "model/fields.hpp"
 #include "node/e2e.hpp"
 #include "node/node_common.hpp"
+#include "node/node_config.hpp"
 #include "node/rationality.hpp"
+#include "node/tracking.hpp"
 
 namespace clutchctl::node {
 
-struct ControllerNodeConfig;  // node/controller_node.hpp
-struct ControllerNodeStats;
-enum class Recovery : std::uint8_t;
+struct ControllerNodeStats;  // node/controller_node.hpp
 
 // A bus-off also clears (without CAN_ERR_RESTARTED, e.g. after `ip link set can0 down/up`)
 // once this many valve commands in a row were queued and this many frames were accepted
@@ -38,36 +38,6 @@ constexpr std::uint16_t kTripFaults =
 constexpr std::uint16_t kRationalityFaults = can::fault::kPositionRate | can::fault::kPressureRate |
                                              can::fault::kPositionStuck | can::fault::kPressureStuck |
                                              can::fault::kModelInconsistent;
-
-constexpr int kOverrunMaxWindow = 1000;
-
-// Escalation of faults that each close the valves for a tick but never trip on their own
-// (config: safety.escalation.<field>). Frame loss and E2E errors escalate per stream through
-// E2EWindowParams (node/e2e.hpp).
-struct EscalationParams {
-  // A loop overrun closes the valves for one (gap) tick; this many ticks with an overrun among
-  // the last overrun_window trip (a loop overrunning every period: at the overrun_limit-th).
-  // 20 % over 1000 ticks: a burst of overload (a busy test machine: 3 of 4 periods missed for
-  // 200 ms) is still only gap ticks, a loop that keeps missing its deadline trips.
-  int overrun_window = 1000;
-  int overrun_limit = 200;
-
-  template <class F> static void for_each_field(F&& fn) {
-    using namespace field;
-    using S = EscalationParams;
-    fn(range("overrun_window", "", 1.0, kOverrunMaxWindow, "ticks over which loop overruns are counted"),
-       &S::overrun_window);
-    fn(range("overrun_limit", "", 1.0, kOverrunMaxWindow, "ticks with an overrun in the window that trip"),
-       &S::overrun_limit);
-  }
-  std::string validate() const {
-    std::string e = validate_fields(*this);
-    if (e.empty() && overrun_limit > overrun_window)
-      e = must_be("overrun_limit", "at most overrun_window (" + std::to_string(overrun_window) + ")",
-                  std::to_string(overrun_limit));
-    return e;
-  }
-};
 
 // The received frame kinds the supervisor watches.
 enum class Input : std::uint8_t { Sensor = 0, Reference = 1 };
@@ -119,7 +89,12 @@ class Supervisor {
   // PositionRate's acceleration bound).
   void on_gap() noexcept { gap_ = true; }
   // The valve command sent this tick, for the rationality monitors' air balance.
-  void on_command(bool supply, bool exhaust) noexcept { rationality_.on_command(supply, exhaust); }
+  void on_command(bool supply, bool exhaust) noexcept {
+    rationality_.on_command(supply, exhaust);
+    drift_.on_command(supply, exhaust);
+    last_supply_ = supply;
+    last_exhaust_ = exhaust;
+  }
 
   // Once per tick, on the latest accepted sample and reference: evaluates the fault
   // conditions, trips the safe state or recovers from it.
@@ -134,6 +109,9 @@ class Supervisor {
 
   bool safe() const noexcept { return safe_; }
   const Rationality& rationality() const noexcept { return rationality_; }
+  const TrackingMonitor& tracking() const noexcept { return tracking_; }
+  const DriftMonitor& drift() const noexcept { return drift_; }
+  bool bus_latched() const noexcept { return bus_latched_; }
 
  private:
   struct Stream {  // one received frame kind
@@ -149,7 +127,8 @@ class Supervisor {
                          const can::ReferenceFrame& ref, ControllerNodeStats& st) const noexcept;
   std::uint8_t escalation() const noexcept;  // the window monitors that hold now
   bool plausible(const can::SensorFrame& f) const noexcept;
-  void bus_traffic_ok(ControllerNodeStats& st) noexcept;  // clears bus_off_ once both runs reach kBusOffClearFrames
+  void bus_traffic_ok(ControllerNodeStats& st) noexcept;
+  void bus_event() noexcept;  // one bus event towards the BusTrouble latch  // clears bus_off_ once both runs reach kBusOffClearFrames
 
   // From the configuration.
   std::int64_t sensor_timeout_ns_, reference_timeout_ns_;
@@ -175,6 +154,13 @@ class Supervisor {
   WindowSum<kOverrunMaxWindow> overruns_;  // ticks with an overrun, over overrun_window
   int overrun_limit_;
   bool overran_ = false;            // an overrun since the previous tick
+  TrackingMonitor tracking_;
+  DriftMonitor drift_;
+  bool last_supply_ = false, last_exhaust_ = false;  // the command sent on the previous tick
+  WindowSum<kOverrunMaxWindow> bus_;  // bus events per tick, over bus_window
+  int bus_limit_;
+  std::uint8_t bus_events_ = 0;     // bus events since the previous tick (saturating)
+  bool bus_latched_ = false;        // BusTrouble: until the TCU's enable = 0
 };
 
 }  // namespace clutchctl::node

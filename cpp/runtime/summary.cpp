@@ -116,6 +116,9 @@ Json summary_doc(const LoopStats& st, const SummaryExtra& x) {
     o["sensor_e2e_state"] = e2e_state_name(c.sensor_e2e_state);
     o["reference_e2e_state"] = e2e_state_name(c.reference_e2e_state);
     o["sender_conflicts"] = c.sender_conflicts;
+    o["tracking_trips"] = c.tracking_trips;
+    o["drift_trips"] = c.drift_trips;
+    o["bus_latches"] = c.bus_latches;
     o["secoc"] = x.secured;
     o["secoc_authenticated"] = c.secoc_authenticated;
     o["secoc_bad_mac"] = c.secoc_bad_mac;

@@ -1,0 +1,122 @@
+// Two monitors of what the piston does over seconds (docs/SAFETY.md, "Tracking and slow drift"),
+// beside the per-frame and per-window rationality monitors (node/rationality.hpp):
+//  - tracking: the measured position off its target by more than error_band while the valves
+//    are commanded towards the target, for longer than the surest valve flow needs to stroke
+//    the whole way (time_margin times that): the air does not do what it was asked;
+//  - slow drift: with both valves closed (over the whole closing pipeline) model (1) says the
+//    air x3 = p V(x1) cannot change (x3' = R T0 w = 0). A two-sided CUSUM of the change of the
+//    measured p V(x1) per sample, less the allowed rate (leak_rate) per sample, accumulates a
+//    reading that drifts far below the per-sample and per-window bounds; it trips at two
+//    readings' bands (the air balance's tolerance), so it is silent on noise and quantisation.
+// Both set ModelInconsistent (the status frame has no free bit; clutchd's stats count each) and
+// latch like the rationality monitors; safety.rationality.enabled = false switches them off too
+// (every monitor that judges the readings against physics).
+// Fixed-size state, no allocation, no throw, deterministic.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "controller/controller.hpp"
+#include "model/fields.hpp"
+#include "node/node_common.hpp"
+#include "node/rationality.hpp"
+
+namespace clutchctl::node {
+
+// config: safety.tracking.<field>
+struct TrackingParams {
+  bool enabled = true;
+  // [m] off the target by more than this counts. 1 mm: 2.5 dead bands (0.4 mm) of III, above
+  // every controller's settling error over the evaluation (docs/SAFETY.md), half the 2 mm the
+  // issue allows the real position before the safe state.
+  double error_band = 1e-3;
+  // Of the full stroke's time at the surest flow (TrackingMonitor::limit_ticks): commanded ticks
+  // towards the target beyond it trip.
+  double time_margin = 2.0;
+  // The real load may differ from the model's by this fraction (the evaluation's clutches: Kl,
+  // Ml, Ll each x0.8 to x1.2, plus a margin): the limit's flows are taken at the pressures of
+  // the strongest load (supply) and of the weakest less friction (exhaust).
+  double load_tolerance = 0.3;
+
+  template <class F> static void for_each_field(F&& fn) {
+    using namespace field;
+    using S = TrackingParams;
+    fn(plain("enabled", "tracking monitor on"), &S::enabled);
+    fn(range("error_band", "m", 0.0, 0.025, "position error off the target that counts", FieldInfo::kMinOpen),
+       &S::error_band);
+    fn(range("time_margin", "", 1.0, 100.0,
+             "factor on the full stroke's time at the surest valve flow: ticks commanded towards the target "
+             "while off it beyond that trip"),
+       &S::time_margin);
+    fn(range("load_tolerance", "", 0.0, 0.9,
+             "fraction by which the real load may differ from the model's (the limit's flows at those pressures)"),
+       &S::load_tolerance);
+  }
+  std::string validate() const { return validate_fields(*this); }
+};
+
+// config: safety.drift.<field>
+struct DriftParams {
+  bool enabled = true;
+  // [J/s] the change of p V(x1) with both valves closed that the actuator may show by itself
+  // (leaks, the air's temperature settling after a stroke). Model (1) and the simulated plants:
+  // none. A real actuator: set it from a bench measurement of its closed-valve pressure decay.
+  double leak_rate = 0.0;
+  // CUSUM threshold in readings' bands (V p_band + p A x1_band, rationality's bands): 2 = the
+  // difference of two readings can reach it by noise and quantisation alone, no more.
+  double threshold_bands = 2.0;
+
+  template <class F> static void for_each_field(F&& fn) {
+    using namespace field;
+    using S = DriftParams;
+    fn(plain("enabled", "slow-drift monitor on"), &S::enabled);
+    fn(range("leak_rate", "J/s", 0.0, 1e4, "change of p V(x1) with both valves closed the actuator may show"),
+       &S::leak_rate);
+    fn(range("threshold_bands", "", 1.0, 1000.0, "CUSUM threshold, in readings' bands of p V(x1)"),
+       &S::threshold_bands);
+  }
+  std::string validate() const { return validate_fields(*this); }
+};
+
+class TrackingMonitor {
+ public:
+  TrackingMonitor(const TrackingParams& t, const RationalityParams& r, const ControllerParams& c) noexcept;
+  void reset() noexcept { run_ = 0, ref_ = -1.0; }
+  // Once per tick while the node acts on a reference (enabled, not safe): the latest sample and
+  // target [m], and the command sent on the previous tick. True: the fault holds.
+  bool tick(double x1, double x1_ref, bool supply, bool exhaust) noexcept;
+  int limit_ticks() const noexcept { return limit_; }
+  int run() const noexcept { return run_; }
+  int max_run() const noexcept { return max_run_; }  // the longest episode so far [ticks]
+
+ private:
+  bool on_ = true;
+  double band_;
+  int limit_;
+  int max_run_ = 0;
+  int run_ = 0;       // ticks commanded towards the target while off it, this episode
+  double ref_ = -1.0;  // the episode's target
+};
+
+class DriftMonitor {
+ public:
+  DriftMonitor(const DriftParams& d, const RationalityParams& r, const ControllerParams& c) noexcept;
+  void reset() noexcept;
+  void on_command(bool supply, bool exhaust) noexcept;
+  // Once per tick; `fresh`: a new accepted in-range sample. True: the fault holds.
+  bool tick(bool fresh, double x1, double p) noexcept;
+  double cusum() const noexcept { return hi_ > lo_ ? hi_ : lo_; }  // [J]
+  double max_ratio() const noexcept { return max_ratio_; }       // largest CUSUM / threshold so far
+
+ private:
+  bool on_ = true;
+  ActuatorModel m_;
+  double x1_band_, p_band_, k_, bands_;
+  std::uint32_t closed_mask_;
+  std::uint32_t open_hist_ = ~0u;  // bit 0: the latest command had a valve open
+  bool have_ = false;
+  double last_ = 0, hi_ = 0, lo_ = 0, max_ratio_ = 0;
+};
+
+}  // namespace clutchctl::node
