@@ -247,22 +247,6 @@ TEST_CASE("a missing file is a clear error; the shipped example parses") {
   CHECK(c.node.safe_state == SafeState::Hold);
 }
 
-TEST_CASE("every key is documented in docs/DEPLOY.md") {
-  std::string doc;
-  if (FILE* f = std::fopen(CLUTCHCTL_SOURCE_DIR "/docs/DEPLOY.md", "rb")) {
-    char b[4096];
-    std::size_t n;
-    while ((n = std::fread(b, 1, sizeof b, f)) > 0) doc.append(b, n);
-    std::fclose(f);
-  }
-  CHECK(!doc.empty());
-  for (const std::string& k : config_keys())
-    if (!has(doc, "`" + k + "`")) {
-      std::printf("  undocumented: %s\n", k.c_str());
-      CHECK(false);
-    }
-}
-
 namespace {
 // "<prefix>.<field>" for every plain field of S, nested structs recursively.
 template <class S> void collect(std::set<std::string>& out, const std::string& prefix) {
@@ -273,6 +257,57 @@ template <class S> void collect(std::set<std::string>& out, const std::string& p
   });
 }
 }  // namespace
+
+TEST_CASE("every key is documented in docs/DEPLOY.md or (the node's, generated) docs/PARAMETERS.md") {
+  auto read = [](const char* path) {
+    std::string doc;
+    if (FILE* f = std::fopen(path, "rb")) {
+      char b[4096];
+      std::size_t n;
+      while ((n = std::fread(b, 1, sizeof b, f)) > 0) doc.append(b, n);
+      std::fclose(f);
+    }
+    return doc;
+  };
+  const std::string doc = read(CLUTCHCTL_SOURCE_DIR "/docs/DEPLOY.md");
+  const std::string params = read(CLUTCHCTL_SOURCE_DIR "/docs/PARAMETERS.md");
+  CHECK(!doc.empty() && !params.empty());
+  for (const std::string& k : config_keys())
+    if (!has(doc, "`" + k + "`") && !has(params, "`" + k + "`")) {
+      std::printf("  undocumented: %s\n", k.c_str());
+      CHECK(false);
+    }
+}
+
+TEST_CASE("the node's keys are ControllerNodeConfig's fields, each under its described key") {
+  std::set<std::string> described;
+  ControllerNodeConfig::for_each_field([&](const FieldInfo& f, auto mp) {
+    using V = member_t<decltype(mp)>;
+    CHECK(f.key != nullptr);
+    if constexpr (std::is_class_v<V>) {
+      if (std::string(f.name) != "controller") collect<V>(described, f.key);
+    } else {
+      described.insert(f.key);
+    }
+  });
+  std::set<std::string> keys;
+  for (const std::string& k : config_keys())
+    if (k.rfind("safety.", 0) == 0 || k == "status.period_ms") keys.insert(k);
+  CHECK(keys == described);
+  CHECK(described.count("safety.tracking.error_band") && described.count("safety.drift.leak_rate") &&
+        described.count("safety.escalation.bus_limit") && described.count("safety.sensor_timeout_ms"));
+  // A key in ms sets its field in s; an out-of-range value is refused in the key's unit.
+  const DaemonConfig c = parse_config("[safety]\nsensor_timeout_ms = 7\n[status]\nperiod_ms = 20\n", "x.toml");
+  CHECK_CLOSE(c.node.sensor_timeout, 7e-3, 1e-12, 0);
+  CHECK(c.node.status_every == 20);
+  std::string e;
+  try {
+    parse_config("[safety.tracking]\nerror_band = 0.5\n", "x.toml");
+  } catch (const ConfigError& x) {
+    e = x.what();
+  }
+  CHECK(has(e, "x.toml:2: safety.tracking.error_band: must be in (0, 0.025] m"));
+}
 
 TEST_CASE("the controller.* keys are the ControllerParams fields, each setting its field") {
   std::set<std::string> fields;

@@ -249,6 +249,8 @@ TEST_CASE("no false trip: plants, load errors, noise, random sequences, fitted a
   std::uint16_t seen = 0;
   double worst_innov = 0;  // the x3 observer's largest |innovation| [J]
   double min_tank = 1.0;   // the truck tank's lowest pressure, of model.PS
+  double worst_drift = 0;  // the slow-drift CUSUM's largest value, of its threshold
+  double worst_track = 0;  // the tracking monitor's longest episode, of its limit
   for (bool defaults : {false, true})
   for (int vs : {1, 2})
     for (const PlantPreset pr : presets)
@@ -280,6 +282,9 @@ TEST_CASE("no false trip: plants, load errors, noise, random sequences, fitted a
         }
         seen |= st.faults_ever;
         if (l.ctrl.rationality().max_innovation() > worst_innov) worst_innov = l.ctrl.rationality().max_innovation();
+        worst_drift = std::max(worst_drift, l.ctrl.drift().max_ratio());
+        worst_track = std::max(worst_track, double(l.ctrl.tracking().max_run()) / l.ctrl.tracking().limit_ticks());
+        CHECK(st.tracking_trips == 0 && st.drift_trips == 0);
         ticks += per_case;
         ++cases;
       }
@@ -287,6 +292,8 @@ TEST_CASE("no false trip: plants, load errors, noise, random sequences, fitted a
               "largest observer innovation %.1f J (threshold %.0f J), lowest supply %.2f PS\n",
               cases, static_cast<double>(ticks) / 60000.0, false_trips, seen, worst_innov,
               RationalityParams{}.observer_threshold, min_tank);
+  std::printf("  tracking: longest episode %.2f of its limit; slow drift: largest CUSUM %.2f of its threshold\n",
+              worst_track, worst_drift);
   CHECK(false_trips == 0);
   CHECK(ticks >= 2 * 600000);
 }
