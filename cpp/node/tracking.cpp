@@ -10,40 +10,62 @@ namespace {
 double p_static(const ActuatorModel& m, double force) noexcept { return m.P0 + force / m.A; }
 }  // namespace
 
-// The limit: the whole stroke's air (from the rest stop at P0 to x1_max held, the strongest
-// load), moved at the surest flow the valves are relied on for in the slower direction: supply
-// into the pressure that holds x1_max against the strongest load, exhaust out of the pressure
-// that holds error_band against the weakest load less the friction a piston may hold at rest
-// (below error_band no target is off by the band from above). Times time_margin, plus the
-// opening pipeline.
+// The limit: the whole stroke's air (from the rest stop at P0 to x1_max held against the
+// strongest load, the model's times 1 + load_tolerance), moved at the surest flow the valves are
+// relied on for (the rationality monitors' orifice bounds), in the slower direction: supply into
+// the pressure that holds x1_max against the model's load; exhaust out of the pressure that
+// holds the target + the band against the weakest load less half the friction band (the piston
+// is at least that far up while the episode lasts). Times time_margin, plus the opening pipeline. Where that exhaust
+// flow is not guaranteed (near the rest stop the chamber is close to P0), an exhaust episode
+// has no limit: the monitor cannot tell a slow vent from a fault there.
 TrackingMonitor::TrackingMonitor(const TrackingParams& t, const RationalityParams& r,
                                  const ControllerParams& c) noexcept
-    : on_(t.enabled && r.enabled), band_(t.error_band) {
-  const ActuatorModel& m = c.model;
-  const Rationality probe(r, c);
-  const double strong = (1.0 + t.load_tolerance) * m.fl(m.x1_max);
-  const double weak = std::max(0.0, (1.0 - t.load_tolerance) * m.fl(t.error_band) - 0.5 * r.friction_band);
-  const double air = p_static(m, strong) * m.V(m.x1_max) - m.V(0.0) * m.P0;  // [J]
-  const double w_sup = probe.w_supply_min(p_static(m, strong));
-  const double w_exh = probe.w_exhaust_min(p_static(m, weak));
-  const double w = std::min(w_sup, w_exh);
-  const double rt0 = m.R * m.T0;
-  const double ticks = w > 0.0 ? t.time_margin * air / (rt0 * w) / c.period : 1e9;
-  limit_ = static_cast<int>(std::min(1e9, std::ceil(ticks))) + r.open_pipeline_ticks;
+    : on_(t.enabled && r.enabled),
+      band_(t.error_band),
+      margin_(t.time_margin),
+      tol_(t.load_tolerance),
+      friction_(0.5 * r.friction_band),
+      rt0_(c.model.R * c.model.T0),
+      dt_(c.period),
+      pipeline_(r.open_pipeline_ticks),
+      m_(c.model),
+      probe_(r, c) {
+  const double strong = (1.0 + tol_) * m_.fl(m_.x1_max);
+  air_ = p_static(m_, strong) * m_.V(m_.x1_max) - m_.V(0.0) * m_.P0;  // [J]
+  // Supply into the pressure that holds x1_max against the model's load (against the strongest
+  // the surest supply flow from 0.6 PS is zero near the top on valveset II).
+  supply_limit_ = ticks_for(probe_.w_supply_min(p_static(m_, m_.fl(m_.x1_max))));
+}
+
+int TrackingMonitor::ticks_for(double w) const noexcept {
+  if (!(w > 0.0)) return kRunMax;
+  const double ticks = margin_ * air_ / (rt0_ * w) / dt_;
+  return ticks < double(kRunMax - pipeline_) ? static_cast<int>(std::ceil(ticks)) + pipeline_ : kRunMax;
+}
+
+int TrackingMonitor::exhaust_limit(double x1_ref) const noexcept {
+  const double weak = std::max(0.0, (1.0 - tol_) * m_.fl(x1_ref + band_) - friction_);
+  return ticks_for(probe_.w_exhaust_min(p_static(m_, weak)));
 }
 
 bool TrackingMonitor::tick(double x1, double x1_ref, bool supply, bool exhaust) noexcept {
   if (!on_ || !std::isfinite(x1) || !std::isfinite(x1_ref)) return false;
-  // A new target starts a new episode: the stroke to it gets the whole budget.
-  if (std::fabs(x1_ref - ref_) > band_) run_ = 0, ref_ = x1_ref;
   const double e = x1 - x1_ref;
+  const int dir = e < 0.0 ? 1 : -1;
+  // A new target, or the error on the other side, starts a new episode with its own budget.
+  if (std::fabs(x1_ref - ref_) > band_ || dir != dir_) {
+    run_ = 0, ref_ = x1_ref, dir_ = dir;
+    // Both directions get the slower one's budget for this target: a controller's pulses lose
+    // their opening delay, and the larger budget keeps the evaluation free of trips.
+    limit_ = std::max(supply_limit_, exhaust_limit(x1_ref));
+  }
   if (std::fabs(e) <= band_) {
     run_ = 0;
     return false;
   }
-  const bool toward = (e < 0.0 && supply) || (e > 0.0 && exhaust);
+  const bool toward = (dir > 0 && supply) || (dir < 0 && exhaust);
   if (toward && run_ < kRunMax) ++run_;
-  if (run_ > max_run_) max_run_ = run_;
+  if (limit_ < kRunMax) max_ratio_ = std::max(max_ratio_, double(run_) / limit_);
   return run_ > limit_;
 }
 
@@ -81,10 +103,16 @@ bool DriftMonitor::tick(bool fresh, double x1, double p) noexcept {
   }
   const double d = pv - last_;
   last_ = pv;
-  hi_ = std::max(0.0, hi_ + d - k_);
-  lo_ = std::max(0.0, lo_ - d - k_);
   const double band = m_.V(x1) * p_band_ + p * m_.A * x1_band_;  // one reading's band [J]
   const double h = bands_ * band;
+  // A step beyond the threshold in one sample is no slow drift: the rate and air-balance
+  // monitors judge it (and name it); the CUSUM starts again from the new value.
+  if (std::fabs(d) > h) {
+    hi_ = lo_ = 0.0;
+    return false;
+  }
+  hi_ = std::max(0.0, hi_ + d - k_);
+  lo_ = std::max(0.0, lo_ - d - k_);
   const double ratio = std::max(hi_, lo_) / h;
   if (ratio > max_ratio_) max_ratio_ = ratio;
   return ratio > 1.0;

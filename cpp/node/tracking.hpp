@@ -82,21 +82,30 @@ struct DriftParams {
 class TrackingMonitor {
  public:
   TrackingMonitor(const TrackingParams& t, const RationalityParams& r, const ControllerParams& c) noexcept;
-  void reset() noexcept { run_ = 0, ref_ = -1.0; }
+  void reset() noexcept { run_ = 0, dir_ = 0, ref_ = -1.0; }
   // Once per tick while the node acts on a reference (enabled, not safe): the latest sample and
   // target [m], and the command sent on the previous tick. True: the fault holds.
   bool tick(double x1, double x1_ref, bool supply, bool exhaust) noexcept;
-  int limit_ticks() const noexcept { return limit_; }
+  // An episode's limit [ticks] is the larger of the supply limit and the exhaust limit of its
+  // target (the pressure left to vent falls towards the rest stop: no limit near it).
+  int limit_ticks() const noexcept { return supply_limit_; }
+  int exhaust_limit(double x1_ref) const noexcept;
   int run() const noexcept { return run_; }
-  int max_run() const noexcept { return max_run_; }  // the longest episode so far [ticks]
+  double max_ratio() const noexcept { return max_ratio_; }  // the longest episode so far, of its limit
 
  private:
+  int ticks_for(double w) const noexcept;  // time_margin x the stroke's air at flow w, + pipeline
   bool on_ = true;
-  double band_;
-  int limit_;
-  int max_run_ = 0;
-  int run_ = 0;       // ticks commanded towards the target while off it, this episode
-  double ref_ = -1.0;  // the episode's target
+  double band_, margin_, tol_, friction_, air_, rt0_, dt_;
+  int pipeline_;
+  ActuatorModel m_;
+  Rationality probe_;  // its surest-flow bounds (no state of its own is used)
+  int supply_limit_;
+  int limit_ = 0;        // this episode's
+  double max_ratio_ = 0;
+  int run_ = 0;          // ticks commanded towards the target while off it, this episode
+  int dir_ = 0;          // the episode's direction: +1 supply (below the target), -1 exhaust
+  double ref_ = -1.0;    // the episode's target
 };
 
 class DriftMonitor {

@@ -189,14 +189,14 @@ const Scenario kScenarios[] = {
      K::PressureDrift, true, 0.03e5, NodeFault::None, 3e-3, 12e-3, fault::kModelInconsistent, 20000,
      "hold (slow drift on the paper plant, tracking on the truck: 1 mm off while commanded towards the target "
      "for longer than the stroke needs); latched until enable 0 → 1", SafeState::Hold, false, 20000, 0, 2.0},
-    // The 2 mm is NOT met on the truck plant here (7.1 mm): its piston's stiction keeps
+    // The 2 mm is NOT met on the truck plant here (5.2 mm): its piston's stiction keeps
     // the valves pulsing (no closed stretch for the slow-drift monitor) and the error leaves and
     // re-enters the tracking band; the bound states today's behaviour, so a change shows.
     {"pressure reading ramps +0.3 bar/s, step 3 → 12 mm", "twin: `pressure-drift:0.3` for 10 s",
      K::PressureDrift, true, 0.3e5, NodeFault::None, 3e-3, 12e-3, fault::kModelInconsistent, 10000,
      "hold (slow drift on the paper plant, tracking on the truck); latched until enable 0 → 1. The issue's 2 mm "
      "is not met on the truck (stiction keeps the valves pulsing; the error leaves the tracking band and comes back)",
-     SafeState::Hold, false, 10000, 0, 7.5},
+     SafeState::Hold, false, 10000, 0, 5.5},
     {"second sender on the reference (counter + 1, 20 mm) every 100 ms, no SecOC",
      "node: a forged reference 5 ms after a genuine one", K::SensorSilent, false, kNaN, NodeFault::RefForger100,
      5e-3, 5e-3, fault::kReferenceE2E, 20,
