@@ -42,6 +42,7 @@ vm-setup:
 
 # The Python suite drives the deploy binaries (clutchd, clutch-plant) too.
 py-test: cpp vm-setup
+	tools/ensure_test_tools.sh
 	$(PY) -m pytest
 
 test: cpp-test py-test
