@@ -111,7 +111,7 @@ namespace {
   f.overrun_ticks = in.u8();
   f.sensor_lost = in.u8();
   f.counter = in.u8();
-  defined = f.escalation <= 127;
+  defined = true;  // SUP_Escalation uses all 8 bits (bit 7: BusTrouble)
 }
 
 // What decode must leave in `out` when it refuses a frame.

@@ -351,7 +351,7 @@ inline constexpr SignalLayout kSupCrc{kSupervisorId, "SUP_Crc", 0, 8, false, 1, 
 inline constexpr SignalLayout kSupCounter{kSupervisorId, "SUP_AliveCounter", 8, 4, false, 1, 0, 0, 14, -1, "", 1};
 inline constexpr SignalLayout kSupSensorState{kSupervisorId, "SUP_SensorE2EState", 12, 2, false, 1, 0, 0, 3, -1, "", 1};
 inline constexpr SignalLayout kSupRefState{kSupervisorId, "SUP_ReferenceE2EState", 14, 2, false, 1, 0, 0, 3, -1, "", 1};
-inline constexpr SignalLayout kSupEscalation{kSupervisorId, "SUP_Escalation", 16, 8, false, 1, 0, 0, 127, -1, "", 1};
+inline constexpr SignalLayout kSupEscalation{kSupervisorId, "SUP_Escalation", 16, 8, false, 1, 0, 0, 255, -1, "", 1};
 inline constexpr SignalLayout kSupSensorOk{kSupervisorId, "SUP_SensorOkCount", 24, 6, false, 1, 0, 0, 63, -1, "", 1};
 inline constexpr SignalLayout kSupSensorErr{kSupervisorId, "SUP_SensorErrorCount", 30, 6, false, 1, 0, 0, 63, -1, "", 1};
 inline constexpr SignalLayout kSupRefOk{kSupervisorId, "SUP_ReferenceOkCount", 36, 6, false, 1, 0, 0, 63, -1, "", 1};
