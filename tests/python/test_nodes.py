@@ -81,7 +81,10 @@ def test_config_errors_name_key_and_line(tmp_path):
 
 def test_every_config_key_and_fault_bit_is_in_the_deploy_docs():
     doc = (ROOT / "docs" / "DEPLOY.md").read_text(encoding="utf-8")
-    missing = [k for k in node.config_keys() if f"`{k}`" not in doc]
+    # The node's safety keys are in the generated table of docs/PARAMETERS.md (from the same
+    # descriptions as the keys: cpp/node/node_config.hpp); the others in DEPLOY.md by hand.
+    params = (ROOT / "docs" / "PARAMETERS.md").read_text(encoding="utf-8")
+    missing = [k for k in node.config_keys() if f"`{k}`" not in doc and f"`{k}`" not in params]
     assert not missing
     for name in node.FAULT_BITS:
         assert name in doc

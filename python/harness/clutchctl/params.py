@@ -312,6 +312,26 @@ def _table(cls: Any, presets: dict) -> list:
     return lines
 
 
+def _node_table() -> list:
+    """The node's fields under their clutchd keys (``key`` of each ControllerNodeConfig field;
+    nested structs under their table), defaults of ControllerNodeConfig()."""
+    cfg = _core.node.ControllerNodeConfig()
+    lines = ["| clutchd key | Field | Unit | Limits | default | Meaning |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for f in cfg.fields():
+        if f["name"] == "controller":
+            continue
+        rows = (_flat_fields(f["type"], f["name"] + ".") if f["kind"] == "struct" else [(f["name"], f)])
+        for path, g in rows:
+            key = f"`{f['key'] + path[len(f['name']):] if f['kind'] == 'struct' else f['key']}`"
+            if g["key_unit"]:
+                key += f" (in {g['key_unit']})"
+            cell = g["doc"].replace("|", "\\|")
+            lines.append(f"| {key} | `{path}` | {g['unit'] or '-'} | {g['limits'] or '-'} | "
+                         f"{_value(cfg, path)} | {cell} |")
+    return lines
+
+
 class _ControllerPreset:
     """A valveset's controller preset as the table shows it: the Appendix A one, except the
     option groups of IV and the baselines, which come from the preset of the controller that
@@ -368,15 +388,16 @@ def parameter_markdown() -> str:
         "",
         *_table(_core.PlantParams, plant),
         "",
-        "## E2EParams and EscalationParams",
+        "## ControllerNodeConfig: the controller node's safety keys",
         "",
-        "The controller node's E2E supervision and escalation (docs/SAFETY.md, \"E2E state machine\"",
-        "and \"Escalation\"); column: the defaults. clutchd keys: `safety.e2e.` + the field",
-        "(`safety.e2e.sensor.window_size`) and `safety.escalation.` + the field.",
+        "clutchd's node (docs/DEPLOY.md, docs/SAFETY.md): timeouts, frame checks, safe state and",
+        "recovery, the rationality, tracking and slow-drift monitors, the E2E windows and the",
+        "escalation; column: the defaults (clutchd's). Each row's clutchd key comes from the same",
+        "description (`ControllerNodeConfig::for_each_field`, cpp/node/node_config.hpp); a key in ms",
+        "sets a field in s. The `controller.*` keys are ControllerParams above; the `can.*`, `rt.*`,",
+        "`robust.*` and `secoc.*` keys are in docs/DEPLOY.md.",
         "",
-        *_table(_core.node.E2EParams, {"default": _core.node.E2EParams()}),
-        "",
-        *_table(_core.node.EscalationParams, {"default": _core.node.EscalationParams()}),
+        *_node_table(),
         "",
     ]
     return "\n".join(lines)

@@ -16,7 +16,7 @@ class ActuatorModel:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
         """
     def V(self, x1: typing.SupportsFloat | typing.SupportsIndex) -> float:
         """
@@ -149,7 +149,7 @@ class Gains:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
         """
     def __init__(self) -> None:
         ...
@@ -222,7 +222,7 @@ class ValveTimingParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
         """
     def __init__(self) -> None:
         ...
@@ -562,7 +562,7 @@ class ValveBelief:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
         """
     def __init__(self) -> None:
         ...
@@ -651,7 +651,7 @@ class RobustParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
         """
     def __init__(self) -> None:
         ...
@@ -980,7 +980,7 @@ class PidParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
         """
     def __init__(self) -> None:
         ...
@@ -1053,7 +1053,7 @@ class SmcParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
         """
     def __init__(self) -> None:
         ...
@@ -1147,7 +1147,7 @@ class ControllerParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
         """
     def __init__(self) -> None:
         ...
@@ -1300,7 +1300,7 @@ class PlantParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
         """
     def __init__(self) -> None:
         ...
@@ -1802,7 +1802,7 @@ class FrictionParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
         """
     def __init__(self) -> None:
         ...
@@ -1867,7 +1867,7 @@ class SupplyTankParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
         """
     def __init__(self) -> None:
         ...

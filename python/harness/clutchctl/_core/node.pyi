@@ -5,7 +5,7 @@ from __future__ import annotations
 import clutchctl._core
 import clutchctl._core.can
 import typing
-__all__: list[str] = ['BusEvent', 'CanIds', 'ControllerNode', 'ControllerNodeConfig', 'ControllerTick', 'E2EParams', 'E2EWindowParams', 'EscalationParams', 'FAULT_BITS', 'PlantNode', 'PlantNodeConfig', 'Recovery', 'RxResult', 'SafeState', 'TRIP_FAULTS', 'XCP_CRO_ID', 'XCP_DTO_ID', 'XcpSlave', 'apply_belief', 'config_keys', 'load_calibrated_plant', 'load_config', 'parse_config']
+__all__: list[str] = ['BusEvent', 'CanIds', 'ControllerNode', 'ControllerNodeConfig', 'ControllerTick', 'DriftParams', 'E2EParams', 'E2EWindowParams', 'EscalationParams', 'FAULT_BITS', 'PlantNode', 'PlantNodeConfig', 'RationalityParams', 'Recovery', 'RxResult', 'SafeState', 'TRIP_FAULTS', 'TrackingParams', 'XCP_CRO_ID', 'XCP_DTO_ID', 'XcpSlave', 'apply_belief', 'config_keys', 'load_calibrated_plant', 'load_config', 'parse_config']
 class SafeState:
     """
     Members:
@@ -266,7 +266,7 @@ class E2EWindowParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
         """
     def __init__(self) -> None:
         ...
@@ -371,7 +371,7 @@ class E2EParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
         """
     def __init__(self) -> None:
         ...
@@ -412,7 +412,7 @@ class EscalationParams:
     @staticmethod
     def fields() -> list:
         """
-        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words).
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
         """
     def __init__(self) -> None:
         ...
@@ -422,6 +422,22 @@ class EscalationParams:
         """
         '' if valid, else a message naming the first bad field
         """
+    @property
+    def bus_limit(self) -> int:
+        """
+        bus events in the window that latch the safe state until the TCU's enable = 0, in [1, 1000]
+        """
+    @bus_limit.setter
+    def bus_limit(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def bus_window(self) -> int:
+        """
+        ticks over which bus events (bus-off, error passive, failed sends) are counted, in [1, 1000]
+        """
+    @bus_window.setter
+    def bus_window(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
     @property
     def overrun_limit(self) -> int:
         """
@@ -438,56 +454,357 @@ class EscalationParams:
     @overrun_window.setter
     def overrun_window(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
+class RationalityParams:
+    """
+    the rationality monitors' bounds (docs/SAFETY.md), SI units
+    """
+    @staticmethod
+    def fields() -> list:
+        """
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
+        """
+    def __init__(self) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> str:
+        """
+        '' if valid, else a message naming the first bad field
+        """
+    @property
+    def close_pipeline_ticks(self) -> int:
+        """
+        ticks from a closing command to the end of its air, in [0, 30]
+        """
+    @close_pipeline_ticks.setter
+    def close_pipeline_ticks(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def confirm_ticks(self) -> int:
+        """
+        consecutive violations that set a stuck fault, in [1, 1000]
+        """
+    @confirm_ticks.setter
+    def confirm_ticks(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def enabled(self) -> bool:
+        """
+        rationality monitors on
+        """
+    @enabled.setter
+    def enabled(self, arg0: bool) -> None:
+        ...
+    @property
+    def flow_max_factor(self) -> float:
+        """
+        largest valve flow, of the rated Umax, in [1, 100]
+        """
+    @flow_max_factor.setter
+    def flow_max_factor(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def flow_min_factor(self) -> float:
+        """
+        surest valve flow, of the orifice flow from ps_min, in (0, 1]
+        """
+    @flow_min_factor.setter
+    def flow_min_factor(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def friction_band(self) -> float:
+        """
+        force a piston may hold at rest against [N], in [0, 100000] N
+        """
+    @friction_band.setter
+    def friction_band(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def observer_gain(self) -> float:
+        """
+        x3 observer correction per tick, in (0, 1]
+        """
+    @observer_gain.setter
+    def observer_gain(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def observer_threshold(self) -> float:
+        """
+        x3 observer innovation that counts [J], in (0, 1e+06] J
+        """
+    @observer_threshold.setter
+    def observer_threshold(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def observer_ticks(self) -> int:
+        """
+        consecutive ticks above it that set the fault, in [1, 60000]
+        """
+    @observer_ticks.setter
+    def observer_ticks(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def open_pipeline_ticks(self) -> int:
+        """
+        ticks from an opening command to its air in the sample, in [0, 30]
+        """
+    @open_pipeline_ticks.setter
+    def open_pipeline_ticks(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def p_band(self) -> float:
+        """
+        pressure reading noise + quantisation band [Pa], in (0, 1e+06] Pa
+        """
+    @p_band.setter
+    def p_band(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def ps_min_fraction(self) -> float:
+        """
+        lowest supply pressure relied on, of model.PS, in (0, 1]
+        """
+    @ps_min_fraction.setter
+    def ps_min_fraction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rate_margin(self) -> float:
+        """
+        factor on the model's largest position and pressure rates, in [1, 100]
+        """
+    @rate_margin.setter
+    def rate_margin(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def stop_margin(self) -> float:
+        """
+        distance from a dead stop where the stop may take any force [m], in [0, 0.1] m
+        """
+    @stop_margin.setter
+    def stop_margin(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def window_ticks(self) -> int:
+        """
+        air balance window (stuck-at), in [2, 64]
+        """
+    @window_ticks.setter
+    def window_ticks(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def x1_band(self) -> float:
+        """
+        position reading noise + quantisation band [m], in (0, 0.1] m
+        """
+    @x1_band.setter
+    def x1_band(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class TrackingParams:
+    """
+    the tracking monitor (docs/SAFETY.md)
+    """
+    @staticmethod
+    def fields() -> list:
+        """
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
+        """
+    def __init__(self) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> str:
+        """
+        '' if valid, else a message naming the first bad field
+        """
+    @property
+    def enabled(self) -> bool:
+        """
+        tracking monitor on
+        """
+    @enabled.setter
+    def enabled(self, arg0: bool) -> None:
+        ...
+    @property
+    def error_band(self) -> float:
+        """
+        position error off the target that counts [m], in (0, 0.025] m
+        """
+    @error_band.setter
+    def error_band(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def load_tolerance(self) -> float:
+        """
+        fraction by which the real load may differ from the model's (the limit's flows at those pressures), in [0, 0.9]
+        """
+    @load_tolerance.setter
+    def load_tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def time_margin(self) -> float:
+        """
+        factor on the full stroke's time at the surest valve flow: ticks commanded towards the target while off it beyond that trip, in [1, 100]
+        """
+    @time_margin.setter
+    def time_margin(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class DriftParams:
+    """
+    the slow-drift monitor (docs/SAFETY.md)
+    """
+    @staticmethod
+    def fields() -> list:
+        """
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
+        """
+    def __init__(self) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> str:
+        """
+        '' if valid, else a message naming the first bad field
+        """
+    @property
+    def enabled(self) -> bool:
+        """
+        slow-drift monitor on
+        """
+    @enabled.setter
+    def enabled(self, arg0: bool) -> None:
+        ...
+    @property
+    def leak_rate(self) -> float:
+        """
+        change of p V(x1) with both valves closed the actuator may show [J/s], in [0, 10000] J/s
+        """
+    @leak_rate.setter
+    def leak_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def threshold_bands(self) -> float:
+        """
+        CUSUM threshold, in readings' bands of p V(x1), in [1, 1000]
+        """
+    @threshold_bands.setter
+    def threshold_bands(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class ControllerNodeConfig:
     """
     controller node configuration, SI units
     """
-    controller: clutchctl._core.ControllerParams
-    e2e: E2EParams
-    escalation: EscalationParams
     ids: CanIds
-    recovery: Recovery
-    safe_state: SafeState
+    @staticmethod
+    def fields() -> list:
+        """
+        Every field once, in declaration order: name, unit, doc, kind ('float', 'int', 'bool', 'enum', 'struct'), type (the class of an enum or struct field), min, max, min_inclusive, max_inclusive, nan_ok, ablation (a switch of an ablation), limits (the rule validate() applies, in words), key (clutchd's configuration key of a node field, else None), key_scale and key_unit (the key's unit).
+        """
     def __init__(self) -> None:
+        ...
+    def __repr__(self) -> str:
         ...
     def validate(self) -> str:
         ...
     @property
-    def e2e_error_limit(self) -> int:
+    def controller(self) -> clutchctl._core.ControllerParams:
+        """
+        the controller: law, model, gains, valve timing, plausible readings
+        """
+    @controller.setter
+    def controller(self, arg0: clutchctl._core.ControllerParams) -> None:
         ...
+    @property
+    def drift(self) -> DriftParams:
+        """
+        the slow-drift monitor (docs/SAFETY.md)
+        """
+    @drift.setter
+    def drift(self, arg0: DriftParams) -> None:
+        ...
+    @property
+    def e2e(self) -> E2EParams:
+        """
+        the E2E windows and CRC variant (docs/SAFETY.md)
+        """
+    @e2e.setter
+    def e2e(self, arg0: E2EParams) -> None:
+        ...
+    @property
+    def e2e_error_limit(self) -> int:
+        """
+        rejected frames of one stream in a row that trip, in [1, 1000]
+        """
     @e2e_error_limit.setter
     def e2e_error_limit(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
-    def recovery_frames(self) -> int:
+    def escalation(self) -> EscalationParams:
+        """
+        escalation of overruns and bus trouble (docs/SAFETY.md)
+        """
+    @escalation.setter
+    def escalation(self, arg0: EscalationParams) -> None:
         ...
+    @property
+    def rationality(self) -> RationalityParams:
+        """
+        the rationality monitors (docs/SAFETY.md)
+        """
+    @rationality.setter
+    def rationality(self, arg0: RationalityParams) -> None:
+        ...
+    @property
+    def recovery(self) -> Recovery:
+        """
+        how the safe state ends: auto, or enable_toggle (also the TCU's enable 0 -> 1), "auto" or "enable_toggle"
+        """
+    @recovery.setter
+    def recovery(self, arg0: Recovery) -> None:
+        ...
+    @property
+    def recovery_frames(self) -> int:
+        """
+        plausible sensor frames in a row needed to recover, in [1, 60000]
+        """
     @recovery_frames.setter
     def recovery_frames(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
     def reference_max_delta(self) -> int:
-        ...
+        """
+        the same for the reference, in [1, 14]
+        """
     @reference_max_delta.setter
     def reference_max_delta(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
     def reference_timeout(self) -> float:
         """
-        [s]
+        no accepted reference frame for longer: ReferenceTimeout (5 reference periods) [s], in [0.001, 10] s
         """
     @reference_timeout.setter
     def reference_timeout(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def sensor_max_delta(self) -> int:
+    def safe_state(self) -> SafeState:
+        """
+        valves in the safe state: hold (both closed) or exhaust, "hold" or "exhaust"
+        """
+    @safe_state.setter
+    def safe_state(self, arg0: SafeState) -> None:
         ...
+    @property
+    def sensor_max_delta(self) -> int:
+        """
+        sensor counter jump accepted (delta - 1 frames lost), in [1, 14]
+        """
     @sensor_max_delta.setter
     def sensor_max_delta(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
     def sensor_timeout(self) -> float:
         """
-        [s]
+        no accepted sensor frame for longer: SensorTimeout [s], in [0.001, 10] s
         """
     @sensor_timeout.setter
     def sensor_timeout(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -495,7 +812,7 @@ class ControllerNodeConfig:
     @property
     def stale_hold_ticks(self) -> int:
         """
-        [ticks] a missing sample holds the last command this long, then closes
+        ticks without a new sensor sample that hold the last command; then both close (below sensor_timeout / period), in [0, 9999]
         """
     @stale_hold_ticks.setter
     def stale_hold_ticks(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
@@ -503,10 +820,18 @@ class ControllerNodeConfig:
     @property
     def status_every(self) -> int:
         """
-        [ticks]
+        status frame period [ticks = ms], in [1, 60000]
         """
     @status_every.setter
     def status_every(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tracking(self) -> TrackingParams:
+        """
+        the tracking monitor (docs/SAFETY.md)
+        """
+    @tracking.setter
+    def tracking(self, arg0: TrackingParams) -> None:
         ...
 class ControllerTick:
     @property
