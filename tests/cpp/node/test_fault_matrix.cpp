@@ -376,6 +376,12 @@ Measured run(const Scenario& sc, PlantPreset preset) {
     if (during && (off_mm < 0.5 || k >= kOnset + 300)) settled = true;  // or 300 ms on: where it should be
     if (during && settled) m.max_off_mm = std::max(m.max_off_mm, off_mm);
     const std::uint8_t esc = ctrl.supervisor_state().escalation;
+    // What the TCU reads: the supervisor frame carries the latch (bit 7 of SUP_Escalation).
+    if (t.has_status && (esc & can::escalation::kBusTrouble)) {
+      can::SupervisorFrame sup{};
+      CHECK(can::decode(t.supervisor.data, t.supervisor.dlc, sup) == can::DecodeStatus::Ok);
+      CHECK((sup.escalation & can::escalation::kBusTrouble) != 0);
+    }
     if (during && m.detect == kNone && t.safe && (t.active & sc.bits) && (esc & sc.escalation) == sc.escalation) {
       m.detect = k - kOnset;
       m.bits = t.active & sc.bits;
