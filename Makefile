@@ -51,6 +51,7 @@ browser-setup:
 
 # The Python suite drives the deploy binaries (clutchd, clutch-plant) too.
 py-test: cpp vm-setup browser-setup
+	tools/ensure_test_tools.sh
 	$(PY) -m pytest
 
 test: cpp-test py-test
