@@ -8,7 +8,7 @@ SOURCES := $(shell find cpp python -name '*.cpp' -o -name '*.hpp' -o -name '*.py
            CMakeLists.txt pyproject.toml $(wildcard cpp/*/CMakeLists.txt) $(wildcard can/*.dbc)
 
 .PHONY: demo test install cpp cpp-test py-test vm-setup wheel-check golden figures params-doc control-doc clean \
-        sanitize fuzz fuzz-smoke fuzz-build fuzz-corpus consumer-check ecu ecu-test
+        sanitize fuzz fuzz-smoke fuzz-build fuzz-corpus consumer-check ecu ecu-test mutation mutation-ci
 
 $(VENV)/.created:
 	$(PYTHON) -m venv $(VENV)
@@ -198,6 +198,29 @@ fuzz-smoke:
 # Regenerates the committed seed corpora from the encoders (fuzz/make_corpus.sh).
 fuzz-corpus: fuzz-build
 	fuzz/make_corpus.sh $(FUZZ_BUILD)/fuzz/make_corpus
+
+# Mutation testing (docs/TESTING.md, "Mutation testing"): mutmut 3 over the Python result modules
+# (in a staged tree, build/mutation/py, with the installed extension) and universalmutator's
+# engine over cpp/controller, cpp/plant, cpp/node and cpp/can with the rules of
+# tools/mutation/cpp.rules, each mutant rebuilt incrementally in build/cpp and judged by the
+# ctest programs it changed. The C++ campaign writes each mutant over its file in the work tree
+# and restores it (also on Ctrl-C): leave cpp/ alone while it runs. `make mutation` is the whole
+# campaign (days on 2 cores, resumable: MUTATION_ARGS=--resume); `make mutation-ci` a
+# deterministic sample with the score it must keep (docs/TESTING.md has the measured numbers).
+MUTATION_TOOLS := $(VENV)/.mutation-tools
+$(MUTATION_TOOLS): $(VENV)/.created
+	$(PY) -m pip install -q "mutmut==3.8.1" "universalmutator==1.14.1"
+	touch $@
+
+mutation: cpp $(MUTATION_TOOLS)
+	nice $(PY) tools/mutation/py_mutants.py $(MUTATION_ARGS)
+	nice $(PY) tools/mutation/cpp_mutants.py $(MUTATION_ARGS)
+
+MUTATION_CI_PY  := --every 10 --min-score 0.80
+MUTATION_CI_CPP := --per-room 2 --min-score 0.50
+mutation-ci: cpp $(MUTATION_TOOLS)
+	nice $(PY) tools/mutation/py_mutants.py $(MUTATION_CI_PY)
+	nice $(PY) tools/mutation/cpp_mutants.py $(MUTATION_CI_CPP)
 
 clean:
 	rm -rf build $(VENV)

@@ -1,0 +1,194 @@
+#!/usr/bin/env python3
+"""Mutation testing of the Python result modules with mutmut 3: docs/TESTING.md, "Mutation
+testing".
+
+mutmut 3 copies the sources it mutates into ``mutants/`` beside a ``src/`` (or ``.``) layout
+and puts that copy first on ``sys.path``; the package here lives in python/harness/ and its
+extension ``_core`` is compiled, so the run happens in a staged tree (build/mutation/py):
+``src/clutchctl`` is the package's sources with the built extension, the FMU library and the
+DBC copied from the installed package (the venv's ``pip install .``, so the sources and the
+extension are the same commit's: run ``make install`` first), ``tests/`` the tests the modules
+are judged by, and a ``pyproject.toml`` with mutmut's configuration. Tests that run clutchctl
+in a subprocess import the installed, unmutated package: they cannot kill a mutant.
+
+mutmut mutates inside functions only: module constants (``BAND_FINE``) are pinned by tests of
+their own (tests/python/test_metrics.py), not by this campaign.
+
+--every K runs the mutants whose number ends in a multiple of K (mutmut's names end in
+``__mutmut_N``; K in 2, 5, 10): a deterministic sample, about 1 in K.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib  # type: ignore
+
+ROOT = Path(__file__).resolve().parents[2]
+HERE = Path(__file__).resolve().parent
+# The modules that define results, and the tests that judge them.
+MODULES = {
+    "metrics": ["src/clutchctl/metrics.py"],
+    "sequences": ["src/clutchctl/sequences.py"],
+    "batch": ["src/clutchctl/batch.py"],
+    "evaluate.targets": ["src/clutchctl/evaluate/targets.py"],
+    "calibration": ["src/clutchctl/calibration/fit.py", "src/clutchctl/calibration/pipeline.py",
+                    "src/clutchctl/calibration/plan.py", "src/clutchctl/calibration/record.py",
+                    "src/clutchctl/calibration/result.py"],
+}
+TESTS = ["tests/python/test_metrics.py", "tests/python/test_sequences.py", "tests/python/test_batch.py",
+         "tests/python/test_evaluate.py", "tests/python/test_calibration.py"]
+STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests", 34: "skipped",
+          36: "timeout", 24: "timeout", -24: "timeout", 152: "timeout", 255: "timeout", -11: "killed",
+          -9: "killed", None: "not checked"}
+
+
+def installed_package() -> Path:
+    out = subprocess.run([sys.executable, "-c", "import clutchctl, os; print(os.path.dirname(clutchctl.__file__))"],
+                         check=True, capture_output=True, text=True, cwd="/").stdout.strip()
+    return Path(out)
+
+
+def stage(dest: Path) -> None:
+    if dest.exists():
+        shutil.rmtree(dest)
+    pkg = dest / "src" / "clutchctl"
+    shutil.copytree(ROOT / "python/harness/clutchctl", pkg,
+                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    inst = installed_package()
+    for f in inst.iterdir():  # what the build adds: _core*.so, clutchctl_fmu.so, clutchctl.dbc
+        if f.is_file() and not (pkg / f.name).exists():
+            shutil.copy2(f, pkg / f.name)
+    if not list(pkg.glob("_core*.so")):
+        sys.exit(f"py mutation: no compiled _core in {inst}; run `make install` first")
+    shutil.copytree(ROOT / "tests/python", dest / "tests/python", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(ROOT / "tests/data", dest / "tests/data")
+    (dest / "benchmarks").mkdir()
+    shutil.copy2(ROOT / "benchmarks/bench_calibrate.py", dest / "benchmarks")
+    pytest_opts = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]
+    only = [p for ps in MODULES.values() for p in ps]
+    (dest / "pyproject.toml").write_text(
+        "[tool.mutmut]\n"
+        'source_paths = ["src/"]\n'
+        f"only_mutate = {json.dumps(only)}\n"
+        f"pytest_add_cli_args_test_selection = {json.dumps(TESTS)}\n"
+        'pytest_add_cli_args = ["-p", "no:cacheprovider", "-x", "-q"]\n'
+        'also_copy = ["benchmarks/"]\n'
+        "\n[tool.pytest.ini_options]\n"
+        'testpaths = ["tests/python"]\n'
+        f"xfail_strict = {json.dumps(pytest_opts.get('xfail_strict', True))}\n"
+        f"filterwarnings = {json.dumps(pytest_opts.get('filterwarnings', []))}\n")
+
+
+def module_of(name: str) -> str:
+    for room, paths in MODULES.items():
+        for p in paths:
+            mod = p[len("src/"):-len(".py")].replace("/", ".")
+            if name.startswith(mod + "."):
+                return room
+    return "?"
+
+
+def read_results(dest: Path) -> list:
+    out = []
+    for meta in sorted((dest / "mutants").rglob("*.py.meta")):
+        data = json.loads(meta.read_text())
+        for name, code in data["exit_code_by_key"].items():
+            out.append({"room": module_of(name), "name": name, "status": STATUS.get(code, "suspicious"),
+                        "exit_code": code})
+    return out
+
+
+def load_equivalent() -> dict:
+    path = HERE / "equivalent.toml"
+    if not path.exists():
+        return {}
+    return {e["name"]: e["reason"] for e in tomllib.loads(path.read_text()).get("python", [])}
+
+
+def tally(results: list) -> dict:
+    rooms: dict = {}
+    for r in results:
+        t = rooms.setdefault(r["room"], {s: 0 for s in ("killed", "timeout", "survived", "equivalent", "no tests")})
+        if r["status"] in t:
+            t[r["status"]] += 1
+    return rooms
+
+
+def score(t: dict) -> float:
+    detected = t["killed"] + t["timeout"]
+    return detected / max(detected + t["survived"] + t["no tests"], 1)
+
+
+def summary(results: list) -> str:
+    lines = ["| room | mutants | killed | timeout | survived | no tests | equivalent | score |",
+             "|---|---|---|---|---|---|---|---|"]
+    for room, t in tally(results).items():
+        lines.append(f"| {room} | {sum(t.values())} | {t['killed']} | {t['timeout']} | {t['survived']} | "
+                     f"{t['no tests']} | {t['equivalent']} | {score(t):.1%} |")
+    for r in results:
+        if r["status"] in ("survived", "no tests"):
+            lines.append(f"{r['status']}: {r['name']}")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--stage", type=Path, default=ROOT / "build/mutation/py")
+    ap.add_argument("--every", type=int, choices=(1, 2, 5, 10), default=1)
+    ap.add_argument("--rooms", nargs="+", choices=list(MODULES), default=list(MODULES))
+    ap.add_argument("--max-children", type=int, default=2)
+    ap.add_argument("--resume", action="store_true", help="keep build/mutation/py/mutants (mutmut's results)")
+    ap.add_argument("--out", type=Path, default=ROOT / "build/mutation/py.json")
+    ap.add_argument("--min-score", type=float, help="exit 1 unless detected/(detected+survived) >= this in every room")
+    args = ap.parse_args(argv)
+
+    t0 = time.time()
+    if not (args.resume and (args.stage / "mutants").exists()):
+        stage(args.stage)
+    patterns = []
+    for room in args.rooms:
+        for p in MODULES[room]:
+            mod = p[len("src/"):-len(".py")].replace("/", ".")
+            if args.every == 1:
+                patterns.append(f"{mod}.*")
+            else:
+                digits = "".join(str(d) for d in range(0, 10, args.every))
+                patterns.append(f"{mod}.*__mutmut_*[{digits}]" if args.every != 10 else f"{mod}.*__mutmut_*0")
+    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
+    mutmut = Path(sys.executable).with_name("mutmut")
+    r = subprocess.run(["nice", str(mutmut), "run", "--max-children", str(args.max_children), *patterns],
+                       cwd=args.stage, env=env)
+    if r.returncode != 0:
+        print(f"py mutation: mutmut exited {r.returncode}", file=sys.stderr)
+        return r.returncode
+    import fnmatch
+    equivalent = load_equivalent()
+    results = [x for x in read_results(args.stage) if x["room"] in args.rooms
+               and any(fnmatch.fnmatch(x["name"], p) for p in patterns)]
+    for x in results:
+        if x["status"] == "survived" and x["name"] in equivalent:
+            x["status"], x["reason"] = "equivalent", equivalent[x["name"]]
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(results, indent=1))
+    print(summary(results))
+    print(f"py mutation: {len(results)} mutants in {time.time() - t0:.0f} s")
+    if args.min_score is not None:
+        bad = {room: score(t) for room, t in tally(results).items() if score(t) < args.min_score}
+        for room, s in bad.items():
+            print(f"py mutation: {room} scores {s:.1%}, below {args.min_score:.0%}")
+        return 1 if bad else 0
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
