@@ -129,7 +129,7 @@ def digest(path: Path) -> str:
 def build_tests(build: Path, programs: dict, timeout: float) -> bool:
     targets = sorted({p.name for p in programs.values()})
     try:
-        r = subprocess.run(["nice", "cmake", "--build", str(build), "-j", "2", "--target", *targets],
+        r = subprocess.run(["cmake", "--build", str(build), "-j", "2", "--target", *targets],
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=timeout)
     except subprocess.TimeoutExpired:
         return False
@@ -138,7 +138,7 @@ def build_tests(build: Path, programs: dict, timeout: float) -> bool:
 
 def run_tests(build: Path, names: list, timeout: float) -> str:
     regex = "^(" + "|".join(re.escape(n) for n in sorted(names)) + ")$"
-    r = subprocess.run(["nice", "ctest", "--test-dir", str(build), "-R", regex, "--timeout", str(timeout),
+    r = subprocess.run(["ctest", "--test-dir", str(build), "-R", regex, "--timeout", str(timeout),
                         "--stop-on-failure", "-j", "2"], capture_output=True, text=True)
     if r.returncode == 0:
         return "survived"
@@ -170,6 +170,8 @@ def main(argv=None) -> int:
     ap.add_argument("--rooms", nargs="+", default=list(ROOMS), choices=ROOMS)
     ap.add_argument("--per-room", type=int, help="at most N mutants per room (the N smallest keys)")
     ap.add_argument("--every", type=int, help="only the mutants whose key is divisible by K")
+    ap.add_argument("--only-cpp", action="store_true",
+                    help="only mutants of .cpp files (one object rebuilt each; a header rebuilds every includer)")
     ap.add_argument("--timeout", type=float, default=120.0, help="per test program [s]")
     ap.add_argument("--out", type=Path, default=Path("build/mutation/cpp.jsonl"),
                     help="one JSON line per mutant (appended; --resume skips the ids already there)")
@@ -187,6 +189,8 @@ def main(argv=None) -> int:
                 m["room"] = room
                 mutants.append(m)
     total = len(mutants)
+    if args.only_cpp:
+        mutants = [m for m in mutants if m["file"].endswith(".cpp")]
     mutants = select(mutants, args.per_room, args.every)
     print(f"cpp mutation: {total} mutants in {', '.join(args.rooms)}; {len(mutants)} selected "
           f"({time.time() - t0:.0f} s to generate)", flush=True)

@@ -45,8 +45,9 @@ MODULES = {
                     "src/clutchctl/calibration/plan.py", "src/clutchctl/calibration/record.py",
                     "src/clutchctl/calibration/result.py"],
 }
-TESTS = ["tests/python/test_metrics.py", "tests/python/test_sequences.py", "tests/python/test_batch.py",
-         "tests/python/test_evaluate.py", "tests/python/test_calibration.py"]
+TESTS = {"metrics": ["tests/python/test_metrics.py"], "sequences": ["tests/python/test_sequences.py"],
+         "batch": ["tests/python/test_batch.py"], "evaluate.targets": ["tests/python/test_evaluate.py"],
+         "calibration": ["tests/python/test_calibration.py"]}
 STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests", 34: "skipped",
           36: "timeout", 24: "timeout", -24: "timeout", 152: "timeout", 255: "timeout", -11: "killed",
           -9: "killed", None: "not checked"}
@@ -58,7 +59,7 @@ def installed_package() -> Path:
     return Path(out)
 
 
-def stage(dest: Path) -> None:
+def stage(dest: Path, rooms: list) -> None:
     if dest.exists():
         shutil.rmtree(dest)
     pkg = dest / "src" / "clutchctl"
@@ -75,12 +76,13 @@ def stage(dest: Path) -> None:
     (dest / "benchmarks").mkdir()
     shutil.copy2(ROOT / "benchmarks/bench_calibrate.py", dest / "benchmarks")
     pytest_opts = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]
-    only = [p for ps in MODULES.values() for p in ps]
+    only = [p for room in rooms for p in MODULES[room]]
+    tests = [t for room in rooms for t in TESTS[room]]
     (dest / "pyproject.toml").write_text(
         "[tool.mutmut]\n"
         'source_paths = ["src/"]\n'
         f"only_mutate = {json.dumps(only)}\n"
-        f"pytest_add_cli_args_test_selection = {json.dumps(TESTS)}\n"
+        f"pytest_add_cli_args_test_selection = {json.dumps(tests)}\n"
         'pytest_add_cli_args = ["-p", "no:cacheprovider", "-x", "-q"]\n'
         'also_copy = ["benchmarks/"]\n'
         "\n[tool.pytest.ini_options]\n"
@@ -154,7 +156,7 @@ def main(argv=None) -> int:
 
     t0 = time.time()
     if not (args.resume and (args.stage / "mutants").exists()):
-        stage(args.stage)
+        stage(args.stage, args.rooms)
     patterns = []
     for room in args.rooms:
         for p in MODULES[room]:
@@ -164,7 +166,9 @@ def main(argv=None) -> int:
             else:
                 digits = "".join(str(d) for d in range(0, 10, args.every))
                 patterns.append(f"{mod}.*__mutmut_*[{digits}]" if args.every != 10 else f"{mod}.*__mutmut_*0")
+    # The tests that start the deploy binaries look for them beside the staged tree otherwise.
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
+    env.setdefault("CLUTCHCTL_BIN_DIR", str(ROOT / "build/cpp/cpp/runtime"))
     mutmut = Path(sys.executable).with_name("mutmut")
     r = subprocess.run(["nice", str(mutmut), "run", "--max-children", str(args.max_children), *patterns],
                        cwd=args.stage, env=env)
