@@ -177,7 +177,9 @@ def main(argv=None) -> int:
                     help="one JSON line per mutant (appended; --resume skips the ids already there)")
     ap.add_argument("--resume", action="store_true")
     ap.add_argument("--list", action="store_true", help="count and list the selected mutants, run nothing")
-    ap.add_argument("--min-score", type=float, help="exit 1 unless detected/(detected+survived) >= this in every room")
+    ap.add_argument("--min-score", type=float,
+                    help="exit 1 unless detected/(detected+survived) >= this in every room (with --pooled: over all)")
+    ap.add_argument("--pooled", action="store_true", help="--min-score over the rooms together (a small sample)")
     args = ap.parse_args(argv)
     src = args.src.resolve()
 
@@ -267,7 +269,7 @@ def main(argv=None) -> int:
     print(summary(all_results))
     print(f"cpp mutation: {len(results)} mutants run in {time.time() - t0:.0f} s")
     if args.min_score is not None:
-        return check_score(all_results, args.min_score)
+        return check_score(all_results, args.min_score, args.pooled)
     return 0
 
 
@@ -303,8 +305,11 @@ def summary(results: list) -> str:
     return "\n".join(lines)
 
 
-def check_score(results: list, minimum: float) -> int:
-    bad = {room: score(t) for room, t in tally(results).items() if score(t) < minimum}
+def check_score(results: list, minimum: float, pooled: bool = False) -> int:
+    rooms = tally(results)
+    if pooled:
+        rooms = {"+".join(rooms): {k: sum(t[k] for t in rooms.values()) for k in next(iter(rooms.values()))}}
+    bad = {room: score(t) for room, t in rooms.items() if score(t) < minimum}
     for room, s in bad.items():
         print(f"cpp mutation: cpp/{room} scores {s:.1%}, below {minimum:.0%}")
     return 1 if bad else 0

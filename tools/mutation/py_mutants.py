@@ -151,7 +151,9 @@ def main(argv=None) -> int:
     ap.add_argument("--max-children", type=int, default=2)
     ap.add_argument("--resume", action="store_true", help="keep build/mutation/py/mutants (mutmut's results)")
     ap.add_argument("--out", type=Path, default=ROOT / "build/mutation/py.json")
-    ap.add_argument("--min-score", type=float, help="exit 1 unless detected/(detected+survived) >= this in every room")
+    ap.add_argument("--min-score", type=float,
+                    help="exit 1 unless detected/(detected+survived) >= this in every room (with --pooled: over all)")
+    ap.add_argument("--pooled", action="store_true", help="--min-score over the rooms together (a small sample)")
     args = ap.parse_args(argv)
 
     t0 = time.time()
@@ -170,7 +172,7 @@ def main(argv=None) -> int:
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
     env.setdefault("CLUTCHCTL_BIN_DIR", str(ROOT / "build/cpp/cpp/runtime"))
     mutmut = Path(sys.executable).with_name("mutmut")
-    r = subprocess.run(["nice", str(mutmut), "run", "--max-children", str(args.max_children), *patterns],
+    r = subprocess.run([str(mutmut), "run", "--max-children", str(args.max_children), *patterns],
                        cwd=args.stage, env=env)
     if r.returncode != 0:
         print(f"py mutation: mutmut exited {r.returncode}", file=sys.stderr)
@@ -187,7 +189,10 @@ def main(argv=None) -> int:
     print(summary(results))
     print(f"py mutation: {len(results)} mutants in {time.time() - t0:.0f} s")
     if args.min_score is not None:
-        bad = {room: score(t) for room, t in tally(results).items() if score(t) < args.min_score}
+        rooms = tally(results)
+        if args.pooled and rooms:
+            rooms = {"+".join(rooms): {k: sum(t[k] for t in rooms.values()) for k in next(iter(rooms.values()))}}
+        bad = {room: score(t) for room, t in rooms.items() if score(t) < args.min_score}
         for room, s in bad.items():
             print(f"py mutation: {room} scores {s:.1%}, below {args.min_score:.0%}")
         return 1 if bad else 0

@@ -1,0 +1,84 @@
+"""The mutation campaigns' own logic (tools/mutation, docs/TESTING.md): what counts as a code
+change, the deterministic sample and the score. The rules themselves are checked where
+universalmutator is installed (`make mutation` installs it)."""
+import importlib.util
+import pathlib
+import sys
+
+import pytest
+
+TOOLS = pathlib.Path(__file__).resolve().parents[2] / "tools" / "mutation"
+
+
+def _load(name):
+    spec = importlib.util.spec_from_file_location(name, TOOLS / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+cpp = _load("cpp_mutants")
+py = _load("py_mutants")
+
+
+def test_comments_are_blanked_and_strings_kept_or_emptied():
+    src = 'a = 1; // b < c\n/* x\n y */ s = "p // q";\n'
+    out = cpp.strip_comments(src)
+    assert out.count("\n") == src.count("\n") and "b < c" not in out and "y */" not in out
+    assert '"p // q"' in out
+    assert '""' in cpp.strip_comments(src, strings=True)
+
+
+def test_the_sample_is_a_stable_subset():
+    ms = [{"room": r, "file": f"cpp/{r}/x.cpp", "line": i, "id": str(i), "key": k}
+          for i, (r, k) in enumerate([("can", 9), ("can", 3), ("can", 6), ("plant", 4), ("plant", 2)])]
+    two = cpp.select(ms, per_room=2, every=None)
+    assert sorted(m["key"] for m in two) == [2, 3, 4, 6]
+    # One more mutant elsewhere does not move the others' choice.
+    more = cpp.select(ms + [{"room": "plant", "file": "cpp/plant/y.cpp", "line": 1, "id": "x", "key": 100}], 2, None)
+    assert [m["key"] for m in more] == [m["key"] for m in two]
+    assert sorted(m["key"] for m in cpp.select(ms, None, 3)) == [3, 6, 9]
+
+
+def test_the_score_counts_detected_against_survived_only():
+    rs = ([{"room": "can", "status": "killed"}] * 8 + [{"room": "can", "status": "timeout"}]
+          + [{"room": "can", "status": "survived"}] + [{"room": "can", "status": s} for s in
+                                                       ("equivalent", "invalid", "untested")])
+    t = cpp.tally(rs)["can"]
+    assert cpp.score(t) == pytest.approx(0.9)
+    assert cpp.check_score(rs, 0.9) == 0 and cpp.check_score(rs, 0.95) == 1
+    rs2 = rs + [{"room": "plant", "status": "killed"}] * 10
+    assert cpp.check_score(rs2, 0.95) == 1 and cpp.check_score(rs2, 0.95, pooled=True) == 0
+
+
+def test_python_rooms_name_modules_and_their_tests():
+    root = TOOLS.parents[1]
+    for room, paths in py.MODULES.items():
+        for p in paths:
+            assert (root / "python/harness/clutchctl" / p[len("src/clutchctl/"):]).is_file(), p
+        for t in py.TESTS[room]:
+            assert (root / t).is_file(), t
+    assert py.module_of("clutchctl.calibration.fit.x_fit__mutmut_3") == "calibration"
+    assert py.module_of("clutchctl.metrics.x_dwells__mutmut_1") == "metrics"
+
+
+def test_the_rules_mutate_operators_not_templates_comments_or_exponents():
+    pytest.importorskip("universalmutator")
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        src = pathlib.Path(tmp)
+        (src / "cpp/can").mkdir(parents=True)
+        (src / "cpp/can/x.cpp").write_text(
+            "#include <array>\n"
+            "std::array<double, 3> a;  // if (x < y) never\n"
+            "bool f(int n) { return n < 4 && g(2e-5); }\n"
+            "int h(int k) {\n  k = k + 1;\n  return k;\n}\n")
+        found = {(m["line"], m["mutant"]) for m in cpp.generate(src, pathlib.Path("cpp/can/x.cpp"))}
+    assert {line for line, _ in found} == {2, 3, 5}, found   # not the include
+    # The template's bracket and the comment are left alone; its size is a literal like any.
+    assert {m for line, m in found if line == 2} == {"std::array<double, (3 + 1)> a;  // if (x < y) never"}
+    assert (3, "bool f(int n) { return n <= 4 && g(2e-5); }") in found
+    assert (3, "bool f(int n) { return n < 4 || g(2e-5); }") in found
+    assert (5, ";/*k = k + 1;*/") in found
+    assert not any("e-(" in m for _, m in found)   # no literal mutant inside an exponent
