@@ -72,6 +72,37 @@ TEST_CASE("after the close command the valve still passes its close lag's air; t
   CHECK(!air.busy() && !air.event_within(1000) && air.command() == 0);
 }
 
+TEST_CASE("the last valve event is the latest open or close: a long and a short pulse ending together look alike") {
+  // Killed a mutation survivor (docs/TESTING.md): the latest event taken as the earlier close
+  // of the two valves, so the unused exhaust's "never" made the open count instead.
+  const ActuatorModel m = valveset_model(1);
+  const RobustParams rp = iv(1);
+  for (bool fresh : {true, false}) {
+    ValveAir longer(m, rp, T), shorter(m, rp, T);
+    if (!fresh) {
+      longer.reset();
+      shorter.reset();
+    }
+    for (int k = 0; k < 10; ++k) {
+      longer.commit(+1);
+      shorter.commit(k == 9 ? +1 : 0);
+    }
+    longer.commit(0);
+    shorter.commit(0);
+    int same = 0, n_true = -1;
+    for (int wait = 0; wait < 300; ++wait) {
+      for (int n = 0; n < 300; n += 7) {
+        same += longer.event_within(n) == shorter.event_within(n);
+        if (wait == 100 && n_true < 0 && longer.event_within(n)) n_true = n;
+      }
+      longer.commit(0);
+      shorter.commit(0);
+    }
+    CHECK(same == 300 * 43);
+    CHECK(n_true > 0);  // 100 periods after the close, some window still sees it, a short one not
+  }
+}
+
 TEST_CASE("the rated-flow correction follows the measured air, within its bounds") {
   ValveAir air(valveset_model(1), RobustParams{}, T);
   air.learn_gain(0, 1.2, 0.5, 0.6, 1.5);
