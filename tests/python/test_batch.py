@@ -304,3 +304,14 @@ def test_executor_names_and_the_plant_key():
     assert not np.array_equal(paper["air_supplied_g"], serial["air_supplied_g"])
     with pytest.raises(ValueError, match="executor"):
         batch.run_batch([SHORT], executor="threads")
+
+
+def test_the_cpp_metrics_take_the_python_definitions_at_any_period():
+    """The bands the C++ table metrics use are clutchctl.metrics' constants, and the period the
+    one asked for (the module's own copy is built at import, so a mutant of the builder is
+    seen only by calling it)."""
+    b = batch._bands(2e-3)
+    assert (b.fine, b.coarse, b.end_window, b.reach_time) == (
+        metrics.BAND_FINE, metrics.BAND_COARSE, metrics.END_WINDOW, metrics.REQ_REACH_TIME)
+    assert (b.steady_error, b.engage_lo, b.engage_hi, b.period) == (
+        metrics.REQ_STEADY_ERROR, *metrics.ENGAGE_AREA, 2e-3)

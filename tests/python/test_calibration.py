@@ -329,3 +329,13 @@ def test_evaluate_perturbs_the_calibrated_load_not_the_presets(clutch_toml):
     kl = plant_from_file(clutch_toml).model.Kl
     assert evaluate.load_overrides("Kl x1.2", 2, str(clutch_toml)) == {"Kl": pytest.approx(1.2 * kl, rel=1e-15)}
     assert evaluate.plant_for(str(clutch_toml), 2, "Kl x1.2", 1).model.Kl == pytest.approx(1.2 * kl, rel=1e-15)
+
+
+def test_the_plans_header_states_its_duration_and_each_part_once():
+    from clutchctl.calibration import plan
+    text = plan.plan_csv(2, 60.0)
+    last = plan.plan_points(2, 60.0)[-1][0]
+    assert text.splitlines()[0].startswith(f"# clutchctl calibration plan, valveset 2, {last:.1f} s:")
+    parts = [line for line in text.splitlines()[2:] if line.startswith("#")]
+    assert parts and len(parts) == len(set(parts))
+    assert text.splitlines()[2].startswith("# ")   # the first part is named before its points

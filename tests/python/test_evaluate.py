@@ -3,6 +3,7 @@ and the batch worker hook it uses. The reduced matrix is the CI gate of controll
 IV's targets is its own test, so a miss names the target, the measured value and the cells."""
 import json
 import math
+import re
 import time
 
 import numpy as np
@@ -269,6 +270,13 @@ def test_no_worse_than_the_baseline_names_each_worse_metric(reduced):
     t = evaluate._no_worse(worse, iv, "IV")
     assert not t.met and t.measured.startswith("worse in: pass rate 0.0% vs")
     assert "air / 4.5 s" in t.measured and t.measured.count(";") == 1
+    # A metric is named by its heading without the reduction's note: "openings / 4.5 s 40.0 vs".
+    more = iv.copy()
+    more["openings_per_4s5"] += 40.0
+    t = evaluate._no_worse(more, iv, "IV")
+    got = re.fullmatch(r"worse in: openings / 4\.5 s (\d+\.\d) vs (\d+\.\d)", t.measured)
+    assert got, t.measured   # the heading without "(mean / max)", then both numbers
+    assert float(got[1]) - float(got[2]) == pytest.approx(40.0, abs=0.11)
     rate = {c: table["engage_met"][table["controller"] == c].sum() /
                table["engage_steps"][table["controller"] == c].sum() for c in ("II", "IV")}
     assert rate["IV"] > rate["II"]

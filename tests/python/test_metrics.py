@@ -234,3 +234,13 @@ def test_the_reach_time_is_0_1_s_inclusive_one_period_decides():
         assert t02 == pytest.approx(k * period, abs=1e-12)
         assert err == 0.0
         assert met is want, k
+
+
+def test_the_comparison_shows_each_runs_worst_t02_and_end_error():
+    """format_comparison's columns carry the run's own numbers (a mutation survivor printed
+    "never" in place of both and no test looked)."""
+    tot = dict(m.run_metrics(engage_step()), engage_worst_t_02=0.0423, engage_worst_end_error_mm=0.1234)
+    row = m.format_comparison([("cfg", tot)]).splitlines()[1].split()
+    assert row[:4] == ["cfg", "1/1", "0.042", "0.123"]
+    never = dict(tot, engage_worst_t_02=None)
+    assert m.format_comparison([("cfg", never)]).splitlines()[1].split()[2] == "never"

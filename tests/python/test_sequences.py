@@ -268,3 +268,51 @@ def test_toml_sequences_load_in_linear_time(tmp_path):
     f.write_text(f.read_text(encoding="utf-8") + "[[step]]\nuntil_s = 41\nref_mm = 'x'\n", encoding="utf-8")
     with pytest.raises(SequenceError, match=rf"many.toml:{3 * n + 3}: ref_mm: 'x' is not a number"):
         sq.load(f)
+
+
+# --- survivors of the mutation campaign (docs/TESTING.md, "Mutation testing") -----------------
+
+def test_a_name_saved_in_toml_is_loaded_back(tmp_path):
+    path = tmp_path / "named.toml"
+    sq.save(path, [(0.5, 0.0), (1.0, 5e-3)], name="engage twice")
+    assert sq.load(path).label == "engage twice"
+    sq.save(path, [(0.5, 0.0), (1.0, 5e-3)])
+    assert sq.load(path).label == "sequence named.toml"   # no name: the file's label
+
+
+def test_saving_to_another_suffix_names_the_file(tmp_path):
+    path = tmp_path / "steps.txt"
+    with pytest.raises(SequenceError, match=r"steps\.txt: sequence files must end in \.csv or \.toml") as e:
+        sq.save(path, [(0.5, 0.0)])
+    assert e.value.path == str(path) and not path.exists()
+
+
+def test_to_steps_of_one_sample_is_one_step():
+    assert sq.to_steps([4e-3]) == ((0.001, 4e-3),)
+    with pytest.raises(SequenceError, match="non-empty"):
+        sq.to_steps([])
+
+
+def test_smoothing_argument_errors_say_what_is_allowed():
+    with pytest.raises(ValueError, match=r"^duration must be >= 0, got -1"):
+        sq.smooth(sq.benchmark(1), duration=-1)
+    with pytest.raises(ValueError, match=r"^max_rate must be > 0, got 0"):
+        sq.smooth(sq.benchmark(1), max_rate=0)
+    with pytest.raises(ValueError, match=r"^reference must be a non-empty 1-D array$"):
+        sq.smooth([], duration=0.1)
+
+
+def test_toml_errors_give_the_line_once_and_the_columns_needed(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[[step]]\nuntil_s = 0.5\nref_mm = = 3\n")
+    with pytest.raises(SequenceError, match=r"bad\.toml:3: not valid TOML") as e:
+        sq.load(bad)
+    assert "(at line" not in str(e.value)   # tomllib's own position is replaced by ours
+    two = tmp_path / "two.toml"
+    two.write_text("[[step]]\nuntil_s = 0.5\n")
+    with pytest.raises(SequenceError, match="e.g. until_s and ref_mm"):
+        sq.load(two)
+    table = tmp_path / "table.toml"
+    table.write_text("step = [1, 2]\n")
+    with pytest.raises(SequenceError, match="step 1 must be a table"):
+        sq.load(table)

@@ -149,6 +149,7 @@ def main(argv=None) -> int:
     ap.add_argument("--every", type=int, choices=(1, 2, 5, 10), default=1)
     ap.add_argument("--rooms", nargs="+", choices=list(MODULES), default=list(MODULES))
     ap.add_argument("--max-children", type=int, default=2)
+    ap.add_argument("--names", nargs="+", help="only these mutants (mutmut's names or fnmatch patterns)")
     ap.add_argument("--resume", action="store_true", help="keep build/mutation/py/mutants (mutmut's results)")
     ap.add_argument("--out", type=Path, default=ROOT / "build/mutation/py.json")
     ap.add_argument("--min-score", type=float,
@@ -169,6 +170,8 @@ def main(argv=None) -> int:
                 digits = "".join(str(d) for d in range(0, 10, args.every))
                 patterns.append(f"{mod}.*__mutmut_*[{digits}]" if args.every != 10 else f"{mod}.*__mutmut_*0")
     # The tests that start the deploy binaries look for them beside the staged tree otherwise.
+    if args.names:
+        patterns = list(args.names)
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
     env.setdefault("CLUTCHCTL_BIN_DIR", str(ROOT / "build/cpp/cpp/runtime"))
     mutmut = Path(sys.executable).with_name("mutmut")
