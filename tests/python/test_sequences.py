@@ -316,3 +316,23 @@ def test_toml_errors_give_the_line_once_and_the_columns_needed(tmp_path):
     table.write_text("step = [1, 2]\n")
     with pytest.raises(SequenceError, match="step 1 must be a table"):
         sq.load(table)
+
+
+def test_a_points_profile_must_last_a_period_and_keeps_its_period(tmp_path):
+    one = tmp_path / "one.csv"
+    one.write_text("time_s,position_mm\n0,2\n")
+    with pytest.raises(SequenceError, match=r"one\.csv:2: the profile must last at least one period"):
+        sq.load(one)
+    two = tmp_path / "two.csv"
+    two.write_text("time_s,position_mm\n0,0\n0.1,5\n")
+    assert sq.load(two, period=2e-3).period == 2e-3
+
+
+def test_a_bad_number_names_its_column_and_a_bad_ramp_its_positions(tmp_path):
+    for text, col in (("t_end_s,ref_mm\n0.5,0\n1.0,abc\n", "ref_mm"), ("t_end_s,ref_mm\n0.5,0\nx,3\n", "t_end_s")):
+        bad = tmp_path / "bad.csv"
+        bad.write_text(text)
+        with pytest.raises(SequenceError, match=rf"bad\.csv:3: {col}: '\w+' is not a number"):
+            sq.load(bad)
+    with pytest.raises(ValueError, match=r"0\.600 s ramp from 16 to 10 mm at t = 1\.500 s does not fit"):
+        sq.smooth(sq.benchmark(1), 0.6)
