@@ -267,6 +267,24 @@ TEST_CASE("DAQ: prescaler, sequence and pool errors") {
   CHECK(r.error_code({0xE0, 0x10, 0, 0, 0, 0, 1, 0}) == 0x27);        // timestamps asked
 }
 
+TEST_CASE("DAQ: the pools' edges: the whole list pool allocates, an ODT one byte past a frame is refused") {
+  // Killed two mutation survivors (docs/TESTING.md): ALLOC_DAQ refusing exactly kMaxDaqLists
+  // lists, and the ODT's byte count going down instead of up (so no ODT was ever too long).
+  Rig r;
+  r.connect();
+  CHECK(r.positive({0xD6}));
+  CHECK(r.error_code({0xD5, 0, std::uint8_t(kMaxDaqLists + 1), 0}) == 0x30);  // one list past the pool
+  CHECK(r.positive({0xD5, 0, std::uint8_t(kMaxDaqLists), 0}));                // the whole pool
+  CHECK(r.positive({0xD4, 0, 0, 0, 1}));
+  CHECK(r.positive({0xD3, 0, 0, 0, 0, 2}));
+  CHECK(r.positive({0xE2, 0, 0, 0, 0, 0}));
+  CHECK(r.positive(cat({0xE1, 0xFF, 4, 0}, le32(sig_addr("x1")))));
+  CHECK(r.positive(cat({0xE1, 0xFF, 4, 0}, le32(sig_addr("p")))));  // PID + 8 bytes: 9 > MAX_DTO
+  CHECK(r.positive({0xE0, 0x00, 0, 0, 0, 0, 1, 0}));
+  CHECK(r.error_code({0xDE, 2, 0, 0}) == 0x2A);  // DAQ_CONFIG: the ODT does not fit its frame
+  CHECK(r.error_code({0xDE, 1, 0, 0}) == 0x2A);
+}
+
 TEST_CASE("the tick path allocates nothing: service and sample with DAQ running, a write accepted") {
   Rig r;
   r.connect();
