@@ -351,3 +351,47 @@ def test_ablations_are_the_registrys_flagged_switches():
     assert set(evaluate.ABLATIONS) >= {"adapt_load", "fine", "learn_moving"}
     assert all(fields[a]["kind"] == "bool" and getattr(_core.RobustParams(), a) for a in evaluate.ABLATIONS)
     assert not fields["stick_seen"]["ablation"]  # a bool, but a rule, not a part to switch off
+
+
+def test_missed_targets_name_their_cells_and_what_was_measured(reduced):
+    """check_targets on a copy of the reduced table where IV misses some targets in one cell
+    each (mutation survivors: the flags, the targets' texts, the cells of a miss, the benchmark
+    filter)."""
+    from clutchctl.evaluate.table import worst_of
+    from clutchctl.evaluate.targets import cell_label
+    t = reduced[0].copy()
+    iv = t["controller"] == "IV"
+    # First every target met, then one miss each.
+    t["engage_met"][iv] = t["engage_steps"][iv]
+    if "engage_met_feasible" in t.dtype.names:
+        t["engage_met_feasible"][iv] = t["engage_feasible"][iv]
+    for col, v in (("limit_cycle_engage_mm", 0.0), ("end_error_max_mm", 0.0), ("openings_per_4s5", 10.0),
+                   ("air_per_4s5_g", 0.0)):
+        t[col][iv] = v
+    assert all(x.met for x in evaluate.check_targets(t) if not x.name.startswith("nominal"))
+    first = int(np.flatnonzero(iv & (t["engage_steps"] > 0))[0])
+    t["engage_met"][first] = t["engage_steps"][first] - 1
+    t["limit_cycle_engage_mm"][first] = 0.25
+    bench = int(np.flatnonzero(iv & (t["sequence"] == "benchmark"))[0])
+    t["openings_per_4s5"][bench] = 31.0
+    t["air_per_4s5_g"][bench] = 1e3
+    got = {x.name: x for x in evaluate.check_targets(t)}
+    n, m = int(t["engage_steps"][iv].sum()), int(t["engage_met"][iv].sum())
+    assert got["pass rate"].met is False and got["pass rate"].target == "100 %"
+    assert got["pass rate"].measured == f"{m}/{n} ({m / n:.1%})"
+    assert got["pass rate"].cells == [cell_label(t[first])]
+    assert got["worst end error (engage)"].target == "<= 0.1 mm"
+    lc = got["limit cycle (engage steps)"]
+    assert (lc.met, lc.measured, lc.cells) == (False, "0.250 mm", [cell_label(t[first])])
+    op = got["openings / 4.5 s (benchmark)"]
+    assert (op.met, op.measured, op.cells) == (False, "31.0", [cell_label(t[bench])])
+    air = got["air vs II (same cell)"]
+    assert air.met is False and air.cells == [cell_label(t[bench])]
+    # The fill times: per (valveset, plant), IV's worst t_02 over its nominal benchmark cells.
+    ft = evaluate.fill_times(t)
+    assert ft
+    for e in ft:
+        rows = t[iv & (t["sequence"] == "benchmark") & (t["valveset"] == e["valveset"]) & (t["plant"] == e["plant"])]
+        nominal = rows[rows["load"] == "nominal"]
+        assert nominal.size and e["t02_nominal_s"] == worst_of(nominal["t02_16mm_s"])
+        assert e["t02_all_s"] == worst_of(rows["t02_16mm_s"])
