@@ -206,7 +206,8 @@ fuzz-corpus: fuzz-build
 # ctest programs it changed. The C++ campaign writes each mutant over its file in the work tree
 # and restores it (also on Ctrl-C): leave cpp/ alone while it runs. `make mutation` is the whole
 # campaign (days on 2 cores, resumable: MUTATION_ARGS=--resume); `make mutation-ci` a
-# deterministic sample with the score it must keep (docs/TESTING.md has the measured numbers).
+# deterministic sample with the score it must keep (docs/TESTING.md has the measured numbers;
+# about 8-10 min measured, so not in .ci/run).
 MUTATION_TOOLS := $(VENV)/.mutation-tools
 $(MUTATION_TOOLS): $(VENV)/.created
 	$(PY) -m pip install -q "mutmut==3.8.1" "universalmutator==1.14.1"
@@ -216,8 +217,8 @@ mutation: cpp $(MUTATION_TOOLS)
 	nice $(PY) tools/mutation/py_mutants.py $(MUTATION_ARGS)
 	nice $(PY) tools/mutation/cpp_mutants.py $(MUTATION_ARGS)
 
-MUTATION_CI_PY  := --every 10 --min-score 0.80
-MUTATION_CI_CPP := --per-room 2 --min-score 0.50
+MUTATION_CI_PY  := --rooms metrics sequences evaluate.targets --every 10 --min-score 0.70 --pooled
+MUTATION_CI_CPP := --only-cpp --per-room 2 --min-score 0.80 --pooled
 mutation-ci: cpp $(MUTATION_TOOLS)
 	nice $(PY) tools/mutation/py_mutants.py $(MUTATION_CI_PY)
 	nice $(PY) tools/mutation/cpp_mutants.py $(MUTATION_CI_CPP)

@@ -142,7 +142,9 @@ def run_tests(build: Path, names: list, timeout: float) -> str:
                         "--stop-on-failure", "-j", "2"], capture_output=True, text=True)
     if r.returncode == 0:
         return "survived"
-    return "timeout" if "***Timeout" in r.stdout and "Failed  " not in r.stdout else "killed"
+    failed = re.findall(r"Test\s+#\d+: (\S+) \.+\*+(Failed|Exception|Timeout)", r.stdout)
+    print("    failed: " + ", ".join(f"{n} ({why})" for n, why in failed), flush=True)
+    return "timeout" if failed and all(why == "Timeout" for _, why in failed) else "killed"
 
 
 def load_equivalent() -> dict:
