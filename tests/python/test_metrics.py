@@ -244,3 +244,18 @@ def test_the_comparison_shows_each_runs_worst_t02_and_end_error():
     assert row[:4] == ["cfg", "1/1", "0.042", "0.123"]
     never = dict(tot, engage_worst_t_02=None)
     assert m.format_comparison([("cfg", never)]).splitlines()[1].split()[2] == "never"
+
+
+def test_the_step_table_judges_only_engage_area_steps():
+    """A step outside the engage area gets no verdict in the table; one inside says met or
+    MISSED (a mutation survivor printed a placeholder in the empty cell)."""
+    run = engage_step()
+    steps = m.step_metrics(run)
+    rows = m.format_table(steps, m.run_metrics(run)).splitlines()[1:1 + len(steps)]
+    for s, row in zip(steps, rows):
+        last = row.split()[-1]
+        if s.meets_requirement is None:
+            assert last == str(s.input_changes), row
+        else:
+            assert last == ("met" if s.meets_requirement else "MISSED"), row
+    assert any(s.meets_requirement is None for s in steps) and any(s.meets_requirement for s in steps)
