@@ -83,11 +83,10 @@ def stage(dest: Path, rooms: list) -> None:
         'source_paths = ["src/"]\n'
         f"only_mutate = {json.dumps(only)}\n"
         f"pytest_add_cli_args_test_selection = {json.dumps(tests)}\n"
-        # The dask test starts a cluster whose dashboard takes port 8787, which another run on
-        # the machine may hold (main binds any free port since 887c785); it judges only the
-        # dask executor, whose functions no other test reaches either ("no tests").
-        'pytest_add_cli_args = ["-p", "no:cacheprovider", "-x", "-q", "--deselect", '
-        '"tests/python/test_evaluate.py::test_dask_executor_gives_the_same_table"]\n'
+        # The dask tests start a cluster whose dashboard takes port 8787, which another run on
+        # the machine may hold (main binds any free port since 887c785): they judge only the
+        # dask executor, and fail mutmut's first run when the port is taken.
+        'pytest_add_cli_args = ["-p", "no:cacheprovider", "-x", "-q", "-k", "not dask"]\n'
         'also_copy = ["benchmarks/"]\n'
         "\n[tool.pytest.ini_options]\n"
         'testpaths = ["tests/python"]\n'
