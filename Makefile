@@ -207,7 +207,7 @@ fuzz-corpus: fuzz-build
 # and restores it (also on Ctrl-C): leave cpp/ alone while it runs. `make mutation` is the whole
 # campaign (days on 2 cores, resumable: MUTATION_ARGS=--resume); `make mutation-ci` a
 # deterministic sample with the score it must keep (docs/TESTING.md has the measured numbers;
-# about 8-10 min measured, so not in .ci/run).
+# its C++ mutants alone took 7.3 min on the loaded machine, so not in .ci/run).
 MUTATION_TOOLS := $(VENV)/.mutation-tools
 $(MUTATION_TOOLS): $(VENV)/.created
 	$(PY) -m pip install -q "mutmut==3.8.1" "universalmutator==1.14.1"
