@@ -426,3 +426,13 @@ def test_the_fast_candump_reader_reads_what_python_can_reads(tmp_path):
         other = tmp_path / "other.log"
         other.write_text("\n".join(lines[:10] + [extra]) + "\n")
         assert candump_frames(str(other)) is None, extra
+
+
+def test_the_plans_header_states_its_duration_and_each_part_once():
+    from clutchctl.calibration import plan
+    text = plan.plan_csv(2, 60.0)
+    last = plan.plan_points(2, 60.0)[-1][0]
+    assert text.splitlines()[0].startswith(f"# clutchctl calibration plan, valveset 2, {last:.1f} s:")
+    parts = [line for line in text.splitlines()[2:] if line.startswith("#")]
+    assert parts and len(parts) == len(set(parts))
+    assert text.splitlines()[2].startswith("# ")   # the first part is named before its points
