@@ -28,6 +28,16 @@ def clutch(seed):
     return mod, mod.draw_clutch(seed)
 
 
+def _within_tolerances(bench, pp, truth):
+    """The issue's accuracy targets, as the benchmark scores them."""
+    assert bench.fl_error(pp, truth) <= 0.01
+    assert abs(pp.friction.Fc - truth.friction.Fc) <= max(15.0, 0.1 * truth.friction.Fc)
+    for k in fit.LATENCY_EDGES:
+        assert abs(fit.get_value(pp, k) - fit.get_value(truth, k)) <= 0.3e-3, k
+    for k in ("umax_supply", "umax_exhaust"):
+        assert abs(getattr(pp, k) / getattr(truth, k) - 1) <= 0.05, k
+
+
 @pytest.fixture(scope="module")
 def plan_ref():
     return plan.plan_reference(2, PLAN_S)
@@ -40,13 +50,7 @@ def test_simulated_clutches_within_the_tolerances(seed, plan_ref, tmp_path):
     log = str(tmp_path / "bench.log")
     bench.can_log(run, log)
     cal = calibrate(log, 2)
-    pp = cal.plant_params
-    assert bench.fl_error(pp, truth) <= 0.01
-    assert abs(pp.friction.Fc - truth.friction.Fc) <= max(15.0, 0.1 * truth.friction.Fc)
-    for k in fit.LATENCY_EDGES:
-        assert abs(fit.get_value(pp, k) - fit.get_value(truth, k)) <= 0.3e-3, k
-    for k in ("umax_supply", "umax_exhaust"):
-        assert abs(getattr(pp, k) / getattr(truth, k) - 1) <= 0.05, k
+    _within_tolerances(bench, cal.plant_params, truth)
     for n in fit.PARAMS:
         assert cal.estimates[n].verdict in ("identified", "weak"), (n, cal.estimates[n])
     assert cal.fit["position_fit_percent"] > 90 and cal.fit["pressure_fit_percent"] > 90
@@ -333,16 +337,6 @@ def test_evaluate_perturbs_the_calibrated_load_not_the_presets(clutch_toml):
     kl = plant_from_file(clutch_toml).model.Kl
     assert evaluate.load_overrides("Kl x1.2", 2, str(clutch_toml)) == {"Kl": pytest.approx(1.2 * kl, rel=1e-15)}
     assert evaluate.plant_for(str(clutch_toml), 2, "Kl x1.2", 1).model.Kl == pytest.approx(1.2 * kl, rel=1e-15)
-
-
-def _within_tolerances(bench, pp, truth):
-    """The issue's accuracy targets, as the benchmark scores them."""
-    assert bench.fl_error(pp, truth) <= 0.01
-    assert abs(pp.friction.Fc - truth.friction.Fc) <= max(15.0, 0.1 * truth.friction.Fc)
-    for k in fit.LATENCY_EDGES:
-        assert abs(fit.get_value(pp, k) - fit.get_value(truth, k)) <= 0.3e-3, k
-    for k in ("umax_supply", "umax_exhaust"):
-        assert abs(getattr(pp, k) / getattr(truth, k) - 1) <= 0.05, k
 
 
 def test_valveset_1_from_two_logs_together(tmp_path):

@@ -114,9 +114,11 @@ def _check_duration(seconds: float, period: float = PERIOD, what: str = "the seq
                             f"{MAX_DURATION_S:g} s and {MAX_SAMPLES} samples are supported", path, line)
 
 
-def from_steps(steps: Iterable[Seq[float]], period: float = PERIOD) -> np.ndarray:
+def from_steps(steps: Iterable[Seq[float]], period: float = PERIOD, *, limit: bool = True) -> np.ndarray:
     """Piecewise-constant reference from (end time [s], position [m]) pairs, sampled every
-    ``period``; sample k holds the value of the dwell that contains t = k * period."""
+    ``period``; sample k holds the value of the dwell that contains t = k * period. limit=False
+    lifts the 600 s limit on user sequences (a program's own long reference: the evaluation
+    matrix's 20-minute wear cells)."""
     steps = [(float(t), float(r)) for t, r in steps]
     if not steps:
         raise SequenceError("a sequence needs at least one step")
@@ -124,7 +126,8 @@ def from_steps(steps: Iterable[Seq[float]], period: float = PERIOD) -> np.ndarra
     _check_positions(np.array([r for _, r in steps]), "step")
     if not np.all(np.isfinite(ends)):
         raise SequenceError("step end times must be finite")
-    _check_duration(float(ends.max()), period)
+    if limit:
+        _check_duration(float(ends.max()), period)
     k_end = np.round(ends / period).astype(int)
     if k_end[0] <= 0 or np.any(np.diff(k_end) <= 0):
         raise SequenceError(f"step end times must be increasing, at least one period ({period} s) apart, "

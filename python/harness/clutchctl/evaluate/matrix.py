@@ -179,18 +179,6 @@ SMOOTH_POINTS = ((0.0, 0.0), (0.5, 0.0), (0.8, 16e-3), (1.5, 16e-3), (2.0, 7e-3)
                  (2.8, 5e-3), (3.3, 5e-3), (3.6, 4e-3), (4.0, 4e-3), (4.2, 0.0), (4.5, 0.0))
 
 
-def _piecewise(steps: List[Tuple[float, float]]) -> np.ndarray:
-    """sequences.from_steps for the matrix's own (generated, valid) steps, without its 600 s limit
-    on user sequences: sample k holds the dwell that contains t = k * 1 ms."""
-    k_end = np.round(np.array([t for t, _ in steps]) / metrics.PERIOD).astype(int)
-    out = np.empty(int(k_end[-1]))
-    start = 0
-    for k, (_, r) in zip(k_end, steps):
-        out[start:k] = r
-        start = k
-    return out
-
-
 @functools.lru_cache(maxsize=None)
 def reference(name: str) -> np.ndarray:
     """The reference [m] at 1 ms of a matrix sequence name (cached per process; read-only)."""
@@ -202,7 +190,7 @@ def reference(name: str) -> np.ndarray:
         ref = sequences.from_steps(random_steps(int(name.split()[1])))
     elif is_changing(name):
         kind, seed = _changing(name)
-        ref = _piecewise(random_steps(seed, WEAR_S if kind == "wear" else SAG_S))
+        ref = sequences.from_steps(random_steps(seed, WEAR_S if kind == "wear" else SAG_S), limit=False)
     else:
         raise ValueError(f"unknown sequence {name!r}: benchmark, smooth, 'random N', 'wear N' or 'sag N'")
     ref.setflags(write=False)
