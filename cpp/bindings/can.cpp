@@ -6,6 +6,7 @@
 #include <pybind11/stl.h>
 
 #include <cstring>
+#include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -49,7 +50,7 @@ std::pair<DecodeStatus, F> decode_as(const py::bytes& b, std::optional<int> dlc,
 using U8Rows = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>;
 
 template <class F, class Fill>
-py::dict decode_rows(const U8Rows& data, const U8Rows& dlc, E2EProfile profile, const char* const* names, Fill fill) {
+std::map<std::string, py::array> decode_rows(const U8Rows& data, const U8Rows& dlc, E2EProfile profile, const char* const* names, Fill fill) {
   if (data.ndim() != 2 || data.shape(1) != 8) throw std::invalid_argument("data must be an (n, 8) uint8 array");
   const py::ssize_t n = data.shape(0);
   if (dlc.ndim() != 1 || dlc.shape(0) != n) throw std::invalid_argument("dlc must have one value per row of data");
@@ -67,12 +68,7 @@ py::dict decode_rows(const U8Rows& data, const U8Rows& dlc, E2EProfile profile, 
       fill(f, A(i), B(i), C(i));
     }
   }
-  py::dict out;
-  out["status"] = status;
-  out[names[0]] = a;
-  out[names[1]] = b;
-  out[names[2]] = c;
-  return out;
+  return {{"status", status}, {names[0], a}, {names[1], b}, {names[2], c}};
 }
 
 template <class F>

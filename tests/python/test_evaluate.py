@@ -451,6 +451,9 @@ def test_missed_targets_name_their_cells_and_what_was_measured(reduced):
     t["engage_met"][iv] = t["engage_steps"][iv]
     if "engage_met_feasible" in t.dtype.names:
         t["engage_met_feasible"][iv] = t["engage_feasible"][iv]
+    t["engage_end_fine"][iv] = t["engage_steps"][iv]
+    t["at_bound"][iv] = 0
+    t["trips"][iv] = 0
     for col, v in (("limit_cycle_engage_mm", 0.0), ("end_error_max_mm", 0.0), ("openings_per_4s5", 10.0),
                    ("air_per_4s5_g", 0.0)):
         t[col][iv] = v
@@ -466,7 +469,8 @@ def test_missed_targets_name_their_cells_and_what_was_measured(reduced):
     assert got["pass rate"].met is False and got["pass rate"].target == "100 %"
     assert got["pass rate"].measured == f"{m}/{n} ({m / n:.1%})"
     assert got["pass rate"].cells == [cell_label(t[first])]
-    assert got["worst end error (engage)"].target == "<= 0.1 mm"
+    from clutchctl.evaluate.targets import END_ERROR_MAX_MM
+    assert got["worst end error (engage)"].target == f"<= {END_ERROR_MAX_MM} mm" and END_ERROR_MAX_MM == 0.2
     lc = got["limit cycle (engage steps)"]
     assert (lc.met, lc.measured, lc.cells) == (False, "0.250 mm", [cell_label(t[first])])
     op = got["openings / 4.5 s (benchmark)"]

@@ -338,7 +338,9 @@ def test_page_in_chromium_plots_live_values_shows_faults_records_and_exports(ben
         print("\nSensorE2E on the page: " + ", ".join(f"{1e3 * a:.0f} ms after its status frame reached the "
                                                        f"monitor ({1e3 * b:.0f} ms after the injection)" for a, b in tries))
         assert min(a for a, _ in tries) <= 0.2, tries
-        assert int(page.inner_text("#bad-total")) >= 20
+        # Every bad frame counted (the counter reaches the page with a later update than the
+        # fault's name, so wait for it rather than read it at once).
+        page.wait_for_function("parseInt(document.querySelector('#bad-total').innerText) >= 20", timeout=30_000)
 
         # Pause freezes the plot while the data goes on.
         page.click("#pause")

@@ -243,7 +243,9 @@ def test_decoder_stubs_are_precise_tuples():
     tree = ast.parse((Path(cc.__file__).with_name("_core") / "can.pyi").read_text())
     returns = {n.name: ast.unparse(n.returns) for n in tree.body
                if isinstance(n, ast.FunctionDef) and n.name.startswith("decode_")}
-    assert returns == {"decode_sensor": "tuple[DecodeStatus, SensorFrame]",
+    assert returns == {"decode_sensor_many": "dict[str, numpy.ndarray]",
+                       "decode_valve_cmd_many": "dict[str, numpy.ndarray]",
+                       "decode_sensor": "tuple[DecodeStatus, SensorFrame]",
                        "decode_valve_cmd": "tuple[DecodeStatus, ValveCmdFrame]",
                        "decode_reference": "tuple[DecodeStatus, ReferenceFrame]",
                        "decode_status": "tuple[DecodeStatus, StatusFrame]",
