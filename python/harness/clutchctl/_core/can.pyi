@@ -669,7 +669,7 @@ def decode_sensor(data: bytes, dlc: typing.SupportsInt | typing.SupportsIndex | 
     """
     (DecodeStatus, frame); dlc defaults to len(data)
     """
-def decode_sensor_many(data: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], dlc: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], profile: E2EProfile = ...) -> dict:
+def decode_sensor_many(data: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], dlc: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], profile: E2EProfile = ...) -> dict[str, numpy.ndarray]:
     """
     decode of each row of an (n, 8) uint8 array with its dlc: a dict of arrays, 'status' (DecodeStatus values as int8) and the frame's fields
     """
@@ -685,7 +685,7 @@ def decode_valve_cmd(data: bytes, dlc: typing.SupportsInt | typing.SupportsIndex
     """
     (DecodeStatus, frame); dlc defaults to len(data)
     """
-def decode_valve_cmd_many(data: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], dlc: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], profile: E2EProfile = ...) -> dict:
+def decode_valve_cmd_many(data: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], dlc: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], profile: E2EProfile = ...) -> dict[str, numpy.ndarray]:
     """
     decode of each row of an (n, 8) uint8 array with its dlc: a dict of arrays, 'status' (DecodeStatus values as int8) and the frame's fields
     """
