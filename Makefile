@@ -4,6 +4,7 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 BUILD  := build/cpp
+UNIVERSALMUTATOR := 1.14.1
 SOURCES := $(shell find cpp python -name '*.cpp' -o -name '*.hpp' -o -name '*.py' -o -name '*.pyi') \
            CMakeLists.txt pyproject.toml $(wildcard cpp/*/CMakeLists.txt) $(wildcard can/*.dbc)
 
@@ -17,6 +18,9 @@ $(VENV)/.created:
 
 $(VENV)/.installed: $(VENV)/.created $(SOURCES)
 	$(PY) -m pip install -q ".[test]"
+	# universalmutator's engine for tests/python/test_mutation_tools.py: stdlib only; without
+	# --no-deps it would pull the obsolete `typing` package (and comby, Levenshtein) into the venv.
+	$(PY) -m pip install -q --no-deps "universalmutator==$(UNIVERSALMUTATOR)"
 	touch $@
 
 install: $(VENV)/.installed
@@ -220,7 +224,8 @@ fuzz-corpus: fuzz-build
 # its C++ mutants alone took 7.3 min on the loaded machine, so not in .ci/run).
 MUTATION_TOOLS := $(VENV)/.mutation-tools
 $(MUTATION_TOOLS): $(VENV)/.created
-	$(PY) -m pip install -q "mutmut==3.8.1" "universalmutator==1.14.1"
+	$(PY) -m pip install -q "mutmut==3.8.1"
+	$(PY) -m pip install -q --no-deps "universalmutator==$(UNIVERSALMUTATOR)"
 	touch $@
 
 mutation: cpp $(MUTATION_TOOLS)

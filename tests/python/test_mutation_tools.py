@@ -64,7 +64,7 @@ def test_python_rooms_name_modules_and_their_tests():
 
 
 def test_the_rules_mutate_operators_not_templates_comments_or_exponents():
-    pytest.importorskip("universalmutator")
+    import universalmutator  # noqa: F401  (installed by make install: missing, this fails, not skips)
     import tempfile
     with tempfile.TemporaryDirectory() as tmp:
         src = pathlib.Path(tmp)

@@ -16,6 +16,7 @@ recorder writes from a queue in a thread of its own. A bus that fails is reopene
 """
 from __future__ import annotations
 
+import abc
 import argparse
 import collections
 import datetime
@@ -291,7 +292,7 @@ class Recorder:
 # ---------------------------------------------------------------------------------------------
 # Sources: each feeds the state from a thread of its own.
 
-class Source:
+class Source(abc.ABC):
     def __init__(self, state: BusState, recorder: Recorder) -> None:
         self.state, self.recorder = state, recorder
         self.stop = threading.Event()
@@ -312,8 +313,9 @@ class Source:
             log.exception("monitor source failed")
             self.state.disconnected(f"{type(e).__name__}: {e}")
 
-    def run(self) -> None:  # pragma: no cover - overridden
-        raise NotImplementedError
+    @abc.abstractmethod
+    def run(self) -> None:
+        """Feeds the state until ``self.stop`` is set (each source its own way)."""
 
     def _take(self, msg: Any) -> None:
         self.state.feed(msg)

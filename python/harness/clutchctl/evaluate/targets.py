@@ -42,6 +42,14 @@ OPENINGS_MAX = 30.0
 BY_DESIGN = ("overshoot_max_mm",)
 
 
+def _worst_at_most(rows: np.ndarray, where: np.ndarray, col: str, name: str, lim: float) -> Target:
+    """The worst ``col`` [mm] over the rows ``where`` against ``lim``, with the cells above it
+    (a NaN counts as above)."""
+    vals = rows[col][where]
+    worst = float(np.max(vals)) if vals.size else 0.0
+    return Target(name, f"<= {lim} mm", f"{worst:.3f} mm", worst <= lim, _misses(rows, where & ~(rows[col] <= lim)))
+
+
 def check_targets(table: np.ndarray, controller: str = TARGET_CONTROLLER,
                   baseline: str = REFERENCE_CONTROLLER) -> List[Target]:
     """``controller``'s targets over the whole table (issue 21): every engage-area step passes
@@ -64,21 +72,13 @@ def check_targets(table: np.ndarray, controller: str = TARGET_CONTROLLER,
                           f"{mf}/{nf} ({mf / max(nf, 1):.1%}); {n - nf} steps cannot be reached in 0.1 s "
                           "with the valve held open", mf == nf,
                           _misses(rows, rows["engage_met_feasible"] < rows["engage_feasible"])))
-    err = rows["end_error_max_mm"][eng]
-    worst = float(np.max(err)) if err.size else 0.0
-    lim = END_ERROR_MAX_MM
-    out.append(Target("worst end error (engage)", f"<= {lim} mm", f"{worst:.3f} mm", worst <= lim,
-                      _misses(rows, eng & ~(rows["end_error_max_mm"] <= lim))))
+    out.append(_worst_at_most(rows, eng, "end_error_max_mm", "worst end error (engage)", END_ERROR_MAX_MM))
     if "engage_end_fine" in rows.dtype.names:
         fine = int(rows["engage_end_fine"].sum())
         out.append(Target("end error <= 0.1 mm (engage steps)", f">= {END_FINE_SHARE:.0%} of the steps",
                           f"{fine}/{n} ({fine / max(n, 1):.2%})", fine >= END_FINE_SHARE * n,
                           _misses(rows, rows["engage_end_fine"] < rows["engage_steps"])))
-    lc = rows["limit_cycle_engage_mm"][eng]
-    worst = float(np.max(lc)) if lc.size else 0.0
-    lim = LIMIT_CYCLE_MAX_MM
-    out.append(Target("limit cycle (engage steps)", f"<= {lim} mm", f"{worst:.3f} mm", worst <= lim,
-                      _misses(rows, eng & ~(rows["limit_cycle_engage_mm"] <= lim))))
+    out.append(_worst_at_most(rows, eng, "limit_cycle_engage_mm", "limit cycle (engage steps)", LIMIT_CYCLE_MAX_MM))
     bench = rows["sequence"] == "benchmark"
     op = rows["openings_per_4s5"][bench]
     if op.size:  # (a matrix without the benchmark, e.g. the tuning one, does not measure it)
