@@ -464,7 +464,13 @@ def test_missed_targets_name_their_cells_and_what_was_measured(reduced):
     bench = int(np.flatnonzero(iv & (t["sequence"] == "benchmark"))[0])
     t["openings_per_4s5"][bench] = 31.0
     t["air_per_4s5_g"][bench] = 1e3
+    t["at_bound"][first] = 1
+    t["trips"][bench] = 2
     got = {x.name: x for x in evaluate.check_targets(t)}
+    ab, tr = got["load estimate at a bound"], got["trips (refused inputs)"]
+    assert (ab.met, ab.target, ab.cells) == (False, "in no cell", [cell_label(t[first])])
+    assert (tr.met, tr.target, tr.cells) == (False, "none", [cell_label(t[bench])])
+    assert tr.measured.startswith("2 periods in 1/")
     n, m = int(t["engage_steps"][iv].sum()), int(t["engage_met"][iv].sum())
     assert got["pass rate"].met is False and got["pass rate"].target == "100 %"
     assert got["pass rate"].measured == f"{m}/{n} ({m / n:.1%})"
