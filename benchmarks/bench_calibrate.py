@@ -120,6 +120,14 @@ def one(seed: int, valveset: int, tmp: str) -> dict:
     b = cc.simulate(href, "IV", valveset, plant=pc)
     out["position_fit"] = _compare_fit(a.x1, b.x1)
     out["pressure_fit"] = _compare_fit(a.p, b.p)
+    # The same held-out valve commands (IV's on the true clutch) replayed open loop on the
+    # calibrated model from the same initial state: the model's fidelity without the closed
+    # loop's sensitivity to pulse decisions (informative; the target is the closed-loop one).
+    cmd = (np.asarray(a.supply_cmd, np.uint8) | (np.asarray(a.exhaust_cmd, np.uint8) << 1))
+    n = len(cmd)
+    xo, po = cc._core.run_open_loop(pp, cmd, np.array([0]), np.array([n]), np.array([a.x1[0]]), np.array([a.p[0]]))
+    out["openloop_position_fit"] = _compare_fit(a.x1[1:], xo[1:])
+    out["openloop_pressure_fit"] = _compare_fit(a.p[1:], po[1:])
     # The comparison's own floor: the true clutch against itself with another noise draw.
     q = fit.clone(truth)
     q.seed = truth.seed + 1
@@ -165,6 +173,8 @@ def summary(rows) -> dict:
         "position_fit_min": min(r["position_fit"] for r in rows),
         "pressure_fit_min": min(r["pressure_fit"] for r in rows),
         "pressure_fit_below_95": sum(r["pressure_fit"] < 95.0 for r in rows),
+        "openloop_position_fit_min": min((r["openloop_position_fit"] for r in rows if "openloop_position_fit" in r), default=None),
+        "openloop_pressure_fit_min": min((r["openloop_pressure_fit"] for r in rows if "openloop_pressure_fit" in r), default=None),
         "floor_position_fit_min": min(r["floor_position_fit"] for r in rows),
         "floor_pressure_fit_min": min(r["floor_pressure_fit"] for r in rows),
         "coverage": sum(cov) / len(cov),

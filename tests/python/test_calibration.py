@@ -430,3 +430,38 @@ def test_the_plans_header_states_its_duration_and_each_part_once():
     parts = [line for line in text.splitlines()[2:] if line.startswith("#")]
     assert parts and len(parts) == len(set(parts))
     assert text.splitlines()[2].startswith("# ")   # the first part is named before its points
+
+
+def test_bootstrap_refits_start_away_from_the_solution(monkeypatch):
+    """With start_cov, each refit starts at its own draw of N(solution, start_cov), clipped to the
+    search range; an unbounded (not identified) direction does not move the start."""
+    names = ["model.Kl", "umax_supply", "friction.Fc"]
+    cov = np.diag([(0.02 * 2.0e4) ** 2, (0.01 * 1e-3) ** 2, 1e200])
+    root = fit._spread(cov)
+    finite = np.diag([cov[0, 0], cov[1, 1], 0.0])
+    assert np.allclose(root @ root.T, finite, rtol=1e-9, atol=0.0)
+    starts = []
+
+    class Fake:
+        def __init__(self, *a, **k):
+            pass
+
+    def fake_fit(problem, start, max_nfev):
+        starts.append(dict(start))
+        return type("R", (), {"values": dict(start)})()
+
+    monkeypatch.setattr(fit, "Problem", Fake)
+    monkeypatch.setattr(fit, "fit_stage", fake_fit)
+    sol = {"model.Kl": 2.0e4, "umax_supply": 1e-3, "friction.Fc": 150.0}
+    segs = list(range(12))
+    out = fit.bootstrap([], segs, None, names, None, 0.0, sol, reps=40, workers=1, start_cov=cov)
+    assert out.shape == (40, 3)
+    kl = np.array([s["model.Kl"] for s in starts])
+    assert np.all(kl != sol["model.Kl"]) and 0.5 * 400 < kl.std() < 1.5 * 400
+    assert all(s["friction.Fc"] == 150.0 for s in starts)
+    for s in starts:
+        for n in names:
+            assert fit.PARAMS[n].lo <= s[n] <= fit.PARAMS[n].hi
+    starts.clear()
+    fit.bootstrap([], segs, None, names, None, 0.0, sol, reps=3, workers=1)
+    assert starts == [sol] * 3

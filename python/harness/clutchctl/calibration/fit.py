@@ -18,7 +18,8 @@ orifice valves and latencies) to the records; nothing here is a black box.
 Uncertainty: 95 % intervals from the Jacobian at the solution with a cluster-robust
 (segment-wise sandwich) covariance, so that errors correlated within a segment are not counted
 as independent samples, t quantiles on (segments - 1) degrees of freedom; and from a bootstrap
-over segments (refits on segments drawn with replacement); the wider of the two is reported. A parameter whose
+over segments (refits on segments drawn with replacement, each started at a random point near
+the solution); the wider of the two is reported. A parameter whose
 interval is wider than half its value (latencies: 1 ms) is *not identified*: it is reported
 with the reason and held at the preset.
 """
@@ -465,19 +466,38 @@ def _boot_one(args: Tuple[int, int]) -> Dict[str, float]:
     rng = np.random.default_rng(seed)
     pick = rng.integers(0, len(b["segments"]), len(b["segments"]))
     prob = Problem(b["recs"], [b["segments"][i] for i in pick], b["base"], b["names"], b["noise"], b["dead_time"])
-    return fit_stage(prob, b["start"], max_nfev=max_nfev).values
+    start = dict(b["start"])
+    if b.get("spread") is not None:
+        # Start away from the solution (a draw of its Jacobian covariance): a refit that starts
+        # at the solution stays in its basin, so on the rough cost of stick-slip it would show
+        # less spread than the estimator has.
+        z = rng.standard_normal(len(b["names"])) @ b["spread"].T
+        for n, dz in zip(b["names"], z):
+            p = PARAMS[n]
+            start[n] = float(np.clip(start[n] + dz, p.lo, p.hi))
+    return fit_stage(prob, start, max_nfev=max_nfev).values
+
+
+def _spread(cov: Optional[np.ndarray]) -> Optional[np.ndarray]:
+    """A square root of a covariance (SI), its unbounded directions left out."""
+    if cov is None:
+        return None
+    c = np.where(np.abs(cov) < 1e100, cov, 0.0)
+    lam, V = np.linalg.eigh(0.5 * (c + c.T))
+    return V * np.sqrt(np.clip(lam, 0.0, None))
 
 
 def bootstrap(recs: Sequence[Record], segments: Sequence[Segment], base: Any, names: Sequence[str], noise: Noise,
               dead_time: float, start: Dict[str, float], reps: int = 10, max_nfev: int = 6, seed: int = 1,
-              workers: int = 2) -> np.ndarray:
+              workers: int = 2, start_cov: Optional[np.ndarray] = None) -> np.ndarray:
     """Estimates refitted on segments drawn with replacement, each from ``start`` (the full
-    fit's solution): the spread of the estimator over what else the bench could have logged,
+    fit's solution), or with ``start_cov`` (SI) from a draw of N(start, start_cov) clipped to the
+    search range: the spread of the estimator over what else the bench could have logged,
     including the segments' measured initial states and their stick-slip events. Returns a
     (reps, len(names)) array (SI). Runs on ``workers`` forked processes where fork exists."""
     import multiprocessing as mp
     _BOOT.update(recs=recs, segments=list(segments), base=base, names=list(names), noise=noise,
-                 dead_time=dead_time, start=dict(start))
+                 dead_time=dead_time, start=dict(start), spread=_spread(start_cov))
     jobs = [(seed * 1000 + i, max_nfev) for i in range(reps)]
     try:
         if workers > 1 and "fork" in mp.get_all_start_methods():

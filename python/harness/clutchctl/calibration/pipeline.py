@@ -22,6 +22,9 @@ from .result import Calibration, Estimate, now_iso
 
 MIN_SECONDS = 10.0      # of valid ticks over all records
 HOLDOUT_EVERY = 5
+# The segment bootstrap's refits: evaluations each, and how far from the solution they start
+# (in standard deviations of the Jacobian's covariance); see the bootstrap call below.
+BOOT_NFEV, BOOT_START_SIGMAS = 15, 2.0
 LOSS = "soft_l1"  # against the odd stick-slip event the model gets wrong
 # Quantities held at the preset, and why (reported with the verdict "not identified" / "given").
 STRUCTURAL = {
@@ -168,8 +171,13 @@ def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Opt
         # The larger of the two spreads: the Jacobian's sees the noise around a smooth optimum,
         # the bootstrap's also what the segments' measured initial states and stick-slip events
         # add (on simulated clutches it was 1.1-2.5x the Jacobian's).
+        # Each refit starts at a draw of N(solution, (BOOT_START_SIGMAS)^2 x the Jacobian's
+        # covariance) and runs to BOOT_NFEV evaluations: on a smooth cost every refit returns to its
+        # resample's optimum whatever the start; on the rough cost of stick-slip, refits started at
+        # the solution stayed in its basin and showed too little spread (tuning clutches 3000,
+        # 3007, 3008: 35 of 42 covered from the solution, 39 of 42 from these starts).
         boot = F.bootstrap(recs, fit_segs, preset, C.names, noise, dead_time, C.values, reps=bootstrap,
-                           workers=workers)
+                           workers=workers, max_nfev=BOOT_NFEV, start_cov=C.cov * BOOT_START_SIGMAS ** 2)
         hw_boot = float(stats.t.ppf(0.975, bootstrap - 1)) * boot.std(axis=0, ddof=1)
         hw_all = np.maximum(hw_all, hw_boot)
     bar.advance(note="intervals")
