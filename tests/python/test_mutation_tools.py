@@ -82,3 +82,51 @@ def test_the_rules_mutate_operators_not_templates_comments_or_exponents():
     assert (3, "bool f(int n) { return n < 4 || g(2e-5); }") in found
     assert (5, ";/*k = k + 1;*/") in found
     assert not any("e-(" in m for _, m in found)   # no literal mutant inside an exponent
+
+
+def test_the_ci_draw_is_the_commits_and_moves_with_it():
+    """py_mutants --sample: N names per room by a hash of seed and name, the same for the same
+    seed (a commit), another set for another; a mutant added elsewhere leaves the choice alone."""
+    names = [f"clutchctl.metrics.x_f__mutmut_{i}" for i in range(1, 60)] + \
+            [f"clutchctl.sequences.x_g__mutmut_{i}" for i in range(1, 60)]
+    a, b = py.draw(names, 5, "c0ffee"), py.draw(names, 5, "c0ffee")
+    assert a == b and len(a) == 10
+    assert sum(py.module_of(n) == "metrics" for n in a) == 5
+    assert py.draw(names, 5, "decade") != a
+    more = names + ["clutchctl.metrics.x_h__mutmut_1"]
+    assert set(py.draw(more, 5, "c0ffee")) - set(a) <= {"clutchctl.metrics.x_h__mutmut_1"}
+    seeded = [{"id": f"{i:012x}", "key": i} for i in range(40)]
+    cpp.reseed(seeded, "c0ffee")
+    again = [dict(m) for m in seeded]
+    cpp.reseed(again, "c0ffee")
+    assert [m["key"] for m in seeded] == [m["key"] for m in again] != list(range(40))
+
+
+def test_a_fixed_cpp_mutant_is_found_by_its_text_and_a_stale_one_is_named():
+    ms = [{"file": "cpp/node/e2e.cpp", "line": 90, "original": "if (a > b) x;", "mutant": "if (a >= b) x;", "id": "1"},
+          {"file": "cpp/node/e2e.cpp", "line": 91, "original": "if (a > b) x;", "mutant": "if (!(a > b)) x;", "id": "2"}]
+    moved = [dict(m, line=m["line"] + 7) for m in ms]   # lines added above: still the same mutants
+    entry = {"file": "cpp/node/e2e.cpp", "original": "if (a > b) x;", "mutant": "if (a >= b) x;"}
+    for tree in (ms, moved):
+        chosen, stale = cpp.match_fixed(tree, [entry])
+        assert [m["id"] for m in chosen] == ["1"] and stale == []
+    chosen, stale = cpp.match_fixed(ms, [dict(entry, original="if (a < b) x;")])
+    assert chosen == [] and len(stale) == 1
+
+
+def test_the_ci_sample_names_existing_tests():
+    """tools/mutation/ci_sample.toml: each reviewed mutant names the test that kills it, and
+    that test exists (removing it must be a conscious edit of this file too)."""
+    import re
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python < 3.11
+        import tomli as tomllib
+    root = TOOLS.parents[1]
+    sample = tomllib.loads((TOOLS / "ci_sample.toml").read_text())
+    assert sample["python"] and sample["cpp"]
+    for e in sample["python"] + sample["cpp"]:
+        path, _, name = e["killed_by"].partition("::")
+        text = (root / path).read_text()
+        pattern = rf"^def {re.escape(name)}\(" if path.endswith(".py") else rf'^TEST_CASE\("{re.escape(name)}"\)'
+        assert re.search(pattern, text, re.M), e["killed_by"]

@@ -19,7 +19,14 @@ CMake tree configured on SRC), and the programs whose binary changed are run:
 The source file is restored after its mutants (also on an error or Ctrl-C), then the tree is
 rebuilt once more. A sample is deterministic: each mutant's key is a hash of its file, line
 number and mutated line, and --per-room N takes the N smallest keys of each room, --every K
-the keys divisible by K (about 1 in K, stable when other lines change).
+the keys divisible by K (about 1 in K, stable when other lines change). With --seed the key
+is a hash of the seed and the mutant (`make mutation-ci` seeds with the commit: the same
+mutants for the same commit, other ones for the next). --files limits the mutants to some
+files; --fixed FILE adds a reviewed list of mutants (``[[cpp]]`` file, original, mutant: the
+line's text, not its number, so edits elsewhere leave it valid) that must all be detected.
+--baseline after checks the unmutated tree only on the programs that detected a mutant (after
+the run; valid, since only a detection needs the unmutated program to pass), instead of the
+whole suite first.
 """
 from __future__ import annotations
 
@@ -137,14 +144,20 @@ def build_tests(build: Path, programs: dict, timeout: float) -> bool:
 
 
 def run_tests(build: Path, names: list, timeout: float) -> str:
+    return judge(build, names, timeout)[0]
+
+
+def judge(build: Path, names: list, timeout: float) -> tuple:
+    """The status of one run of the named programs, and the programs that failed."""
     regex = "^(" + "|".join(re.escape(n) for n in sorted(names)) + ")$"
     r = subprocess.run(["ctest", "--test-dir", str(build), "-R", regex, "--timeout", str(timeout),
                         "--stop-on-failure", "-j", "2"], capture_output=True, text=True)
     if r.returncode == 0:
-        return "survived"
+        return "survived", []
     failed = re.findall(r"Test\s+#\d+: (\S+) \.+\*+(Failed|Exception|Timeout)", r.stdout)
     print("    failed: " + ", ".join(f"{n} ({why})" for n, why in failed), flush=True)
-    return "timeout" if failed and all(why == "Timeout" for _, why in failed) else "killed"
+    status = "timeout" if failed and all(why == "Timeout" for _, why in failed) else "killed"
+    return status, [n for n, _ in failed] or list(names)
 
 
 def load_equivalent() -> dict:
@@ -152,6 +165,32 @@ def load_equivalent() -> dict:
     if not path.exists():
         return {}
     return {e["id"]: e["reason"] for e in tomllib.loads(path.read_text()).get("cpp", [])}
+
+
+def reseed(mutants: list, seed: str) -> None:
+    for m in mutants:
+        m["key"] = int(hashlib.sha1(f"{seed}:{m['id']}".encode()).hexdigest()[:15], 16)
+
+
+def commit_seed(src: Path) -> str:
+    r = subprocess.run(["git", "rev-parse", "HEAD"], cwd=src, capture_output=True, text=True)
+    return r.stdout.strip() if r.returncode == 0 and r.stdout.strip() else "no-commit"
+
+
+def load_fixed(path: Path) -> list:
+    return tomllib.loads(path.read_text()).get("cpp", [])
+
+
+def match_fixed(mutants: list, fixed: list) -> tuple:
+    """The mutants the fixed entries name (by file and line text), and the entries naming none."""
+    chosen, stale = [], []
+    for e in fixed:
+        hit = [m for m in mutants if m["file"] == e["file"] and m["original"] == e["original"].strip()
+               and m["mutant"] == e["mutant"].strip()]
+        chosen += hit
+        if not hit:
+            stale.append(e)
+    return chosen, stale
 
 
 def select(mutants: list, per_room: int | None, every: int | None) -> list:
@@ -172,6 +211,11 @@ def main(argv=None) -> int:
     ap.add_argument("--rooms", nargs="+", default=list(ROOMS), choices=ROOMS)
     ap.add_argument("--per-room", type=int, help="at most N mutants per room (the N smallest keys)")
     ap.add_argument("--every", type=int, help="only the mutants whose key is divisible by K")
+    ap.add_argument("--files", nargs="+", help="only mutants of these files (paths in the tree)")
+    ap.add_argument("--seed", help="the sample's key is a hash of this and the mutant (default: no seed)")
+    ap.add_argument("--fixed", type=Path, help="reviewed mutants ([[cpp]] file, original, mutant) that must all be detected")
+    ap.add_argument("--baseline", choices=("all", "after"), default="all",
+                    help="the unmutated suite first (all) or, after, only the programs that detected a mutant")
     ap.add_argument("--only-cpp", action="store_true",
                     help="only mutants of .cpp files (one object rebuilt each; a header rebuilds every includer)")
     ap.add_argument("--timeout", type=float, default=120.0, help="per test program [s]")
@@ -193,9 +237,25 @@ def main(argv=None) -> int:
                 m["room"] = room
                 mutants.append(m)
     total = len(mutants)
+    fixed, stale = match_fixed(mutants, load_fixed(args.fixed)) if args.fixed else ([], [])
+    if stale:
+        for e in stale:
+            print(f"cpp mutation: the fixed sample's {e['file']}: {e['original']} -> {e['mutant']} "
+                  "is no mutant any more (review it)", file=sys.stderr)
+        return 2
+    if args.files:
+        mutants = [m for m in mutants if m["file"] in args.files]
     if args.only_cpp:
         mutants = [m for m in mutants if m["file"].endswith(".cpp")]
-    mutants = select(mutants, args.per_room, args.every)
+    if args.seed:
+        reseed(mutants, commit_seed(src) if args.seed == "commit" else args.seed)
+    if args.per_room is not None or args.every:
+        mutants = select(mutants, args.per_room, args.every)
+    else:
+        mutants = select(mutants, None, None) if not fixed else []
+    ids = {m["id"] for m in mutants}
+    mutants = sorted(mutants + [m for m in fixed if m["id"] not in ids], key=lambda m: (m["file"], m["line"], m["id"]))
+    fixed_ids = {m["id"] for m in fixed}
     print(f"cpp mutation: {total} mutants in {', '.join(args.rooms)}; {len(mutants)} selected "
           f"({time.time() - t0:.0f} s to generate)", flush=True)
     if args.list:
@@ -214,9 +274,10 @@ def main(argv=None) -> int:
     if not build_tests(args.build, programs, 3600):
         sys.exit("cpp mutation: the unmutated tree does not build")
     base = {n: digest(p) for n, p in programs.items()}
-    first = run_tests(args.build, list(programs), args.timeout)
-    if first != "survived":
-        sys.exit(f"cpp mutation: the unmutated ctest suite fails ({first}); fix that first")
+    if args.baseline == "all":
+        first = run_tests(args.build, list(programs), args.timeout)
+        if first != "survived":
+            sys.exit(f"cpp mutation: the unmutated ctest suite fails ({first}); fix that first")
 
     results = []
     current, original = None, None
@@ -230,7 +291,7 @@ def main(argv=None) -> int:
                 if current is not None:
                     current.write_text(original)
                 current, original = path, path.read_text()
-            t = time.time()
+            t, judges = time.time(), []
             objs = _objects(args.build, m["file"])
             path.write_text(m["text"])
             if not build_tests(args.build, programs, 900):
@@ -247,11 +308,13 @@ def main(argv=None) -> int:
                     rebuilt = any(after.get(o, (0, ""))[0] != mt for o, (mt, _) in objs.items())
                     status = "equivalent" if m["file"].endswith(".hpp") or (rebuilt and same) else "untested"
                 else:
-                    status = run_tests(args.build, ran, args.timeout)
+                    status, judges = judge(args.build, ran, args.timeout)
             if status == "survived" and m["id"] in equivalent:
                 status = "equivalent"
             rec = {k2: m[k2] for k2 in ("room", "file", "line", "original", "mutant", "id")}
             rec.update(status=status, tests=sorted(ran), seconds=round(time.time() - t, 1))
+            if judges:
+                rec["judges"] = sorted(judges)
             if status == "equivalent" and m["id"] in equivalent:
                 rec["reason"] = equivalent[m["id"]]
             elif status == "equivalent":
@@ -266,10 +329,21 @@ def main(argv=None) -> int:
         if current is not None:
             current.write_text(original)
         build_tests(args.build, programs, 3600)
+    if args.baseline == "after":
+        judges = sorted({n for r in results if r["status"] in ("killed", "timeout") for n in r.get("judges", r["tests"])})
+        if judges and run_tests(args.build, judges, args.timeout) != "survived":
+            print("cpp mutation: a program that detected a mutant fails on the unmutated tree: "
+                  "its detections count for nothing; fix that first", file=sys.stderr)
+            return 2
 
     all_results = [json.loads(line) for line in args.out.read_text().splitlines() if line.strip()]
     print(summary(all_results))
     print(f"cpp mutation: {len(results)} mutants run in {time.time() - t0:.0f} s")
+    missed = [r for r in results if r["id"] in fixed_ids and r["status"] not in ("killed", "timeout")]
+    for r in missed:
+        print(f"cpp mutation: {r['file']}:{r['line']} {r['mutant']} of the fixed sample is {r['status']}")
+    if missed:
+        return 1
     if args.min_score is not None:
         return check_score(all_results, args.min_score, args.pooled)
     return 0

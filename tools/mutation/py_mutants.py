@@ -16,10 +16,17 @@ their own (tests/python/test_metrics.py), not by this campaign.
 
 --every K runs the mutants whose number ends in a multiple of K (mutmut's names end in
 ``__mutmut_N``; K in 2, 5, 10): a deterministic sample, about 1 in K.
+
+--sample N runs N mutants of each room drawn by a hash of --seed and the mutant's name (the
+seed defaults to the commit, ``git rev-parse HEAD``): the same mutants for the same commit, other
+ones for the next. --fixed FILE adds a reviewed list of mutants (``[[python]] name = ...``) that
+must all be detected: one survivor among them fails the run, whatever the score (`make
+mutation-ci`, docs/TESTING.md, "The CI sample").
 """
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import shutil
@@ -48,6 +55,7 @@ MODULES = {
 TESTS = {"metrics": ["tests/python/test_metrics.py"], "sequences": ["tests/python/test_sequences.py"],
          "batch": ["tests/python/test_batch.py"], "evaluate.targets": ["tests/python/test_evaluate.py"],
          "calibration": ["tests/python/test_calibration.py"]}
+DESELECT = "not dask and not linear_time and not runs_quickly"
 STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests", 34: "skipped",
           36: "timeout", 24: "timeout", -24: "timeout", 152: "timeout", 255: "timeout", -11: "killed",
           -9: "killed", None: "not checked"}
@@ -86,12 +94,44 @@ def stage(dest: Path, rooms: list) -> None:
         # The dask tests start a cluster whose dashboard takes port 8787, which another run on
         # the machine may hold (main binds any free port since 887c785): they judge only the
         # dask executor, and fail mutmut's first run when the port is taken.
-        'pytest_add_cli_args = ["-p", "no:cacheprovider", "-x", "-q", "-k", "not dask"]\n'
+        # The tests that assert wall time (a load time, the reduced matrix's minute) judge speed,
+        # not results: under mutmut's tracing on a loaded machine they fail with no mutant.
+        f'pytest_add_cli_args = ["-p", "no:cacheprovider", "-x", "-q", "-k", "{DESELECT}"]\n'
         'also_copy = ["benchmarks/"]\n'
         "\n[tool.pytest.ini_options]\n"
         'testpaths = ["tests/python"]\n'
         f"xfail_strict = {json.dumps(pytest_opts.get('xfail_strict', True))}\n"
         f"filterwarnings = {json.dumps(pytest_opts.get('filterwarnings', []))}\n")
+
+
+def generate(dest: Path) -> list:
+    """Every mutant name of the staged tree: mutmut's generation alone (``mutmut run`` reuses
+    it: it regenerates only files newer than their mutants)."""
+    code = ("import os, mutmut.__main__ as m\n"
+            "os.makedirs('mutants', exist_ok=True)\n"
+            "m.set_mutant_under_test('mutant_generation')\n"
+            "m.copy_src_dir(); m.copy_also_copy_files(); m.setup_source_paths(); m.create_mutants(2)\n")
+    subprocess.run([sys.executable, "-c", code], cwd=dest, check=True, stdout=subprocess.DEVNULL)
+    return [r["name"] for r in read_results(dest)]
+
+
+def draw(names: list, per_room: int, seed: str) -> list:
+    """``per_room`` names of each room: the smallest hashes of seed and name (deterministic
+    for a seed, unmoved by mutants added elsewhere)."""
+    by_room: dict = {}
+    for n in names:
+        by_room.setdefault(module_of(n), []).append(n)
+    key = lambda n: hashlib.sha1(f"{seed}:{n}".encode()).hexdigest()  # noqa: E731
+    return sorted(n for ns in by_room.values() for n in sorted(ns, key=key)[:per_room])
+
+
+def commit_seed() -> str:
+    r = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True)
+    return r.stdout.strip() if r.returncode == 0 and r.stdout.strip() else "no-commit"
+
+
+def load_fixed(path: Path) -> list:
+    return [e["name"] for e in tomllib.loads(path.read_text()).get("python", [])]
 
 
 def module_of(name: str) -> str:
@@ -153,6 +193,9 @@ def main(argv=None) -> int:
     ap.add_argument("--rooms", nargs="+", choices=list(MODULES), default=list(MODULES))
     ap.add_argument("--max-children", type=int, default=2)
     ap.add_argument("--names", nargs="+", help="only these mutants (mutmut's names or fnmatch patterns)")
+    ap.add_argument("--sample", type=int, metavar="N", help="N mutants per room, drawn by --seed")
+    ap.add_argument("--seed", help="the seed of --sample (default: the commit, git rev-parse HEAD)")
+    ap.add_argument("--fixed", type=Path, help="reviewed mutants ([[python]] name = ...) that must all be detected")
     ap.add_argument("--resume", action="store_true", help="keep build/mutation/py/mutants (mutmut's results)")
     ap.add_argument("--out", type=Path, default=ROOT / "build/mutation/py.json")
     ap.add_argument("--min-score", type=float,
@@ -175,6 +218,19 @@ def main(argv=None) -> int:
     # The tests that start the deploy binaries look for them beside the staged tree otherwise.
     if args.names:
         patterns = list(args.names)
+    fixed = load_fixed(args.fixed) if args.fixed else []
+    if args.sample or fixed:
+        names = generate(args.stage)
+        seed = args.seed or commit_seed()
+        chosen = draw([n for n in names if module_of(n) in args.rooms], args.sample, seed) if args.sample else []
+        stale = [n for n in fixed if n not in names]
+        if stale:
+            print("py mutation: the fixed sample names mutants that no longer exist (review it): "
+                  + ", ".join(stale), file=sys.stderr)
+            return 2
+        patterns = sorted(set(chosen) | set(fixed))
+        print(f"py mutation: {len(chosen)} drawn (seed {seed[:12]}), {len(fixed)} fixed, of {len(names)}",
+              flush=True)
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
     env.setdefault("CLUTCHCTL_BIN_DIR", str(ROOT / "build/cpp/cpp/runtime"))
     mutmut = Path(sys.executable).with_name("mutmut")
@@ -194,6 +250,11 @@ def main(argv=None) -> int:
     args.out.write_text(json.dumps(results, indent=1))
     print(summary(results))
     print(f"py mutation: {len(results)} mutants in {time.time() - t0:.0f} s")
+    missed = [x["name"] for x in results if x["name"] in fixed and x["status"] not in ("killed", "timeout")]
+    for n in missed:
+        print(f"py mutation: {n} of the fixed sample is not detected")
+    if missed:
+        return 1
     if args.min_score is not None:
         rooms = tally(results)
         if args.pooled and rooms:
