@@ -94,7 +94,13 @@ else()
     add_subdirectory(tests/cpp)
   endif()
   # Parts that join the tree as they land: CAN codec, node logic, deploy runtime, benchmarks.
+  # The benchmarks are measured by hand on the host (docs/PERFORMANCE.md) and run under the
+  # sanitizers (make sanitize); the ECU build leaves them out (make ecu: nothing runs them there).
+  option(CLUTCHCTL_BENCHMARKS "Build the programs of benchmarks/" ON)
   foreach(part cpp/can cpp/node cpp/runtime benchmarks)
+    if(part STREQUAL "benchmarks" AND NOT CLUTCHCTL_BENCHMARKS)
+      continue()
+    endif()
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
       add_subdirectory(${part})
     endif()

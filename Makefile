@@ -105,7 +105,8 @@ consumer-check: cpp
 
 # The ECU build: clutchd, clutch-plant, the C API library and the C++ tests cross-compiled for
 # arm64 (cmake/toolchains/aarch64-linux-gnu.cmake; installs crossbuild-essential-arm64 and
-# qemu-user when missing), staged as the runtime install and packed as ECU_TARBALL
+# qemu-user when missing; not the benchmarks, which are measured on the host), staged as the
+# runtime install and packed as ECU_TARBALL
 # (docs/DEPLOY.md, "Installing on an arm64 board"). `make ecu-test` runs the C++ tests and a
 # short `clutchd --can sim` loop under qemu-aarch64.
 ECU_BUILD := build/ecu
@@ -115,7 +116,7 @@ ecu: install
 	cmake/toolchains/ensure_aarch64.sh >/dev/null
 	tools/ensure_libs.sh
 	cmake -S . -B $(ECU_BUILD) -DCMAKE_TOOLCHAIN_FILE=$(abspath cmake/toolchains/aarch64-linux-gnu.cmake) \
-	    -DPython_EXECUTABLE=$(abspath $(PY)) -DCMAKE_BUILD_TYPE=Release >/dev/null
+	    -DPython_EXECUTABLE=$(abspath $(PY)) -DCMAKE_BUILD_TYPE=Release -DCLUTCHCTL_BENCHMARKS=OFF >/dev/null
 	cmake --build $(ECU_BUILD) -j 2
 	rm -rf $(ECU_BUILD)/stage
 	cmake --install $(ECU_BUILD) --component runtime --prefix $(abspath $(ECU_BUILD))/stage >/dev/null
@@ -181,9 +182,11 @@ sanitize: install
 # libFuzzer targets (fuzz/): one per frame decoder, the config parser, the controller node
 # with its safety oracle. The committed seeds (fuzz/corpus/<target>, `make fuzz-corpus`) are
 # read; what the fuzzer adds goes to build/fuzz/corpus, crashes to build/fuzz/artifacts.
-# `make fuzz` runs each target FUZZ_SECONDS; `make fuzz-smoke` (CI) 8 s each.
+# `make fuzz` runs each target FUZZ_SECONDS, FUZZ_JOBS targets at a time (default one); `make
+# fuzz-smoke` (CI) 8 s each, two at a time.
 FUZZ_BUILD := build/fuzz
 FUZZ_SECONDS ?= 600
+FUZZ_JOBS ?= 1
 FUZZ_TARGETS := fuzz_sensor fuzz_valve_cmd fuzz_reference fuzz_status fuzz_load_estimate fuzz_supervisor \
                 fuzz_config fuzz_controller_node
 fuzz-build: install
@@ -196,18 +199,19 @@ fuzz-build: install
 
 fuzz: fuzz-build
 	@mkdir -p $(FUZZ_BUILD)/artifacts; : > $(FUZZ_BUILD)/summary.txt
-	@for t in $(FUZZ_TARGETS); do \
-	  mkdir -p $(FUZZ_BUILD)/corpus/$$t; \
+	@printf '%s\n' $(FUZZ_TARGETS) | xargs -P $(FUZZ_JOBS) -I{} sh -c '\
+	  t={}; mkdir -p $(FUZZ_BUILD)/corpus/$$t; \
 	  echo "== $$t ($(FUZZ_SECONDS) s)"; \
 	  $(FUZZ_BUILD)/fuzz/$$t -max_total_time=$(FUZZ_SECONDS) -max_len=4096 -print_final_stats=1 \
 	      -artifact_prefix=$(FUZZ_BUILD)/artifacts/$$t- $(FUZZ_BUILD)/corpus/$$t fuzz/corpus/$$t \
-	      > $(FUZZ_BUILD)/$$t.log 2>&1 || { tail -40 $(FUZZ_BUILD)/$$t.log; exit 1; }; \
-	  echo "$$t $$(sed -n 's/^stat::number_of_executed_units: *//p' $(FUZZ_BUILD)/$$t.log) executions," \
-	       "$$(sed -n 's/^stat::peak_rss_mb: *//p' $(FUZZ_BUILD)/$$t.log) MB" | tee -a $(FUZZ_BUILD)/summary.txt; \
-	done
+	      > $(FUZZ_BUILD)/$$t.log 2>&1 || { tail -40 $(FUZZ_BUILD)/$$t.log; echo "fuzz: $$t failed" >&2; exit 1; }; \
+	  echo "$$t $$(sed -n "s/^stat::number_of_executed_units: *//p" $(FUZZ_BUILD)/$$t.log) executions," \
+	       "$$(sed -n "s/^stat::peak_rss_mb: *//p" $(FUZZ_BUILD)/$$t.log) MB" | tee -a $(FUZZ_BUILD)/summary.txt'
 
+# CI's smoke run: 8 s a target, two targets at a time (one core each: the 2-core machine's
+# fuzzing time halves, every target still gets its 8 s).
 fuzz-smoke:
-	$(MAKE) fuzz FUZZ_SECONDS=8
+	$(MAKE) fuzz FUZZ_SECONDS=8 FUZZ_JOBS=2
 
 # Regenerates the committed seed corpora from the encoders (fuzz/make_corpus.sh).
 fuzz-corpus: fuzz-build
