@@ -259,3 +259,17 @@ def test_the_step_table_judges_only_engage_area_steps():
         else:
             assert last == ("met" if s.meets_requirement else "MISSED"), row
     assert any(s.meets_requirement is None for s in steps) and any(s.meets_requirement for s in steps)
+
+
+def test_the_run_lasts_its_samples_times_the_period():
+    """run_metrics' duration is samples x period (a mutation survivor divided them)."""
+    assert m.run_metrics(engage_step())["duration_s"] == pytest.approx(0.5)
+    assert m.run_metrics(engage_step(), period=2e-3)["duration_s"] == pytest.approx(1.0)
+
+
+def test_the_requirement_line_gives_the_verdict_and_the_count():
+    """MET only when every engage-area step passes (a mutation survivor always printed MET)."""
+    assert m.requirement_line(m.run_metrics(engage_step())).endswith(": 1 of 1 steps pass: MET")
+    missed = m.requirement_line(m.run_metrics(engage_step(end_offset_mm=0.3, ripple_mm=0.0)))
+    assert missed.endswith(": 0 of 1 steps pass: NOT MET")
+    assert m.requirement_line({"requirement_met": None}).endswith("mm): no such step")

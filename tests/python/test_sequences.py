@@ -336,3 +336,40 @@ def test_a_bad_number_names_its_column_and_a_bad_ramp_its_positions(tmp_path):
             sq.load(bad)
     with pytest.raises(ValueError, match=r"0\.600 s ramp from 16 to 10 mm at t = 1\.500 s does not fit"):
         sq.smooth(sq.benchmark(1), 0.6)
+
+
+def test_step_end_times_out_of_order_say_what_is_required():
+    for steps in ([(0.0, 0.0), (0.5, 3e-3)], [(0.5, 0.0), (0.5, 3e-3)], [(0.5, 0.0), (0.2, 3e-3)]):
+        with pytest.raises(SequenceError, match=r"^step end times must be increasing, at least one period "
+                                                r"\(0\.001 s\) apart, and the first one positive$"):
+            sq.from_steps(steps)
+
+
+def test_a_sequence_file_is_utf8_whatever_the_locale(tmp_path):
+    """save writes UTF-8 under an ASCII locale too (a mutation survivor left the encoding to the
+    locale: the same bytes here, where the locale is UTF-8). The child process imports the
+    package from this process's path, so a mutant under test is the one it runs."""
+    import os
+    import subprocess
+    import sys
+    sq.save(tmp_path / "here.toml", [(0.5, 4e-3)], name="Kupplung \u00e9")   # in-process too
+    env = dict(os.environ, LC_ALL="C", LANG="C", PYTHONUTF8="0", PYTHONPATH=os.pathsep.join(sys.path))
+    if env.get("MUTANT_UNDER_TEST") in ("stats", "fail"):  # mutmut's own passes: the child runs the original
+        env["MUTANT_UNDER_TEST"] = ""
+    code = ("import sys; from clutchctl import sequences as sq; "
+            "sq.save(sys.argv[1], [(0.5, 4e-3)], name='Kupplung \\u00e9')")
+    for suffix in (".toml", ".csv"):
+        path = tmp_path / f"there{suffix}"
+        subprocess.run([sys.executable, "-c", code, str(path)], env=env, check=True, cwd=tmp_path)
+        assert "Kupplung \u00e9" in path.read_bytes().decode("utf-8")
+        assert sq.load(path).steps == ((0.5, 4e-3),)
+
+
+def test_a_toml_error_at_the_end_of_the_file_has_no_line(tmp_path):
+    """tomllib places some errors "at end of document", with no line: the message has no line
+    number then (a mutation survivor read the line from a match that is not there)."""
+    cut = tmp_path / "cut.toml"
+    cut.write_text("[[step]]\nuntil_s = ")
+    with pytest.raises(SequenceError, match=r"/cut\.toml: not valid TOML: Invalid value \(at end of document\)$") as e:
+        sq.load(cut)
+    assert e.value.line is None
