@@ -315,3 +315,46 @@ def test_the_cpp_metrics_take_the_python_definitions_at_any_period():
         metrics.BAND_FINE, metrics.BAND_COARSE, metrics.END_WINDOW, metrics.REQ_REACH_TIME)
     assert (b.steady_error, b.engage_lo, b.engage_hi, b.period) == (
         metrics.REQ_STEADY_ERROR, *metrics.ENGAGE_AREA, 2e-3)
+
+
+# --- survivors of the mutation campaign (docs/TESTING.md, "Mutation testing") -----------------
+
+def test_the_plan_finds_each_key_on_its_part():
+    """_part_of names the part a flat key lives on (None: the params object itself); a method
+    or a private name is no key (mutation survivors made every key the object's own, or read
+    the key from None: the fast path was then never taken, and no test looked)."""
+    from clutchctl.params import CONTROLLER_PARTS
+    cp = clutchctl._core.valveset_controller(1, batch.controller_type("III"))
+    assert batch._part_of(cp, "k", CONTROLLER_PARTS) == "gains"
+    assert batch._part_of(cp, "Kl", CONTROLLER_PARTS) == "model"
+    assert batch._part_of(cp, "eps", CONTROLLER_PARTS) is None
+    for not_a_key in ("validate", "_pybind11_conduit_v1_", "no_such"):
+        with pytest.raises(TypeError):
+            batch._part_of(cp, not_a_key, CONTROLLER_PARTS)
+    assert callable(batch._plan(1, "III", None, None, ("k", "Kl", "eps")))
+
+
+def test_full_state_reaches_the_controller():
+    """A case's full_state gives the controller the true velocity: controller I (the one that
+    reads it) runs differently, as simulate(full_state=True) does (a mutation survivor dropped
+    the key; the tests only ran controllers that do not read it)."""
+    case = dict(reference=[(0.3, 0.0), (0.8, 5e-3), (1.3, 3e-3)], controller="I")
+    est, true = batch.run_case(case), batch.run_case(dict(case, full_state=True))
+    run = clutchctl.simulate(sequences.from_steps(case["reference"]), controller="I", full_state=True)
+    assert true["openings_supply"] == metrics.run_metrics(run)["openings_supply"]
+    assert (est["openings_supply"], est["end_error_mm_max"]) != (true["openings_supply"], true["end_error_mm_max"])
+
+
+def test_distribution_errors_name_the_mistake():
+    """draw_cases' distributions: every kind drawn, each mistake its own message (mutation
+    survivors dropped "integers", the check of an empty or kind-less spec, the empty choice's
+    message)."""
+    cases = batch.draw_cases(20, {"n": ("integers", 1, 4), "c": ("choice", ["a"])}, seed=1)
+    assert {c["n"] for c in cases} <= {1, 2, 3} and {c["c"] for c in cases} == {"a"}
+    for spec in ((), (3, 1.0), "uniform"):
+        with pytest.raises(ValueError, match=r"^distribution for 'x' must be \(kind, \.\.\.\) or a callable"):
+            batch.draw_cases(2, {"x": spec})
+    with pytest.raises(ValueError, match=r"^distribution for 'x': choice needs at least one value$"):
+        batch.draw_cases(2, {"x": ("choice", [])})
+    with pytest.raises(ValueError, match=r"unknown kind 'gamma' \(one of choice, integers, lognormal, normal, uniform\)"):
+        batch.draw_cases(2, {"x": ("gamma", 1.0, 2.0)})

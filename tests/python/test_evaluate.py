@@ -491,3 +491,66 @@ def test_missed_targets_name_their_cells_and_what_was_measured(reduced):
         nominal = rows[rows["load"] == "nominal"]
         assert nominal.size and e["t02_nominal_s"] == worst_of(nominal["t02_16mm_s"])
         assert e["t02_all_s"] == worst_of(rows["t02_16mm_s"])
+
+
+def test_a_gate_row_states_its_numbers_kind_and_target():
+    from clutchctl.evaluate.targets import GateRow
+    row = GateRow("worst end error", "mm", 0.1, 0.2, 0.05, target="< 0.2 mm")
+    assert row.line() == ("worst end error: 0.1 mm <= 0.2 mm with margin 0.05 mm (spare 0.1; target, "
+                          "target < 0.2 mm): ok")
+    low = GateRow("share", "", 0.96, 0.97, 0.005, at_least=True, kind="regression bound")
+    assert low.line() == "share: 0.96  >= 0.97  with margin 0.005  (spare -0.01; regression bound): FAIL"
+
+
+def test_one_engage_step_is_all_of_the_shares(reduced):
+    """A table whose IV has a single engage-area step: the pass rates and the fine share are of
+    that one step, 100 % (mutation survivors divided by max(n, 2), which only a table of one step
+    tells apart)."""
+    t = reduced[0].copy()
+    iv = np.flatnonzero(t["controller"] == "IV")
+    keep = np.ones(len(t), bool)
+    keep[iv[1:]] = False
+    t = t[keep]
+    one = int(np.flatnonzero(t["controller"] == "IV")[0])
+    for col in ("engage_steps", "engage_met", "engage_end_fine", "engage_feasible", "engage_met_feasible"):
+        t[col][one] = 1
+    got = {x.name: x for x in evaluate.check_targets(t)}
+    assert got["pass rate"].measured == "1/1 (100.0%)"
+    assert got["pass rate, reachable steps"].measured.startswith("1/1 (100.0%); 0 steps cannot be reached")
+    assert got["end error <= 0.1 mm (engage steps)"].measured == "1/1 (100.00%)"
+    v = evaluate.targets._gate_values(t, "IV", "II")
+    assert v["end_fine_share"] == 1.0
+
+
+def test_the_gate_reads_the_benchmarks_openings_and_the_nominal_paper_cells(reduced):
+    """The gate's openings are the worst of IV's benchmark cells, and the no-worse target
+    compares the nominal cells of the paper plant only (mutation survivors read no benchmark
+    cell, and every plant but the paper one)."""
+    table = reduced[0]
+    iv = table[(table["controller"] == "IV") & (table["sequence"] == "benchmark")]
+    assert iv.size and evaluate.targets._gate_values(table, "IV", "II")["openings"] == float(np.max(iv["openings_per_4s5"]))
+    names = {x.name for x in evaluate.check_targets(table[table["plant"] != "paper"])}
+    assert "nominal paper plant vs II" not in names and "pass rate" in names
+    # IV's nominal paper cells made worse in air only: the target names air, whatever the other plants do.
+    t = table.copy()
+    paper_iv = (t["controller"] == "IV") & (t["plant"] == "paper") & (t["load"] == "nominal")
+    t["air_per_4s5_g"][paper_iv] *= 3.0
+    t["air_per_4s5_g"][(t["controller"] == "IV") & (t["plant"] != "paper")] = 0.0
+    nominal = {x.name: x for x in evaluate.check_targets(t)}["nominal paper plant vs II"]
+    assert not nominal.met and "air / 4.5 s" in nominal.measured
+
+
+def test_the_no_worse_target_states_its_exempt_columns_with_both_values(reduced):
+    from clutchctl.evaluate.table import COLUMNS, format_value, reduce_column
+    table = reduced[0]
+    nominal = table[(table["plant"] == "paper") & (table["load"] == "nominal")]
+    iv, ii = nominal[nominal["controller"] == "IV"], nominal[nominal["controller"] == "II"]
+    plain = evaluate._no_worse(iv, iv, "II")
+    assert plain.target == "no metric worse than II's" and plain.measured == f"none of {len(COLUMNS)} worse"
+    col, heading, how, fmt = COLUMNS[0]
+    how = "mean" if how == "meanmax" else how
+    t = evaluate._no_worse(iv, ii, "II", exempt=(col,))
+    assert t.target == "no metric worse than II's but the fine pair's overshoot"
+    name = heading.replace(" (mean / max)", "").replace(" (mean)", "")
+    assert (f"{name} {format_value(reduce_column(iv, col, how), fmt)} vs "
+            f"{format_value(reduce_column(ii, col, how), fmt)} (by design, not counted)") in t.measured
