@@ -224,8 +224,8 @@ fuzz-corpus: fuzz-build
 # ctest programs it changed. The C++ campaign writes each mutant over its file in the work tree
 # and restores it (also on Ctrl-C): leave cpp/ alone while it runs. `make mutation` is the whole
 # campaign (days on 2 cores, resumable: MUTATION_ARGS=--resume); `make mutation-ci` a
-# deterministic sample with the score it must keep (docs/TESTING.md has the measured numbers;
-# its C++ mutants alone took 7.3 min on the loaded machine, so not in .ci/run).
+# deterministic sample with the score it must keep, in .ci/run (docs/TESTING.md has the
+# measured numbers).
 MUTATION_TOOLS := $(VENV)/.mutation-tools
 $(MUTATION_TOOLS): $(VENV)/.created
 	$(PY) -m pip install -q "mutmut==3.8.1"
@@ -236,8 +236,19 @@ mutation: cpp $(MUTATION_TOOLS)
 	nice $(PY) tools/mutation/py_mutants.py $(MUTATION_ARGS)
 	nice $(PY) tools/mutation/cpp_mutants.py $(MUTATION_ARGS)
 
-MUTATION_CI_PY  := --rooms metrics sequences evaluate.targets --every 10 --min-score 0.70 --pooled
-MUTATION_CI_CPP := --only-cpp --per-room 2 --min-score 0.80 --pooled
+# The CI sample (.ci/run; docs/TESTING.md, "The CI sample"): the reviewed mutants of
+# tools/mutation/ci_sample.toml, which must all be detected, and a draw seeded by the commit
+# (the same mutants for the same commit, others for the next; MUTATION_SEED=<sha> redraws
+# another commit's), whose pooled score must stay at the threshold. Python: the metrics and
+# sequences rooms (their tests take seconds); C++: the E2E checks (cpp/node/e2e.cpp, one .cpp
+# whose ctest programs are quick: 20-40 s a mutant on the loaded machine, one in cpp/controller
+# relinks every test and took 72 s), judged by the programs they changed (make test has just run
+# the unmutated suite; --baseline after checks the detecting programs again).
+MUTATION_SEED ?= commit
+MUTATION_CI_PY  := --rooms metrics sequences --sample 10 --seed $(MUTATION_SEED) \
+                   --fixed tools/mutation/ci_sample.toml --min-score 0.70 --pooled
+MUTATION_CI_CPP := --rooms node --files cpp/node/e2e.cpp --per-room 2 --seed $(MUTATION_SEED) \
+                   --fixed tools/mutation/ci_sample.toml --baseline after --min-score 0.75 --pooled
 mutation-ci: cpp $(MUTATION_TOOLS)
 	nice $(PY) tools/mutation/py_mutants.py $(MUTATION_CI_PY)
 	nice $(PY) tools/mutation/cpp_mutants.py $(MUTATION_CI_CPP)

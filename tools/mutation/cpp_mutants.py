@@ -196,7 +196,7 @@ def match_fixed(mutants: list, fixed: list) -> tuple:
 def select(mutants: list, per_room: int | None, every: int | None) -> list:
     if every:
         mutants = [m for m in mutants if m["key"] % every == 0]
-    if per_room:
+    if per_room is not None:
         by_room: dict = {}
         for m in mutants:
             by_room.setdefault(m["room"], []).append(m)
@@ -212,7 +212,7 @@ def main(argv=None) -> int:
     ap.add_argument("--per-room", type=int, help="at most N mutants per room (the N smallest keys)")
     ap.add_argument("--every", type=int, help="only the mutants whose key is divisible by K")
     ap.add_argument("--files", nargs="+", help="only mutants of these files (paths in the tree)")
-    ap.add_argument("--seed", help="the sample's key is a hash of this and the mutant (default: no seed)")
+    ap.add_argument("--seed", help="the sample's key is a hash of this and the mutant ('commit': git rev-parse HEAD; default: no seed)")
     ap.add_argument("--fixed", type=Path, help="reviewed mutants ([[cpp]] file, original, mutant) that must all be detected")
     ap.add_argument("--baseline", choices=("all", "after"), default="all",
                     help="the unmutated suite first (all) or, after, only the programs that detected a mutant")

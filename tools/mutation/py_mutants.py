@@ -194,7 +194,7 @@ def main(argv=None) -> int:
     ap.add_argument("--max-children", type=int, default=2)
     ap.add_argument("--names", nargs="+", help="only these mutants (mutmut's names or fnmatch patterns)")
     ap.add_argument("--sample", type=int, metavar="N", help="N mutants per room, drawn by --seed")
-    ap.add_argument("--seed", help="the seed of --sample (default: the commit, git rev-parse HEAD)")
+    ap.add_argument("--seed", help="the seed of --sample (default and 'commit': the commit, git rev-parse HEAD)")
     ap.add_argument("--fixed", type=Path, help="reviewed mutants ([[python]] name = ...) that must all be detected")
     ap.add_argument("--resume", action="store_true", help="keep build/mutation/py/mutants (mutmut's results)")
     ap.add_argument("--out", type=Path, default=ROOT / "build/mutation/py.json")
@@ -221,7 +221,7 @@ def main(argv=None) -> int:
     fixed = load_fixed(args.fixed) if args.fixed else []
     if args.sample or fixed:
         names = generate(args.stage)
-        seed = args.seed or commit_seed()
+        seed = commit_seed() if args.seed in (None, "commit") else args.seed
         chosen = draw([n for n in names if module_of(n) in args.rooms], args.sample, seed) if args.sample else []
         stale = [n for n in fixed if n not in names]
         if stale:
