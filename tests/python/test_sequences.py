@@ -373,3 +373,14 @@ def test_a_toml_error_at_the_end_of_the_file_has_no_line(tmp_path):
     with pytest.raises(SequenceError, match=r"/cut\.toml: not valid TOML: Invalid value \(at end of document\)$") as e:
         sq.load(cut)
     assert e.value.line is None
+
+
+def test_steps_one_period_apart_are_allowed_and_a_bad_time_is_named():
+    """The shortest step is one period (a mutation survivor wanted two); a NaN point time is
+    refused by its own check (another let it through to a later one); a too-long sequence
+    says how many samples it has."""
+    np.testing.assert_array_equal(sq.from_steps([(0.001, 0.0), (0.002, 3e-3)]), [0.0, 3e-3])
+    with pytest.raises(SequenceError, match=r"^point times must be finite, non-negative and not decreasing$"):
+        sq.from_points([(0.0, 0.0), (float("nan"), 3e-3), (0.5, 3e-3)])
+    with pytest.raises(SequenceError, match=r"^the sequence lasts 700 s \(700000 samples\): at most 600 s"):
+        sq.from_steps([(700.0, 3e-3)])

@@ -136,6 +136,19 @@ TEST_CASE("E2E state machine: Invalid back to Valid only at MinOkStateInvalid an
   CHECK(sm.ok_count() == 0);
 }
 
+TEST_CASE("E2E loss monitor: the stream's first frame is no loss, a counter gap counts its frames") {
+  E2EMonitor m{E2EWindowParams{}};
+  std::uint8_t d[8] = {0, 3, 0, 0, 0, 0, 0, 0};  // the counter in the low nibble of byte 1
+  m.on_frame(true, can::CounterStatus::Initial, d);
+  CHECK(m.lost() == 0);  // nothing came before it to be lost
+  d[1] = 4;
+  m.on_frame(true, can::CounterStatus::Ok, d);
+  CHECK(m.lost() == 0);
+  d[1] = 7;  // 5 and 6 lost
+  m.on_frame(true, can::CounterStatus::OkSomeLost, d);
+  CHECK(m.lost() == 2);
+}
+
 TEST_CASE("E2E status mapping: decode failures are errors, accepted counters OK") {
   using CS = can::CounterStatus;
   CHECK(e2e_status(false, CS::Ok) == E2EStatus::Error);
