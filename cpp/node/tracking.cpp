@@ -29,7 +29,12 @@ TrackingMonitor::TrackingMonitor(const TrackingParams& t, const RationalityParam
       dt_(c.period),
       pipeline_(r.open_pipeline_ticks),
       m_(c.model),
-      probe_(r, c) {
+      probe_(r, c),
+      quarter_(std::clamp(static_cast<int>(std::lround(0.25 * t.creep_window / c.period)), 1, kCreepWindowMax / 4)),
+      window_(4 * quarter_),
+      ring_len_(5 * quarter_ + 1),
+      confirm_(static_cast<int>(std::lround(t.creep_confirm / c.period))),
+      quarter_min_(t.creep_rate * quarter_ * c.period) {
   const double strong = (1.0 + tol_) * m_.fl(m_.x1_max);
   air_ = p_static(m_, strong) * m_.V(m_.x1_max) - m_.V(0.0) * m_.P0;  // [J]
   // Supply into the pressure that holds x1_max against the model's load (against the strongest
@@ -54,19 +59,63 @@ bool TrackingMonitor::tick(double x1, double x1_ref, bool supply, bool exhaust) 
   const int dir = e < 0.0 ? 1 : -1;
   // A new target, or the error on the other side, starts a new episode with its own budget.
   if (std::fabs(x1_ref - ref_) > band_ || dir != dir_) {
-    run_ = 0, ref_ = x1_ref, dir_ = dir;
+    run_ = 0, ref_ = x1_ref, dir_ = dir, age_ = 0, creep_ = 0, sum_ = 0.0, x1_start_ = x1;
     // Both directions get the slower one's budget for this target: a controller's pulses lose
     // their opening delay, and the larger budget keeps the evaluation free of trips.
     limit_ = std::max(supply_limit_, exhaust_limit(x1_ref));
   }
-  if (std::fabs(e) <= band_) {
+  // The creep: the piston's mean position over five consecutive equal parts of the latest
+  // stretch of this episode (the same target and side all along), each part's mean farther from
+  // today's target than the one before by more than creep_rate x the part. Means, not single
+  // samples, so that an oscillation (a limit cycle, valve pulses) shorter than a part does not
+  // read as a creep; four steps in a row, so that one jump (a stroke's end, a stick-slip), which
+  // moves one or two of them, does not either. Positions, not errors: a target moved within the
+  // band (no new episode) is no creep. Two scales, parts of a quarter and an eighth of
+  // creep_window, the shorter asking for 4x creep_rate: a fast creep trips sooner.
+  const double ae = std::fabs(e);
+  sum_ += x1 - x1_start_;  // from the episode's first position: the running sum stays small
+  ring_[pos_] = sum_;
+  const int now = pos_;
+  pos_ = pos_ + 1 < ring_len_ ? pos_ + 1 : 0;
+  if (age_ < kRunMax) ++age_;
+  auto at = [&](int back) { int a = now - back; return ring_[a < 0 ? a + ring_len_ : a]; };
+  bool creeping = false;
+  if (ae > band_) {
+    const int scales[2] = {quarter_, std::max(1, quarter_ / 2)};
+    for (const int part : scales) {
+      if (creeping || age_ <= 5 * part) continue;  // the episode is younger than this scale
+      double least = 1e300;  // the smallest step's growth [m]
+      double prev = 0.0;
+      for (int i = 4; i >= 0; --i) {  // the oldest part first
+        const double mean = (at(i * part) - at((i + 1) * part)) / part + x1_start_;
+        const double d = std::fabs(mean - x1_ref);
+        if (i < 4) least = std::min(least, d - prev);
+        prev = d;
+      }
+      // The shorter scale asks for 4x the rate: its parts are not much longer than a limit
+      // cycle's period, whose wander must not read as a creep.
+      const double need = part == quarter_ ? quarter_min_ : quarter_min_ * 4.0 * part / quarter_;
+      if (need > 0.0) max_creep_ = std::max(max_creep_, least / need);
+      creeping = least > need;
+    }
+  }
+  creep_ = creeping ? creep_ + 1 : 0;
+  if (creep_ > confirm_) {
+    creep_tripped_ = true;
+    return true;
+  }
+  if (ae <= band_) {
     run_ = 0;
     return false;
   }
   const bool toward = (dir > 0 && supply) || (dir < 0 && exhaust);
   if (toward && run_ < kRunMax) ++run_;
   if (limit_ < kRunMax) max_ratio_ = std::max(max_ratio_, double(run_) / limit_);
-  return run_ > limit_;
+  if (run_ > limit_) {
+    creep_tripped_ = false;
+    return true;
+  }
+  return false;
 }
 
 DriftMonitor::DriftMonitor(const DriftParams& d, const RationalityParams& r, const ControllerParams& c) noexcept

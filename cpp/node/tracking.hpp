@@ -24,6 +24,9 @@
 
 namespace clutchctl::node {
 
+// The creep window's longest span [ticks of 1 ms] (TrackingMonitor's fixed ring).
+inline constexpr int kCreepWindowMax = 2000;
+
 // config: safety.tracking.<field>
 struct TrackingParams {
   bool enabled = true;
@@ -38,6 +41,18 @@ struct TrackingParams {
   // Ml, Ll each x0.8 to x1.2, plus a margin): the limit's flows are taken at the pressures of
   // the strongest load (supply) and of the weakest less friction (exhaust).
   double load_tolerance = 0.3;
+  // Creep: off the target by more than error_band while the piston's mean position moves away
+  // from the target by more than creep_rate in each of four steps between five consecutive
+  // parts of a quarter of creep_window (or 4x creep_rate between parts of an eighth), the same
+  // target and side all along, on every tick of creep_confirm: it trips at once, whatever the
+  // valves do (TrackingMonitor::tick). A piston that keeps moving away from its target is no
+  // stroke that needs its time: issue 22's pressure ramp on the truck (the valves alternate, the
+  // piston sinks at 1.7 mm/s) tripped only by the stroke limit above, 5.19 mm off. 0.5 mm/s:
+  // 0.25 mm/s tripped controller III's limit cycle on the truck (valveset II) 1.1 mm below its
+  // target in the hour run (docs/SAFETY.md, "Tracking and slow drift").
+  double creep_rate = 0.5e-3;
+  double creep_window = 0.4;   // [s]
+  double creep_confirm = 0.02;  // [s]
 
   template <class F> static void for_each_field(F&& fn) {
     using namespace field;
@@ -52,6 +67,15 @@ struct TrackingParams {
     fn(range("load_tolerance", "", 0.0, 0.9,
              "fraction by which the real load may differ from the model's (the limit's flows at those pressures)"),
        &S::load_tolerance);
+    fn(range("creep_rate", "m/s", 0.0, 0.1,
+             "off the target and moving away from it faster than this over creep_window trips",
+             FieldInfo::kMinOpen),
+       &S::creep_rate);
+    fn(range("creep_window", "s", 0.004, kCreepWindowMax * 1e-3,
+             "the time over which the creep is measured (in four quarters, each of which must show it)"),
+       &S::creep_window);
+    fn(range("creep_confirm", "s", 0.0, 10.0, "how long the creep must be seen before it trips"),
+       &S::creep_confirm);
   }
   std::string validate() const { return validate_fields(*this); }
 };
@@ -82,7 +106,7 @@ struct DriftParams {
 class TrackingMonitor {
  public:
   TrackingMonitor(const TrackingParams& t, const RationalityParams& r, const ControllerParams& c) noexcept;
-  void reset() noexcept { run_ = 0, dir_ = 0, ref_ = -1.0; }
+  void reset() noexcept { run_ = 0, dir_ = 0, ref_ = -1.0, age_ = 0, creep_ = 0, sum_ = 0.0; }
   // Once per tick while the node acts on a reference (enabled, not safe): the latest sample and
   // target [m], and the command sent on the previous tick. True: the fault holds.
   bool tick(double x1, double x1_ref, bool supply, bool exhaust) noexcept;
@@ -92,6 +116,10 @@ class TrackingMonitor {
   int exhaust_limit(double x1_ref) const noexcept;
   int run() const noexcept { return run_; }
   double max_ratio() const noexcept { return max_ratio_; }  // the longest episode so far, of its limit
+  // The largest creep seen off the band (its smallest quarter's growth), of creep_rate x a quarter.
+  double max_creep_ratio() const noexcept { return max_creep_; }
+  int creep_ticks() const noexcept { return creep_; }
+  bool creep_tripped() const noexcept { return creep_tripped_; }  // the latest trip was the creep rule's
 
  private:
   int ticks_for(double w) const noexcept;  // time_margin x the stroke's air at flow w, + pipeline
@@ -106,6 +134,16 @@ class TrackingMonitor {
   int run_ = 0;          // ticks commanded towards the target while off it, this episode
   int dir_ = 0;          // the episode's direction: +1 supply (below the target), -1 exhaust
   double ref_ = -1.0;    // the episode's target
+  // Creep: the positions of the latest ticks of this episode (ring), its age, the confirming run.
+  int quarter_, window_, ring_len_, confirm_;  // [ticks]
+  double quarter_min_;  // [m] the growth of the error over a quarter that counts
+  // [m s/tick] running sums of the position (from the episode's first one), the latest 5
+  // quarters + 1: a part's mean is the difference of two over its length.
+  double ring_[5 * (kCreepWindowMax / 4) + 1] = {};
+  double sum_ = 0.0, x1_start_ = 0.0;
+  int pos_ = 0, age_ = 0, creep_ = 0;
+  double max_creep_ = 0;
+  bool creep_tripped_ = false;
 };
 
 class DriftMonitor {

@@ -189,14 +189,14 @@ const Scenario kScenarios[] = {
      K::PressureDrift, true, 0.03e5, NodeFault::None, 3e-3, 12e-3, fault::kModelInconsistent, 20000,
      "hold (slow drift on the paper plant, tracking on the truck: 1 mm off while commanded towards the target "
      "for longer than the stroke needs); latched until enable 0 → 1", SafeState::Hold, false, 20000, 0, 2.0},
-    // The issue's 2 mm is NOT met on the truck plant here (5.2 mm): its piston's stiction keeps
-    // the valves pulsing (no closed stretch for the slow-drift monitor) and the error leaves and
-    // re-enters the tracking band; the bound states today's behaviour, so a change shows.
+    // The truck's stiction keeps the valves pulsing (no closed stretch for the slow-drift
+    // monitor) while the piston sinks away from its target: the tracking monitor's creep rule
+    // trips (before it, the stroke limit alone tripped with the piston 5.19 mm off).
     {"pressure reading ramps +0.3 bar/s, step 3 → 12 mm", "twin: `pressure-drift:0.3` for 10 s",
-     K::PressureDrift, true, 0.3e5, NodeFault::None, 3e-3, 12e-3, fault::kModelInconsistent, 10000,
-     "hold (slow drift on the paper plant, tracking on the truck); latched until enable 0 → 1. The issue's 2 mm "
-     "is not met on the truck (stiction keeps the valves pulsing; the error leaves the tracking band and comes back)",
-     SafeState::Hold, false, 10000, 0, 5.5},
+     K::PressureDrift, true, 0.3e5, NodeFault::None, 3e-3, 12e-3, fault::kModelInconsistent, 2500,
+     "hold (slow drift on the paper plant; on the truck the tracking monitor's creep rule: the piston moves away "
+     "from its target while the valves pulse); latched until enable 0 → 1",
+     SafeState::Hold, false, 10000, 0, 2.0},
     {"second sender on the reference (counter + 1, 20 mm) every 100 ms, no SecOC",
      "node: a forged reference 5 ms after a genuine one", K::SensorSilent, false, kNaN, NodeFault::RefForger100,
      5e-3, 5e-3, fault::kReferenceE2E, 20,
@@ -243,6 +243,7 @@ struct Measured {
   int trip_tick = kNone;
   std::uint16_t trip_bits = 0;
   double max_off_mm = 0.0;   // the real piston's largest distance from the genuine target in the fault [mm]
+  double off_at_trip_mm = -1.0;  // ... at the detection (-1: not detected)
   bool acted_during = false;  // the node acted (not safe) at a tick of the fault
   std::uint64_t tracking_trips = 0, drift_trips = 0;  // which long-horizon monitor set ModelInconsistent
 };
@@ -387,6 +388,7 @@ Measured run(const Scenario& sc, PlantPreset preset) {
       m.bits = t.active & sc.bits;
       m.acked = (t.active & kRationalityFaults) != 0 || (esc & can::escalation::kBusTrouble) != 0;
       x_detect = plant.plant().state()(0);
+      m.off_at_trip_mm = off_mm;
     }
     if (during && m.detect != kNone) m.moved_mm = std::fabs(plant.plant().state()(0) - x_detect) * 1e3;
     const int from = m.acked ? ack_from : end;
@@ -456,9 +458,10 @@ TEST_CASE("fault matrix: every scenario detected within its bound (or, where sta
       worst_rec = std::max(worst_rec, m.recover);
       worst_off = std::max(worst_off, m.max_off_mm);
       if (sc.bits == fault::kModelInconsistent)
-        std::printf("  %s, plant %d: detection %d ticks, tracking trips %llu, drift trips %llu, off %.2f mm\n",
+        std::printf("  %s, plant %d: detection %d ticks, tracking trips %llu, drift trips %llu, off %.2f mm "
+                    "(at the trip %.2f mm)\n",
                     sc.name, static_cast<int>(pr), m.detect, static_cast<unsigned long long>(m.tracking_trips),
-                    static_cast<unsigned long long>(m.drift_trips), m.max_off_mm);
+                    static_cast<unsigned long long>(m.drift_trips), m.max_off_mm, m.off_at_trip_mm);
       CHECK(m.hold_ok);
       if (sc.max_off_mm > 0.0 && m.max_off_mm > sc.max_off_mm)
         std::printf("  %s, plant %d: the piston %.2f mm off its target (bound %.1f)\n", sc.name,
@@ -519,6 +522,59 @@ TEST_CASE("fault matrix: every scenario detected within its bound (or, where sta
     CHECK(doc.compare(body, e - body, t) == 0);
   }
   CHECK(n >= 45);
+}
+
+TEST_CASE("a second sender costs genuine traffic no latency: a new reference acts at the tick it arrives") {
+  // The reference stream's two-sender monitor acts on the first collision (sender_limit 1) and
+  // holds nothing: a new target is not kept back until the next frame confirms it. Measured here:
+  // the tick a reference step arrives is the tick the valve command answers it, on both plants.
+  for (const PlantPreset pr : {PlantPreset::Paper, PlantPreset::Truck}) {
+    PlantNodeConfig pc;
+    pc.plant = valveset_plant(1, pr);
+    pc.plant.x1_noise = 5e-6;
+    pc.plant.p_noise = 200.0;
+    pc.plant.seed = 7;
+    Bench b(default_config(1), pc);
+    b.record = false;
+    for (int k = 0; k < kOnset; ++k) b.step(2e-3);
+    const ControllerTick before = b.step(2e-3);  // tick kOnset: no new reference (sent at multiples of 10)
+    CHECK(!before.cmd.supply);
+    int answered = -1;
+    for (int k = kOnset + 1; k < kOnset + 40 && answered < 0; ++k) {
+      const ControllerTick t = b.step(12e-3);  // the step's first frame goes out at the next multiple of 10
+      if (t.cmd.supply) answered = k;
+    }
+    const int arrived = (kOnset / 10 + 1) * 10;
+    std::printf("  reference step 2 -> 12 mm, plant %d: arrived at tick %d, supply commanded at tick %d\n",
+                static_cast<int>(pr), arrived, answered);
+    CHECK(answered == arrived);
+  }
+}
+
+TEST_CASE("pressure ramps of either sign, 0.01 to 1 bar/s: up to 0.3 bar/s the safe state before the real piston is "
+          "2 mm off its target, paper and truck plants") {
+  const double rates[] = {0.01, 0.03, 0.1, 0.3, 1.0, -0.03, -0.3, -1.0};  // [bar/s]
+  for (const double r : rates) {
+    for (const PlantPreset pr : {PlantPreset::Paper, PlantPreset::Truck}) {
+      // The same run as rows 37-38: the ramp from the onset, a step 3 -> 12 mm, 30 s at most.
+      const Scenario sc{"ramp", "", K::PressureDrift, true, r * 1e5, NodeFault::None, 3e-3, 12e-3,
+                        fault::kModelInconsistent, 30000, "", SafeState::Hold, false, 30000, 0, 2.0};
+      const Measured m = run(sc, pr);
+      std::printf("  pressure ramp %+.2f bar/s, plant %d: detection %d ticks (tracking %llu, drift %llu), the real "
+                  "piston %.2f mm off at the trip, %.2f mm at most\n", r, static_cast<int>(pr), m.detect,
+                  static_cast<unsigned long long>(m.tracking_trips), static_cast<unsigned long long>(m.drift_trips),
+                  m.off_at_trip_mm, m.max_off_mm);
+      // Up to 0.3 bar/s (the matrix's rates and between): the issue's 2 mm over the whole fault,
+      // tripped or not; from 0.03 bar/s on a trip. (At 0.01 bar/s the truck's piston stays within
+      // 1.1 mm of its target for the 30 s: no trip.) At 1 bar/s the 2 mm is NOT met (measured:
+      // 1.92 mm at the trip on the truck, 2.12 mm on the paper plant for -1 bar/s): the bound
+      // states today's behaviour, so that a change shows.
+      if (std::fabs(r) <= 0.3) CHECK(m.max_off_mm <= 2.0);
+      else CHECK(m.off_at_trip_mm >= 0.0 && m.off_at_trip_mm <= 2.2);
+      if (std::fabs(r) >= 0.03) CHECK(m.detect != kNone);
+      CHECK(m.hold_ok);
+    }
+  }
 }
 
 TEST_MAIN()
