@@ -1,9 +1,11 @@
 // _core.node: the deploy node logic (cpp/node) for Python: the very ControllerNode and
 // PlantNode that clutchd and clutch-plant run, for the python-can bridge, replay and tests.
 // Frames are (id, bytes); times are integer nanoseconds.
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -12,6 +14,7 @@
 #include "node/calibration_file.hpp"
 #include "node/config.hpp"
 #include "node/controller_node.hpp"
+#include "node/node_loop.hpp"
 #include "node/plant_node.hpp"
 
 namespace py = pybind11;
@@ -244,9 +247,54 @@ void register_nodes(py::module_& m) {
         return d;
       });
 
+  n.def("run_node_loop", [](const ControllerNodeConfig& c, const PlantNodeConfig& p,
+                            const py::array_t<double, py::array::c_style | py::array::forcecast>& ref,
+                            const std::vector<std::pair<double, PlantChange>>& changes) {
+    if (ref.ndim() != 1) throw std::invalid_argument("reference must be one-dimensional");
+    for (py::ssize_t i = 0; i < ref.shape(0); ++i)
+      if (!std::isfinite(ref.data()[i])) throw std::invalid_argument("reference must be finite");
+    ChangeSchedule sched;
+    for (const auto& [t, ch] : changes)
+      if (!sched.add(t, ch))
+        throw std::invalid_argument("change schedule: at most " + std::to_string(ChangeSchedule::kMaxKnots) + " knots");
+    if (const std::string e = sched.validate(p.plant.model.P0); !e.empty()) throw std::invalid_argument(e);
+    if (const std::string e = p.validate(); !e.empty()) throw std::invalid_argument(e);
+    NodeLoopResult r;
+    {
+      py::gil_scoped_release release;
+      r = run_node_loop(c, p, sched, ref.data(), static_cast<std::size_t>(ref.shape(0)));
+    }
+    py::dict d;
+    d["ticks"] = r.ticks;
+    d["trips"] = r.trips;
+    d["tracking_trips"] = r.tracking_trips;
+    d["drift_trips"] = r.drift_trips;
+    d["faults_ever"] = r.faults_ever;
+    d["max_tracking_ratio"] = r.max_tracking_ratio;
+    d["max_creep_ratio"] = r.max_creep_ratio;
+    d["max_drift_ratio"] = r.max_drift_ratio;
+    py::list log;
+    for (const NodeLoopTrip& t : r.trip_log) {
+      py::dict e;
+      e["tick"] = t.tick;
+      e["faults"] = t.faults;
+      e["tracking"] = t.tracking;
+      e["drift"] = t.drift;
+      e["x1"] = t.x1;
+      e["x1_ref"] = t.x1_ref;
+      log.append(e);
+    }
+    d["trip_log"] = log;
+    return d;
+  }, py::arg("controller"), py::arg("plant"), py::arg("ref"), py::arg("changes") = std::vector<std::pair<double, PlantChange>>{},
+  "the controller node and the plant twin in closed loop for the reference [m per 1 ms tick] "
+  "(cpp/node/node_loop.hpp): the TCU sends it every 10 ms and acknowledges a latched trip; every trip, "
+  "which monitor set it and the real piston then (trip_log: the first 64), the monitors' largest margins");
+
   py::dict bits;
   for (const auto& b : can::fault::kBits) bits[b.name] = 1u << b.bit;
   n.attr("FAULT_BITS") = bits;
   n.attr("TRIP_FAULTS") = kTripFaults;
+  n.attr("RATIONALITY_FAULTS") = kRationalityFaults;
   register_xcp(n);
 }

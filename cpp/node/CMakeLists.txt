@@ -1,7 +1,7 @@
 # clutchctl_nodes: the deploy node logic (controller node, plant node, the configuration file).
 # Pure: no OS, no clock (times come in as arguments), so clutchd, clutch-plant, the Python
 # bindings and the tests run the very same objects.
-add_library(clutchctl_nodes STATIC controller_node.cpp node_config.cpp supervisor.cpp e2e.cpp rationality.cpp tracking.cpp plant_node.cpp toml_doc.cpp config.cpp
+add_library(clutchctl_nodes STATIC controller_node.cpp node_config.cpp supervisor.cpp e2e.cpp rationality.cpp tracking.cpp node_loop.cpp plant_node.cpp toml_doc.cpp config.cpp
             calibration_file.cpp xcp.cpp a2l.cpp)
 target_include_directories(clutchctl_nodes PUBLIC ${PROJECT_SOURCE_DIR}/cpp)
 target_link_libraries(clutchctl_nodes PUBLIC clutchctl_core clutchctl_can PRIVATE clutchctl_tomlplusplus)

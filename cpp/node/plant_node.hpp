@@ -134,6 +134,8 @@ class PlantNode {
   bool forged_auth(TxFrame& f) const noexcept;
 
   const Plant& plant() const noexcept { return plant_; }
+  // A plant that changes while it runs (plant/change_schedule.hpp), as `simulate` takes it.
+  void set_changes(const ChangeSchedule& s) { plant_.set_changes(s); }
   ValveCommand command() const noexcept { return cmd_; }     // latest accepted command
   const PlantNodeStats& stats() const noexcept { return stats_; }
   const PlantNodeConfig& config() const noexcept { return cfg_; }

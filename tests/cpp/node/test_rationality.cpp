@@ -6,9 +6,11 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <vector>
 
 #include "alloc_counter.hpp"
 #include "check.hpp"
+#include "node/node_loop.hpp"
 #include "node_helpers.hpp"
 #include "plant/truck.hpp"
 
@@ -251,6 +253,7 @@ TEST_CASE("no false trip: plants, load errors, noise, random sequences, fitted a
   double min_tank = 1.0;   // the truck tank's lowest pressure, of model.PS
   double worst_drift = 0;  // the slow-drift CUSUM's largest value, of its threshold
   double worst_track = 0;  // the tracking monitor's longest episode, of its limit
+  double worst_creep = 0;  // its largest creep (smallest quarter's growth), of the creep threshold
   long tracking_losses = 0;  // tracking trips with the real piston > 2 mm off its target
   for (bool defaults : {false, true})
   for (int vs : {1, 2})
@@ -297,6 +300,7 @@ TEST_CASE("no false trip: plants, load errors, noise, random sequences, fitted a
         if (l.ctrl.rationality().max_innovation() > worst_innov) worst_innov = l.ctrl.rationality().max_innovation();
         worst_drift = std::max(worst_drift, l.ctrl.drift().max_ratio());
         worst_track = std::max(worst_track, l.ctrl.tracking().max_ratio());
+        if (losses == 0) worst_creep = std::max(worst_creep, l.ctrl.tracking().max_creep_ratio());
         CHECK(st.drift_trips == 0);
         ticks += per_case;
         ++cases;
@@ -305,10 +309,101 @@ TEST_CASE("no false trip: plants, load errors, noise, random sequences, fitted a
               "largest observer innovation %.1f J (threshold %.0f J), lowest supply %.2f PS\n",
               cases, static_cast<double>(ticks) / 60000.0, false_trips, seen, worst_innov,
               RationalityParams{}.observer_threshold, min_tank);
-  std::printf("  tracking: longest episode %.2f of its limit, %ld real losses of tracking (> 2 mm off); slow drift: "
-              "largest CUSUM %.2f of its threshold\n", worst_track, tracking_losses, worst_drift);
+  std::printf("  tracking: longest episode %.2f of its limit, largest creep %.2f of its threshold (cases without a "
+              "loss), %ld real losses of tracking (> 2 mm off); slow drift: largest CUSUM %.2f of its threshold\n",
+              worst_track, worst_creep, tracking_losses, worst_drift);
   CHECK(false_trips == 0);
   CHECK(ticks >= 2 * 600000);
+}
+
+// The wear of the evaluation's 'wear N' cells (python/harness/clutchctl/evaluate/matrix.py:
+// WEAR_S, WEAR_END): linear over 20 minutes, Kl -25 %, Ll +15 %, capacities -20 %, closing
+// delays +40 %.
+ChangeSchedule wear_schedule() {
+  ChangeSchedule s;
+  s.add(0.0, PlantChange{});
+  PlantChange end;
+  end.Kl = 0.75, end.Ll = 1.15, end.supply_capacity = 0.8, end.exhaust_capacity = 0.8, end.close_delay = 1.4;
+  s.add(1200.0, end);
+  return s;
+}
+
+// The first trip at or after `from` [ticks] of a node loop's log (-1: none).
+const NodeLoopTrip* first_trip(const NodeLoopResult& r, long from) {
+  for (const NodeLoopTrip& t : r.trip_log)
+    if (t.tick >= from) return &t;
+  return nullptr;
+}
+
+TEST_CASE("a slow position-sensor drift (0.1 mm/s) against clutch wear: at rest, worked, on the wearing clutch") {
+  const PlantPreset presets[] = {PlantPreset::Paper, PlantPreset::Truck};
+  constexpr long kOnset = 5000, kDrift = 60000;  // the drift from 5 s on, for 60 s
+  for (const PlantPreset pr : presets) {
+    // 1. At rest at 5 mm (as fault matrix row 36, here for 60 s): the slow-drift monitor.
+    // 2. Worked: the false-alarm run's random clutch sequence (dwells 0.3-1 s).
+    // 3. The same on the clutch that wears (20 minutes), without and with the drift.
+    for (int mode = 0; mode < 4; ++mode) {
+      PlantNodeConfig pc = noisy_plant(1, pr, 41);
+      const bool drift = mode != 3;
+      if (drift) {
+        PlantFault f;
+        f.kind = PlantFaultKind::PositionDrift;
+        f.start = double(kOnset - 1) * pc.plant.period;
+        f.duration = double(kDrift) * pc.plant.period;
+        f.value = 0.1e-3;
+        pc.faults.push_back(f);
+      }
+      const long n = mode >= 2 ? 1200000 : kOnset + kDrift;
+      std::vector<double> ref(static_cast<std::size_t>(n));
+      Sequence seq{TestRng{7}};
+      for (long k = 0; k < n; ++k) ref[static_cast<std::size_t>(k)] = mode == 0 ? (k < 500 ? 0.0 : 5e-3) : seq.at(k);
+      const ChangeSchedule changes = mode >= 2 ? wear_schedule() : ChangeSchedule{};
+      const NodeLoopResult r = run_node_loop(monitored(1), pc, changes, ref.data(), ref.size());
+      const NodeLoopTrip* t = first_trip(r, drift ? kOnset : 0);
+      const char* what[] = {"at rest at 5 mm", "worked (random sequence)", "worked, the clutch wearing",
+                            "the clutch wearing, no drift (20 min)"};
+      if (t)
+        std::printf("  0.1 mm/s drift, plant %d, %s: first trip %.2f s after the onset (%s), the real piston %.2f mm "
+                    "off its target then (faults 0x%04x); trips %llu (tracking %llu, drift %llu), drift CUSUM at most "
+                    "%.2f of its threshold\n", static_cast<int>(pr), what[mode], double(t->tick - (drift ? kOnset : 0)) * 1e-3,
+                    t->drift ? "slow drift" : t->tracking ? "tracking" : "other", std::fabs(t->x1 - t->x1_ref) * 1e3,
+                    t->faults,
+                    static_cast<unsigned long long>(r.trips), static_cast<unsigned long long>(r.tracking_trips),
+                    static_cast<unsigned long long>(r.drift_trips), r.max_drift_ratio);
+      else
+        std::printf("  0.1 mm/s drift, plant %d, %s: no trip; drift CUSUM at most %.2f of its threshold\n",
+                    static_cast<int>(pr), what[mode], r.max_drift_ratio);
+      if (mode == 0) {  // at rest: told apart from wear within 3 s, the real piston within 0.1 mm
+        CHECK(t != nullptr && t->drift && t->tick - kOnset <= 3000);
+        if (t) CHECK(std::fabs(t->x1 - t->x1_ref) <= 0.1e-3);
+      }
+      if (mode == 1) {  // worked: the valves never stay closed long enough; stated, so that a change shows
+        CHECK(r.drift_trips == 0);
+      }
+      if (mode == 3) {  // the wearing clutch alone never trips the slow-drift monitor
+        CHECK(r.drift_trips == 0);
+        CHECK(r.max_drift_ratio < 1.0);
+      }
+    }
+  }
+}
+
+TEST_CASE("the slow-drift CUSUM does not accumulate honest noise: a 20-minute rest with leak_rate 0") {
+  // With both valves closed the CUSUM adds the change of p V(x1) per sample, so it telescopes:
+  // it is the reading's excursion from its lowest (highest) value since the valves closed, which
+  // grows like the noise's extreme over the rest (sqrt(2 ln N) sigma), not like a random walk.
+  double worst = 0;
+  for (const PlantPreset pr : {PlantPreset::Paper, PlantPreset::Truck}) {
+    const PlantNodeConfig pc = noisy_plant(1, pr, 11);
+    std::vector<double> ref(1200000, 5e-3);
+    for (int k = 0; k < 500; ++k) ref[static_cast<std::size_t>(k)] = 0.0;
+    const NodeLoopResult r = run_node_loop(monitored(1), pc, ChangeSchedule{}, ref.data(), ref.size());
+    std::printf("  20-minute rest at 5 mm, plant %d: trips %llu, drift CUSUM at most %.3f of its threshold\n",
+                static_cast<int>(pr), static_cast<unsigned long long>(r.trips), r.max_drift_ratio);
+    CHECK(r.trips == 0);
+    worst = std::max(worst, r.max_drift_ratio);
+  }
+  CHECK(worst < 0.6);  // measured 0.33 (paper), 0.44 (truck); 15 s runs reach 0.39
 }
 
 TEST_CASE("the node's tick allocates nothing with the monitors on") {

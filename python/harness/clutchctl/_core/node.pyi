@@ -4,8 +4,11 @@ deploy node logic: ControllerNode, PlantNode, clutchd's config
 from __future__ import annotations
 import clutchctl._core
 import clutchctl._core.can
+import collections.abc
+import numpy
+import numpy.typing
 import typing
-__all__: list[str] = ['BusEvent', 'CanIds', 'ControllerNode', 'ControllerNodeConfig', 'ControllerTick', 'DriftParams', 'E2EParams', 'E2EWindowParams', 'EscalationParams', 'FAULT_BITS', 'PlantNode', 'PlantNodeConfig', 'RationalityParams', 'Recovery', 'RxResult', 'SafeState', 'TRIP_FAULTS', 'TrackingParams', 'XCP_CRO_ID', 'XCP_DTO_ID', 'XcpSlave', 'apply_belief', 'config_keys', 'load_calibrated_plant', 'load_config', 'parse_config']
+__all__: list[str] = ['BusEvent', 'CanIds', 'ControllerNode', 'ControllerNodeConfig', 'ControllerTick', 'DriftParams', 'E2EParams', 'E2EWindowParams', 'EscalationParams', 'FAULT_BITS', 'PlantNode', 'PlantNodeConfig', 'RATIONALITY_FAULTS', 'RationalityParams', 'Recovery', 'RxResult', 'SafeState', 'TRIP_FAULTS', 'TrackingParams', 'XCP_CRO_ID', 'XCP_DTO_ID', 'XcpSlave', 'apply_belief', 'config_keys', 'load_calibrated_plant', 'load_config', 'parse_config', 'run_node_loop']
 class SafeState:
     """
     Members:
@@ -617,6 +620,30 @@ class TrackingParams:
         '' if valid, else a message naming the first bad field
         """
     @property
+    def creep_confirm(self) -> float:
+        """
+        how long the creep must be seen before it trips [s], in [0, 10] s
+        """
+    @creep_confirm.setter
+    def creep_confirm(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def creep_rate(self) -> float:
+        """
+        off the target and moving away from it faster than this over creep_window trips [m/s], in (0, 0.1] m/s
+        """
+    @creep_rate.setter
+    def creep_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def creep_window(self) -> float:
+        """
+        the time over which the creep is measured (in four quarters, each of which must show it) [s], in [0.004, 2] s
+        """
+    @creep_window.setter
+    def creep_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def enabled(self) -> bool:
         """
         tracking monitor on
@@ -1079,7 +1106,12 @@ def parse_config(text: str, filename: str = '<string>') -> ControllerNodeConfig:
     """
     clutchd's TOML configuration -> ControllerNodeConfig; ValueError naming key and line
     """
+def run_node_loop(controller: ControllerNodeConfig, plant: PlantNodeConfig, ref: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], changes: collections.abc.Sequence[tuple[typing.SupportsFloat | typing.SupportsIndex, clutchctl._core.PlantChange]] = []) -> dict:
+    """
+    the controller node and the plant twin in closed loop for the reference [m per 1 ms tick] (cpp/node/node_loop.hpp): the TCU sends it every 10 ms and acknowledges a latched trip; every trip, which monitor set it and the real piston then (trip_log: the first 64), the monitors' largest margins
+    """
 FAULT_BITS: dict = {'SensorTimeout': 1, 'SensorE2E': 2, 'ReferenceTimeout': 4, 'ReferenceE2E': 8, 'BadPosition': 16, 'BadPressure': 32, 'BadReference': 64, 'Overrun': 128, 'CanErrorPassive': 256, 'CanBusOff': 512, 'TxFailed': 1024, 'PositionRate': 2048, 'PressureRate': 4096, 'PositionStuck': 8192, 'PressureStuck': 16384, 'ModelInconsistent': 32768}
+RATIONALITY_FAULTS: int = 63488
 TRIP_FAULTS: int = 65151
 XCP_CRO_ID: int = 2032
 XCP_DTO_ID: int = 2033
