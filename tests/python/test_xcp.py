@@ -83,10 +83,9 @@ def session():
     ch = f"xcp-{next(_channel)}"
     drv = Driver(ch)
     drv.start()
-    m, policy = xs.pyxcp_master("virtual", ch, 2.0, signals=(
-        ("tick", "U32"), ("x1", "F32"), ("p", "F32"), ("supply", "U8"), ("exhaust", "U8")))
     try:
-        with m as master:  # opens its bus on the channel
+        signals = (("tick", "U32"), ("x1", "F32"), ("p", "F32"), ("supply", "U8"), ("exhaust", "U8"))
+        with xs.pyxcp_master("virtual", ch, 2.0, signals=signals) as (master, policy, _):
             yield drv, master, policy
     finally:
         drv.close()

@@ -23,6 +23,7 @@ runs --daq-s [s of node time] at that many times the wall time.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import signal
@@ -44,10 +45,36 @@ STRUCT = {"FLOAT64_IEEE": "d", "FLOAT32_IEEE": "f", "UBYTE": "B", "SBYTE": "b", 
 DAQ_SIGNALS = (("tick", "U32"), ("x1", "F32"), ("p", "F32"), ("supply", "U8"), ("exhaust", "U8"))
 
 
+def xcp_bus(interface, channel):
+    """The python-can bus the master is given: filtered on the slave's DTO id, and its receive
+    queue emptied once that filter is in force. python-can's socketcan bus binds its socket to
+    the interface before it sets CAN_RAW_FILTER, and the kernel keeps what arrived in between
+    (python-can issues #1708, #1721): on a busy vcan0 a sensor or valve frame now and then.
+    pyxcp's own bus would hand such a frame to its transport unfiltered (it trusts the
+    kernel's filter: software filter "accept all"), where a first byte below 0xFC makes it DAQ
+    data: DaqOnlinePolicy.feed decodes it through a decoder that exists only after the DAQ
+    setup, a null pointer before (pyxcp 0.29, recorder/unfolder.hpp): SIGSEGV in the
+    listener thread just after the transport came up (issue 23). Returns (bus, the number of
+    frames of other ids emptied out)."""
+    import can
+    from clutchctl import xcp
+    bus = can.Bus(interface=interface, channel=channel,
+                  can_filters=[{"can_id": xcp.DTO_ID, "can_mask": 0x7FF, "extended": False}])
+    foreign = 0
+    while (msg := bus.recv(0)) is not None:
+        foreign += msg.arbitration_id != xcp.DTO_ID
+    return bus, foreign
+
+
+@contextlib.contextmanager
 def pyxcp_master(interface, channel, timeout_s, signals=DAQ_SIGNALS):
-    """pyxcp's Master on a python-can bus (its CAN transport: ``interface``, ``channel``) with a
-    DAQ policy that keeps the decoded samples of one list of ``signals`` ((name, pyxcp type)) on
-    the 1 ms event; also tests/python/test_xcp.py's, on the virtual bus."""
+    """pyxcp's Master (its CAN transport) on the bus of :func:`xcp_bus` (``interface``,
+    ``channel``), its transport open, with a DAQ policy that keeps the decoded samples of one list of
+    ``signals`` ((name, pyxcp type)) on the 1 ms event: ``with pyxcp_master(...) as (master,
+    policy, foreign)``, foreign the frames of other ids the bus had queued. Given a bus, pyxcp
+    also filters in software what it reads. On the way out pyxcp's listener thread has ended
+    before the bus is shut down (pyxcp's Can.close does not wait for it). Also
+    tests/python/test_xcp.py's, on the virtual bus."""
     import logging
     from clutchctl import xcp
     from pyxcp.config import create_application_from_config
@@ -81,7 +108,17 @@ def pyxcp_master(interface, channel, timeout_s, signals=DAQ_SIGNALS):
     daq = DaqList(name="loop", event_num=0, stim=False, enable_timestamps=False, priority=0, prescaler=1,
                   measurements=[(n, sig[n]["address"], 0, t) for n, t in signals])
     policy = Samples([daq])
-    return Master("can", config=app, policy=policy), policy
+    bus, foreign = xcp_bus(interface, channel)
+    master = None
+    try:
+        master = Master("can", config=app, policy=policy, transport_layer_interface=bus)
+        with master:
+            yield master, policy, foreign
+    finally:
+        listener = getattr(getattr(master, "transport", None), "listener", None)
+        if listener is not None and listener.is_alive():
+            listener.join(30.0)
+        bus.shutdown()
 
 
 def read_param(master, p):
@@ -211,9 +248,9 @@ def main():
                            args=([canbridge.Endpoint(sender, tcu_bus)], None),
                            kwargs={"stop": done, "period_ns": int(0.01 * args.time_scale * 1e9)})
     tcu.start()
-    m, policy = pyxcp_master("socketcan", args.iface, timeout_s=max(2.0, 0.05 * args.time_scale))
     try:
-        with m:
+        timeout_s = max(2.0, 0.05 * args.time_scale)
+        with pyxcp_master("socketcan", args.iface, timeout_s=timeout_s) as (m, policy, foreign):
             out = session(m, policy, args, params)
     finally:
         done.set()
@@ -224,13 +261,15 @@ def main():
     time.sleep(0.2)
     sc.stop(dump, signal.SIGINT)
     out.update(time_scale=args.time_scale, daq_s=args.daq_s, clutchd_rc=ctrl_rc, clutchd_stderr=ctrl_err,
-               plant_rc=plant_rc, addresses={n: p["address"] for n, p in params.items()},
+               plant_rc=plant_rc, foreign_frames_emptied=foreign,
+               addresses={n: p["address"] for n, p in params.items()},
                signal_addresses={s["name"]: s["address"] for s in xcp.node.XcpSlave.signals},
                daq_signals=[n for n, _ in DAQ_SIGNALS], rows=[list(r) for r in policy.rows])
     with open(os.path.join(args.out, "xcp-master.json"), "w") as f:
         json.dump(out, f)
     print(f"xcp: {len(policy.rows)} DAQ samples, {len(out['characteristics'])} characteristics read, "
-          f"refused {out['refused']}, clutchd rc {ctrl_rc}, in {time.time() - t_start:.1f} s", flush=True)
+          f"refused {out['refused']}, clutchd rc {ctrl_rc}, {foreign} frames of other ids emptied from the master's "
+          f"bus, in {time.time() - t_start:.1f} s", flush=True)
 
 
 if __name__ == "__main__":
