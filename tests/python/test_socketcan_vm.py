@@ -66,13 +66,11 @@ def _shares(paths):
     return sorted(set(out))
 
 
-def vcan_run(argv, what, out, bins, vm_timeout=1200, crash_retries=0):
+def vcan_run(argv, what, out, bins, vm_timeout=1200):
     """Runs argv (a scenario script) where vcan0 is: natively if it is here, else in the
     tools/vm/vmrun guest with ROOT, out, the venv, the binaries and the extension shared; skips
-    only on CLUTCHCTL_SKIP_VM=1, fails when neither is available or the run fails. A run that
-    dies of SIGSEGV is run again up to crash_retries times, its output (with Python's
-    faulthandler dump when argv enables it) printed to the real stderr: never passed over silently.
-    Returns (CompletedProcess, native, elapsed [s])."""
+    only on CLUTCHCTL_SKIP_VM=1, fails when neither is available or the run fails. Returns
+    (CompletedProcess, native, elapsed [s])."""
     native = can_available.native_vcan("vcan0")
     t0 = time.monotonic()
     if native:
@@ -87,11 +85,6 @@ def vcan_run(argv, what, out, bins, vm_timeout=1200, crash_retries=0):
         vm = can_available.vmrun_argv(argv, timeout=vm_timeout, workdirs=[str(ROOT)] + shares)
         r = subprocess.run(vm, cwd=ROOT, capture_output=True, text=True, timeout=vm_timeout + 60)
     elapsed = time.monotonic() - t0
-    if r.returncode in (139, -11) and crash_retries > 0:
-        # To the real stderr, past pytest's capture: CI's log shows every crash.
-        print(f"\nWARNING: {what} crashed (SIGSEGV, {'native' if native else 'VM'}); run again. Its output:\n"
-              f"{r.stdout[-3000:]}\n{r.stderr[-6000:]}", file=sys.__stderr__, flush=True)
-        return vcan_run(argv, what, out, bins, vm_timeout, crash_retries - 1)
     if r.returncode != 0:
         pytest.fail(f"{what} failed ({'native' if native else 'VM'}, exit {r.returncode}):\n"
                     f"{r.stdout}\n{r.stderr}", pytrace=False)

@@ -31,12 +31,12 @@ def art(tmp_path_factory):
     skip_unless_vcan_or_vm()
     bins = _bin_dir()
     out = tmp_path_factory.mktemp("xcpvm")
-    # -X faulthandler: the scenario died of SIGSEGV once on 2026-12-24 (in the guest,
-    # just after pyxcp's transport came up; where is not known yet): the dump says where, and
-    # one crash is run again with its dump printed to the log, a second one fails.
+    # -X faulthandler: should the scenario ever die of a signal, the failure shows every
+    # thread's Python stack (issue 23's SIGSEGV was pyxcp's listener thread fed a foreign frame
+    # before the DAQ setup: xcp_scenario.xcp_bus). A crash fails the test; nothing is run again.
     argv = [sys.executable, "-X", "faulthandler", str(SCENARIO), "--bin-dir", str(bins), "--out", str(out),
             "--config", str(VM_CONFIG), "--time-scale", time_scale_arg(), "--daq-s", str(DAQ_S)]
-    r, native, elapsed = vcan_run(argv, "the XCP scenario", out, bins, vm_timeout=900, crash_retries=1)
+    r, native, elapsed = vcan_run(argv, "the XCP scenario", out, bins, vm_timeout=900)
     print(f"\n{r.stdout.strip()} ({'native' if native else 'VM'}, {elapsed:.1f} s with the boot)")
     js = json.loads((out / "xcp-master.json").read_text(encoding="utf-8"))
     js["dir"] = out
