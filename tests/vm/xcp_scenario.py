@@ -60,6 +60,16 @@ def xcp_bus(interface, channel):
     from clutchctl import xcp
     bus = can.Bus(interface=interface, channel=channel,
                   can_filters=[{"can_id": xcp.DTO_ID, "can_mask": 0x7FF, "extended": False}])
+    # A deep receive queue: with DAQ running, a response lost to a full socket buffer while the
+    # listener thread is descheduled is never timed out by pyxcp (every DAQ frame restarts its
+    # wait), which is how the scenario hung under load with clutchd's answer on the bus.
+    sock = getattr(bus, "socket", None)
+    if sock is not None:
+        import socket
+        try:
+            sock.setsockopt(socket.SOL_SOCKET, getattr(socket, "SO_RCVBUFFORCE", 33), 8 << 20)
+        except OSError:  # not CAP_NET_ADMIN: as deep as rmem_max allows
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 << 20)
     foreign = 0
     while (msg := bus.recv(0)) is not None:
         foreign += msg.arbitration_id != xcp.DTO_ID
