@@ -273,3 +273,13 @@ def test_the_requirement_line_gives_the_verdict_and_the_count():
     missed = m.requirement_line(m.run_metrics(engage_step(end_offset_mm=0.3, ripple_mm=0.0)))
     assert missed.endswith(": 0 of 1 steps pass: NOT MET")
     assert m.requirement_line({"requirement_met": None}).endswith("mm): no such step")
+
+
+def test_the_comparison_columns_stand_under_their_headings():
+    """Each value of format_comparison's row ends where its heading ends (the table is read by
+    eye: a column one character off shifts every one after it)."""
+    tot = dict(m.run_metrics(engage_step()), engage_worst_t_02=0.0423, engage_worst_end_error_mm=0.1234)
+    head, row = m.format_comparison([("cfg", tot)]).splitlines()
+    for heading, value in (("req met", "1/1"), ("worst t<0.2mm[s]", "0.042"), ("worst end|e|[mm]", "0.123")):
+        end = head.index(heading) + len(heading)
+        assert row[end - len(value):end] == value, (heading, head, row)

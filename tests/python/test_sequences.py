@@ -384,3 +384,22 @@ def test_steps_one_period_apart_are_allowed_and_a_bad_time_is_named():
         sq.from_points([(0.0, 0.0), (float("nan"), 3e-3), (0.5, 3e-3)])
     with pytest.raises(SequenceError, match=r"^the sequence lasts 700 s \(700000 samples\): at most 600 s"):
         sq.from_steps([(700.0, 3e-3)])
+
+
+def test_toml_without_a_reader_says_what_to_install(tmp_path, monkeypatch):
+    """On Python 3.9 and 3.10 (pyproject: >= 3.9) without tomli, a TOML sequence is one line that
+    names what is missing."""
+    path = tmp_path / "seq.toml"
+    path.write_text("[[step]]\nuntil_s = 0.5\nref_mm = 0\n", encoding="utf-8")
+    monkeypatch.setattr(sq, "_toml_module", lambda: None)
+    with pytest.raises(SequenceError) as info:
+        sq.load(path)
+    assert "reading TOML needs Python 3.11 or the 'tomli' package" in str(info.value)
+
+
+def test_a_toml_point_without_its_position_names_the_keys_a_point_takes(tmp_path):
+    path = tmp_path / "seq.toml"
+    path.write_text("[[point]]\ntime_s = 0.5\n", encoding="utf-8")
+    with pytest.raises(SequenceError) as info:
+        sq.load(path)
+    assert str(info.value).endswith("[[point]] needs exactly one time and one position, e.g. time_s and position_mm")
