@@ -149,6 +149,24 @@ TEST_CASE("E2E loss monitor: the stream's first frame is no loss, a counter gap 
   CHECK(m.lost() == 2);
 }
 
+TEST_CASE("E2E loss monitor: a frame with no counter gap to the last accepted one is no loss") {
+  // A forger's jump (evidence, not accepted) re-references the counter tracker but not the
+  // monitor's last frame; the genuine sender's next frame then repeats that last counter, which
+  // the tracker calls a wrong sequence: against the last accepted frame nothing is missing.
+  E2EMonitor m{E2EWindowParams{}};
+  std::uint8_t d[8] = {0, 14, 0, 0, 0, 0, 0, 0};
+  m.on_frame(true, can::CounterStatus::Initial, d);
+  d[1] = 7;  // 8 back from 14: two-sender evidence
+  d[2] = 1;
+  m.on_frame(true, can::CounterStatus::WrongSequence, d);
+  CHECK(m.conflicts() == 1);
+  d[1] = 14;
+  d[2] = 0;
+  m.on_frame(true, can::CounterStatus::WrongSequence, d);
+  CHECK(m.conflicts() == 1);
+  CHECK(m.lost() == 0);
+}
+
 TEST_CASE("E2E status mapping: decode failures are errors, accepted counters OK") {
   using CS = can::CounterStatus;
   CHECK(e2e_status(false, CS::Ok) == E2EStatus::Error);
