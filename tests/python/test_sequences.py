@@ -403,3 +403,28 @@ def test_a_toml_point_without_its_position_names_the_keys_a_point_takes(tmp_path
     with pytest.raises(SequenceError) as info:
         sq.load(path)
     assert str(info.value).endswith("[[point]] needs exactly one time and one position, e.g. time_s and position_mm")
+
+
+def test_a_step_to_the_end_of_the_stroke_is_allowed():
+    """The reference may stay within [0, X1_MAX]: the stroke's end itself is a position."""
+    ref = sq.from_steps([(0.5, 0.0), (1.0, sq.X1_MAX)])
+    assert ref.max() == sq.X1_MAX
+    with pytest.raises(SequenceError, match="outside"):
+        sq.from_steps([(0.5, 0.0), (1.0, np.nextafter(sq.X1_MAX, 1.0))])
+
+
+def test_a_quoted_key_with_a_bad_value_names_its_tables_line(tmp_path):
+    """tomllib gives no positions; a key the line scanner does not read (a quoted one) is
+    reported at its [[step]] header, not without a line."""
+    path = tmp_path / "seq.toml"
+    path.write_text('[[step]]\nuntil_s = 0.5\nref_mm = 0\n\n[[step]]\nuntil_s = 1.0\n"ref_mm" = 40\n', encoding="utf-8")
+    with pytest.raises(SequenceError) as info:
+        sq.load(path)
+    assert info.value.line == 5, str(info.value)
+    assert str(info.value).startswith(f"{path}:5: ")
+
+
+def test_a_saved_csv_has_the_lowercase_header_the_docs_name(tmp_path):
+    path = tmp_path / "seq.csv"
+    sq.save(path, [(0.5, 0.0), (1.0, 0.004)], name="two")
+    assert path.read_text(encoding="utf-8").splitlines()[:2] == ["# two", "t_end_s,ref_mm"]
