@@ -31,7 +31,6 @@ TrackingMonitor::TrackingMonitor(const TrackingParams& t, const RationalityParam
       m_(c.model),
       probe_(r, c),
       quarter_(std::clamp(static_cast<int>(std::lround(0.25 * t.creep_window / c.period)), 1, kCreepWindowMax / 4)),
-      window_(4 * quarter_),
       ring_len_(5 * quarter_ + 1),
       confirm_(static_cast<int>(std::lround(t.creep_confirm / c.period))),
       quarter_min_(t.creep_rate * quarter_ * c.period) {

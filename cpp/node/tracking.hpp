@@ -135,7 +135,7 @@ class TrackingMonitor {
   int dir_ = 0;          // the episode's direction: +1 supply (below the target), -1 exhaust
   double ref_ = -1.0;    // the episode's target
   // Creep: the positions of the latest ticks of this episode (ring), its age, the confirming run.
-  int quarter_, window_, ring_len_, confirm_;  // [ticks]
+  int quarter_, ring_len_, confirm_;  // [ticks]
   double quarter_min_;  // [m] the growth of the error over a quarter that counts
   // [m s/tick] running sums of the position (from the episode's first one), the latest 5
   // quarters + 1: a part's mean is the difference of two over its length.
