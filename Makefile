@@ -16,8 +16,15 @@ $(VENV)/.created:
 	$(PY) -m pip install -q --upgrade pip
 	touch $@
 
+# The package is installed from the wheel a user gets: built in pip's isolated environment (so the
+# build requirements are checked too; on a fresh clone from scratch). `make wheel-check` checks
+# that same wheel in a fresh venv instead of compiling the extension a second time.
+WHEEL_DIR := build/wheel
 $(VENV)/.installed: $(VENV)/.created $(SOURCES)
-	$(PY) -m pip install -q ".[test]"
+	rm -f $(WHEEL_DIR)/clutchctl-*.whl
+	CMAKE_BUILD_PARALLEL_LEVEL=2 $(PY) -m pip wheel -q --no-deps -w $(WHEEL_DIR) .
+	$(PY) -m pip install -q --force-reinstall --no-deps $(WHEEL_DIR)/clutchctl-*.whl
+	$(PY) -m pip install -q "$$(ls $(WHEEL_DIR)/clutchctl-*.whl)[test]"
 	# universalmutator's engine for tests/python/test_mutation_tools.py: stdlib only; without
 	# --no-deps it would pull the obsolete `typing` package (and comby, Levenshtein) into the venv.
 	$(PY) -m pip install -q --no-deps "universalmutator==$(UNIVERSALMUTATOR)"
@@ -60,33 +67,30 @@ py-test: cpp vm-setup browser-setup
 
 test: cpp-test py-test
 
-# The wheel as a user gets it: built from scratch in pip's isolated environment (so the build
-# requirements are checked too), installed with its dependencies only (no extras) into a fresh
-# venv, then `clutchctl --version` and the README's "Python in three lines" run against it.
-# toml++ from third_party/, as on a user's machine without Debian's headers.
-WHEEL_DIR := build/wheel-check
-wheel-check: $(VENV)/.created
-	rm -rf $(WHEEL_DIR)
-	CMAKE_BUILD_PARALLEL_LEVEL=2 $(PY) -m pip wheel -q --no-deps -w $(WHEEL_DIR) \
-	    --config-settings=build-dir=$(WHEEL_DIR)/build \
-	    --config-settings=cmake.define.CLUTCHCTL_BUNDLED_TOMLPP=ON .
-	$(PYTHON) -m venv $(WHEEL_DIR)/venv
-	$(WHEEL_DIR)/venv/bin/python -m pip install -q $(WHEEL_DIR)/clutchctl-*.whl
+# The wheel as a user gets it (the one `make install` built and the test suite ran against),
+# installed with its dependencies only (no extras) into a fresh venv, then `clutchctl --version`
+# and the README's "Python in three lines" run against it.
+WHEEL_CHECK := build/wheel-check
+wheel-check: $(VENV)/.installed
+	rm -rf $(WHEEL_CHECK)
+	mkdir -p $(WHEEL_CHECK)
+	$(PYTHON) -m venv $(WHEEL_CHECK)/venv
+	$(WHEEL_CHECK)/venv/bin/python -m pip install -q $(WHEEL_DIR)/clutchctl-*.whl
 	awk '/^## Python in three lines/ {s = 1} s && b && /^```$$/ {exit} b {print} s && /^```python/ {b = 1}' \
-	    README.md > $(WHEEL_DIR)/readme_example.py
-	grep -q "cc.simulate" $(WHEEL_DIR)/readme_example.py  # the example was found
-	cd $(WHEEL_DIR) && venv/bin/clutchctl --version
-	cd $(WHEEL_DIR) && venv/bin/python -c "import sys, clutchctl as cc; \
+	    README.md > $(WHEEL_CHECK)/readme_example.py
+	grep -q "cc.simulate" $(WHEEL_CHECK)/readme_example.py  # the example was found
+	cd $(WHEEL_CHECK) && venv/bin/clutchctl --version
+	cd $(WHEEL_CHECK) && venv/bin/python -c "import sys, clutchctl as cc; \
 	    assert cc.__file__.startswith(sys.prefix), cc.__file__; print('dbc:', cc.dbc_path())"
-	cd $(WHEEL_DIR) && venv/bin/python readme_example.py
+	cd $(WHEEL_CHECK) && venv/bin/python readme_example.py
 	# The FMU library is in the wheel, and the installed package exports both FMUs (docs/FMU.md).
 	$(PY) -c "import glob, zipfile; n = zipfile.ZipFile(glob.glob('$(WHEEL_DIR)/clutchctl-*.whl')[0]).namelist(); \
 	    assert 'clutchctl/clutchctl_fmu.so' in n, 'no FMU library in the wheel'"
-	cd $(WHEEL_DIR) && venv/bin/clutchctl fmu export ctl.fmu && venv/bin/clutchctl fmu export plant.fmu --plant
+	cd $(WHEEL_CHECK) && venv/bin/clutchctl fmu export ctl.fmu && venv/bin/clutchctl fmu export plant.fmu --plant
 	# With the extras a user adds: to_pandas, MDF4 and PDF output, the FMUs under FMPy.
-	$(WHEEL_DIR)/venv/bin/python -m pip install -q "$$(ls $(WHEEL_DIR)/clutchctl-*.whl)[parquet,mdf,fmu]"
-	cd $(WHEEL_DIR) && venv/bin/clutchctl simulate --valveset 1 --controller III --mdf run.mf4 --plot run.pdf >/dev/null
-	cd $(WHEEL_DIR) && venv/bin/python $(abspath tools/wheel_extras_check.py)
+	$(WHEEL_CHECK)/venv/bin/python -m pip install -q "$$(ls $(WHEEL_DIR)/clutchctl-*.whl)[parquet,mdf,fmu]"
+	cd $(WHEEL_CHECK) && venv/bin/clutchctl simulate --valveset 1 --controller III --mdf run.mf4 --plot run.pdf >/dev/null
+	cd $(WHEEL_CHECK) && venv/bin/python $(abspath tools/wheel_extras_check.py)
 
 # The installed C++ core as another project sees it: `cmake --install` of build/cpp into a fresh
 # prefix, then tests/consumer configured against that prefix and the venv's Eigen only (no path
