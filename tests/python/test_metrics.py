@@ -1,6 +1,7 @@
 """Metrics on synthetic runs whose answers are worked out by hand, and consistency on a real run."""
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -259,6 +260,30 @@ def test_the_step_table_judges_only_engage_area_steps():
         else:
             assert last == ("met" if s.meets_requirement else "MISSED"), row
     assert any(s.meets_requirement is None for s in steps) and any(s.meets_requirement for s in steps)
+
+
+def test_the_step_tables_numbers_end_under_their_headings():
+    """Each number of a step row ends where its heading ends, up to the cycle column (a
+    mutation survivor widened the cycle field by one and no test looked)."""
+    run = engage_step()
+    steps = m.step_metrics(run)
+    lines = m.format_table(steps, m.run_metrics(run)).splitlines()
+    head = lines[0]
+    ends = [head.index(h) + len(h) for h in ("start[s]", "ref[mm]", "t<0.2mm[s]", "t<0.4mm[s]", "overshoot[mm]",
+                                            "end|e|[mm]", "cycle p-p[mm]")]
+    for row in lines[1:1 + len(steps)]:
+        got = [mt.end() for mt in re.finditer(r"\S+", row)][:len(ends)]
+        assert got == ends, (row, head)
+
+
+def test_the_summary_uses_the_runs_period():
+    """summary(run, period) measures its steps with that period (a mutation survivor dropped
+    it for the default)."""
+    run = engage_step()
+    for period in (m.PERIOD, 2e-3):
+        doc = m.summary(run, period)
+        assert doc["steps"] == m.to_jsonable([s.as_dict() for s in m.step_metrics(run, period)])
+    assert m.summary(run, 2e-3)["steps"][1]["t_start"] == pytest.approx(2 * m.summary(run)["steps"][1]["t_start"])
 
 
 def test_the_run_lasts_its_samples_times_the_period():

@@ -289,8 +289,10 @@ def test_saving_to_another_suffix_names_the_file(tmp_path):
 
 def test_to_steps_of_one_sample_is_one_step():
     assert sq.to_steps([4e-3]) == ((0.001, 4e-3),)
-    with pytest.raises(SequenceError, match="non-empty"):
+    with pytest.raises(SequenceError, match=r"^reference must be a non-empty 1-D array$"):
         sq.to_steps([])
+    with pytest.raises(SequenceError, match=r"^reference must be a non-empty 1-D array$"):
+        sq.to_steps([[1e-3, 2e-3]])
 
 
 def test_smoothing_argument_errors_say_what_is_allowed():
