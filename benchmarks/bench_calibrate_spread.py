@@ -6,7 +6,18 @@ Jacobian interval (docs/CALIBRATION.md, "Interval coverage"):
 The clutch is bench_calibrate's draw of that seed (use a tuning seed, not 2000-2019); each draw
 runs the 120 s plan under IV with another noise seed, logs it and calibrates it without the
 bootstrap. Prints per parameter the mean error over the draws in standard deviations of the
-draws, and the draws' standard deviation over the Jacobian's (half-width / 1.96)."""
+draws, and the draws' standard deviation over the Jacobian's (half-width / 1.96).
+
+    python benchmarks/bench_calibrate_spread.py --seed 3007 --parametric 10
+
+instead calibrates one run of the plan (the bootstrap on, as `clutchctl calibrate` does), then
+refits N replicates of it made on the calibrated model: the same segments and commands, the
+model's open-loop response with fresh noise and the ECU's quantisation on the trace and on each
+segment's measured initial state (a parametric bootstrap conditional on the log's design; each
+refit as the segment bootstrap's: from a draw around the solution, 15 evaluations). Prints per
+parameter, in units of the reported 95 % half-width: the replicates' half-width (t quantile x
+their standard deviation), their mean minus the solution (the estimator's bias this design and
+quantisation give), and the truth minus the solution."""
 import argparse
 import os
 import sys
@@ -26,7 +37,11 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=3007)
     ap.add_argument("--draws", type=int, default=6)
     ap.add_argument("--valveset", type=int, default=2)
+    ap.add_argument("--parametric", type=int, default=0, metavar="N",
+                    help="a parametric bootstrap of N replicates of one run instead of fresh runs")
     args = ap.parse_args()
+    if args.parametric:
+        return parametric(args)
     truth0 = fit.clone(B.draw_clutch(args.seed, args.valveset))
     ref = plan.plan_reference(args.valveset, 120.0)
     est = []
@@ -48,6 +63,65 @@ def main() -> int:
         hw = np.array([d[n][1] for d in est if n in d])
         sd = e.std(ddof=1)
         print(f"{n:24s} {(e.mean() - tv) / sd:+8.2f} {sd / (np.median(hw) / 1.96):10.2f} {(e.mean() - tv) / tv:+11.1e}")
+    return 0
+
+
+def parametric(args) -> int:
+    from scipy import stats
+    from clutchctl.calibration import pipeline
+    truth = B.draw_clutch(args.seed, args.valveset)
+    cap = {}
+    real_bootstrap = fit.bootstrap
+
+    def spy(recs, segs, base, names, noise, dead_time, start, **kw):  # what stage C handed on
+        cap.update(recs=recs, segs=segs, base=base, names=list(names), noise=noise, dead_time=dead_time,
+                   start=dict(start), start_cov=kw.get("start_cov"))
+        return real_bootstrap(recs, segs, base, names, noise, dead_time, start, **kw)
+
+    with tempfile.TemporaryDirectory() as tmp:
+        log = os.path.join(tmp, "run.log")
+        B.can_log(cc.simulate(plan.plan_reference(args.valveset, 120.0), "IV", args.valveset, plant=truth), log)
+        fit.bootstrap = spy
+        try:
+            cal = calibrate(log, args.valveset, bootstrap=10)
+        finally:
+            fit.bootstrap = real_bootstrap
+    names, noise, dt, sol = cap["names"], cap["noise"], cap["dead_time"], cap["start"]
+    base = fit.Problem(cap["recs"], cap["segs"], cap["base"], names, noise, dt)
+    xs, ps = base.simulate(fit.set_values(cap["base"], sol, dt))
+    rng = np.random.default_rng(args.seed)
+    spread = fit._spread(cap["start_cov"])
+
+    def measured(v, sd, q, size=None):
+        y = v + rng.standard_normal(size if size is not None else np.shape(v)) * sd
+        return q * np.round(y / q) if q > 0 else y
+
+    reps = []
+    for k in range(args.parametric):
+        q = fit.Problem(cap["recs"], cap["segs"], cap["base"], names, noise, dt)
+        q.x1 = measured(xs, truth.x1_noise, truth.x1_quant)
+        q.p = measured(ps, truth.p_noise, truth.p_quant)
+        # A segment starts at its rest's median position and mean pressure (fit.find_rests).
+        q.x0 = np.array([np.median(measured(x, truth.x1_noise, truth.x1_quant, 50)) for x in base.x0])
+        q.p0 = np.array([np.mean(measured(p, truth.p_noise, truth.p_quant, 50)) for p in base.p0])
+        start = dict(sol)
+        for n, dz in zip(names, rng.standard_normal(len(names)) @ spread.T):
+            start[n] = float(np.clip(start[n] + dz, fit.PARAMS[n].lo, fit.PARAMS[n].hi))
+        r = fit.fit_stage(q, start, max_nfev=pipeline.BOOT_NFEV, loss=pipeline.LOSS)
+        reps.append([r.values[n] for n in names])
+        print(f"replicate {k + 1} of {args.parametric}", file=sys.stderr, flush=True)
+    reps = np.array(reps)
+    tq = float(stats.t.ppf(0.975, len(reps) - 1))
+    print(f"clutch seed {args.seed}, one run, {len(reps)} parametric replicates (units: the reported half-width)")
+    print(f"{'parameter':24s} {'replicates':>10s} {'mean-sol':>9s} {'truth-sol':>9s} {'covered':>8s}")
+    for j, n in enumerate(names):
+        e = cal.estimates[n]
+        if e.verdict not in ("identified", "weak"):
+            continue
+        hw = (e.high - e.low) / 2
+        tv = fit.get_value(truth, n)
+        print(f"{n:24s} {tq * reps[:, j].std(ddof=1) / hw:10.2f} {(reps[:, j].mean() - sol[n]) / hw:+9.2f} "
+              f"{(tv - sol[n]) / hw:+9.2f} {str(e.low <= tv <= e.high):>8s}")
     return 0
 
 
