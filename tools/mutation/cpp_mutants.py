@@ -281,6 +281,7 @@ def main(argv=None) -> int:
 
     results = []
     current, original = None, None
+    touched = {}  # each mutated source's (atime, mtime) [ns] before its first mutant
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # the finally below restores the file
     try:
         for k, m in enumerate(mutants):
@@ -291,6 +292,8 @@ def main(argv=None) -> int:
                 if current is not None:
                     current.write_text(original)
                 current, original = path, path.read_text()
+                st = path.stat()
+                touched.setdefault(path, (st.st_atime_ns, st.st_mtime_ns))
             t, judges = time.time(), []
             objs = _objects(args.build, m["file"])
             path.write_text(m["text"])
@@ -328,7 +331,13 @@ def main(argv=None) -> int:
     finally:
         if current is not None:
             current.write_text(original)
-        build_tests(args.build, programs, 3600)
+        if build_tests(args.build, programs, 3600):
+            # The tree is built from the restored sources again: give them back their times, so
+            # that make does not take a file mutated and restored for an edit (after `make
+            # mutation-ci`, the next make target rebuilt the wheel: minutes of CI). Only after
+            # that build: an object still compiled from a mutant must stay older than its source.
+            for p, (atime, mtime) in touched.items():
+                os.utime(p, ns=(atime, mtime))
     if args.baseline == "after":
         judges = sorted({n for r in results if r["status"] in ("killed", "timeout") for n in r.get("judges", r["tests"])})
         if judges and run_tests(args.build, judges, args.timeout) != "survived":
