@@ -53,6 +53,7 @@ def main() -> int:
         "unlogged_trips": sum(r["unlogged"] for r in results),
         "max_tracking_ratio": max(r["max_tracking_ratio"] for r in results),
         "max_creep_ratio_without_trips": max((r["max_creep_ratio"] for r in results if r["trips"] == 0), default=0.0),
+        "max_force_ratio_without_trips": max((r["max_force_ratio"] for r in results if r["trips"] == 0), default=0.0),
         "max_drift_ratio": max(r["max_drift_ratio"] for r in results),
         "wall_s": wall, "worker_cpu_s": cpu, "workers": a.workers, "machine": platform.platform(),
         "cpus": os.cpu_count(), "load_avg_at_end": os.getloadavg(),
@@ -63,7 +64,7 @@ def main() -> int:
     for b in bad:
         for t in b["trip_log"]:
             print(f"  {b['valveset']} {b['plant']} {b['load']} seed {b['seed']} {b['sequence']} {b['controller']}: "
-                  f"{t['monitor']} at {t['t_s']:.2f} s, piston {t['x1_mm']:.2f} mm for {t['ref_mm']:.2f} mm, "
+                  f"{t['monitor']}{' (' + t['rule'] + ')' if t['rule'] else ''} at {t['t_s']:.2f} s, piston {t['x1_mm']:.2f} mm for {t['ref_mm']:.2f} mm, "
                   f"faults 0x{t['faults']:04x}{' (real loss)' if t['loss'] else ' FALSE'}")
     if a.json:
         with open(a.json, "w") as f:

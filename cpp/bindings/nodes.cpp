@@ -272,6 +272,7 @@ void register_nodes(py::module_& m) {
     d["faults_ever"] = r.faults_ever;
     d["max_tracking_ratio"] = r.max_tracking_ratio;
     d["max_creep_ratio"] = r.max_creep_ratio;
+    d["max_force_ratio"] = r.max_force_ratio;
     d["max_drift_ratio"] = r.max_drift_ratio;
     py::list log;
     for (const NodeLoopTrip& t : r.trip_log) {
@@ -279,6 +280,7 @@ void register_nodes(py::module_& m) {
       e["tick"] = t.tick;
       e["faults"] = t.faults;
       e["tracking"] = t.tracking;
+      e["tracking_rule"] = t.tracking_rule;
       e["drift"] = t.drift;
       e["x1"] = t.x1;
       e["x1_ref"] = t.x1_ref;

@@ -39,6 +39,12 @@ NodeLoopResult run_node_loop(const ControllerNodeConfig& controller, const Plant
       trip.faults = t.active;
       trip.tracking = st.tracking_trips != tracking_before;
       trip.drift = st.drift_trips != drift_before;
+      if (trip.tracking) {
+        const TrackingMonitor::Rule rule = ctrl.tracking().last_rule();
+        trip.tracking_rule = rule == TrackingMonitor::Rule::Force   ? "force"
+                             : rule == TrackingMonitor::Rule::Creep ? "creep"
+                                                                    : "stroke";
+      }
       trip.x1 = twin.plant().state()(0);
       trip.x1_ref = ref[i];
       if (r.trip_log.size() < NodeLoopResult::kMaxTripLog) r.trip_log.push_back(trip);
@@ -56,6 +62,7 @@ NodeLoopResult run_node_loop(const ControllerNodeConfig& controller, const Plant
   r.faults_ever = st.faults_ever;
   r.max_tracking_ratio = ctrl.tracking().max_ratio();
   r.max_creep_ratio = ctrl.tracking().max_creep_ratio();
+  r.max_force_ratio = ctrl.tracking().max_force_ratio();
   r.max_drift_ratio = ctrl.drift().max_ratio();
   return r;
 }

@@ -23,6 +23,8 @@ struct NodeLoopTrip {
   std::uint16_t faults = 0;    // fault:: bits active then
   bool tracking = false;       // the tracking monitor set ModelInconsistent
   bool drift = false;          // the slow-drift monitor did
+  // The tracking monitor's rule: "stroke", "creep" or "force" (static strings; "" otherwise).
+  const char* tracking_rule = "";
   double x1 = 0.0, x1_ref = 0.0;  // [m] the real piston and the genuine target then
 };
 
@@ -32,6 +34,7 @@ struct NodeLoopResult {
   std::uint16_t faults_ever = 0;
   double max_tracking_ratio = 0.0;  // the tracking monitor's longest episode, of its limit
   double max_creep_ratio = 0.0;     // its largest creep, of the creep threshold
+  double max_force_ratio = 0.0;     // its largest force creep, of its threshold
   double max_drift_ratio = 0.0;     // the drift CUSUM's largest value, of its threshold
   std::vector<NodeLoopTrip> trip_log;  // the first kMaxTripLog trips
   static constexpr std::size_t kMaxTripLog = 64;

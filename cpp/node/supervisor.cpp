@@ -240,7 +240,7 @@ Verdict Supervisor::tick(std::int64_t now_ns, const can::SensorFrame& sample, co
   }
   // Tracking: only while the node acts on a valid, enabled target with a trusted sample.
   if (!safe_ && !(v.active & (kSensorFaults | kReferenceFaults)) && stream(Input::Reference).have && ref.enable) {
-    if (tracking_.tick(sample.x1_m, ref.x1_ref_m, last_supply_, last_exhaust_) &&
+    if (tracking_.tick(sample.x1_m, sample.p_pa, ref.x1_ref_m, last_supply_, last_exhaust_) &&
         !(rational_latched_ & fault::kModelInconsistent)) {
       rational_latched_ |= fault::kModelInconsistent;
       ++st.tracking_trips;

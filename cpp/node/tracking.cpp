@@ -31,9 +31,12 @@ TrackingMonitor::TrackingMonitor(const TrackingParams& t, const RationalityParam
       m_(c.model),
       probe_(r, c),
       quarter_(std::clamp(static_cast<int>(std::lround(0.25 * t.creep_window / c.period)), 1, kCreepWindowMax / 4)),
-      ring_len_(5 * quarter_ + 1),
+      fpart_(std::clamp(static_cast<int>(std::lround(0.2 * t.force_window / c.period)), 0, kCreepWindowMax / 4)),
+      ring_len_(5 * std::max(quarter_, fpart_) + kVel + 2),
       confirm_(static_cast<int>(std::lround(t.creep_confirm / c.period))),
-      quarter_min_(t.creep_rate * quarter_ * c.period) {
+      quarter_min_(t.creep_rate * quarter_ * c.period),
+      force_min_(t.force_rate * fpart_ * c.period),
+      force_band_(t.force_band) {
   const double strong = (1.0 + tol_) * m_.fl(m_.x1_max);
   air_ = p_static(m_, strong) * m_.V(m_.x1_max) - m_.V(0.0) * m_.P0;  // [J]
   // Supply into the pressure that holds x1_max against the model's load (against the strongest
@@ -52,55 +55,83 @@ int TrackingMonitor::exhaust_limit(double x1_ref) const noexcept {
   return ticks_for(probe_.w_exhaust_min(p_static(m_, weak)));
 }
 
-bool TrackingMonitor::tick(double x1, double x1_ref, bool supply, bool exhaust) noexcept {
-  if (!on_ || !std::isfinite(x1) || !std::isfinite(x1_ref)) return false;
+bool TrackingMonitor::tick(double x1, double p, double x1_ref, bool supply, bool exhaust) noexcept {
+  if (!on_ || !std::isfinite(x1) || !std::isfinite(p) || !std::isfinite(x1_ref)) return false;
   const double e = x1 - x1_ref;
   const int dir = e < 0.0 ? 1 : -1;
   // A new target, or the error on the other side, starts a new episode with its own budget.
   if (std::fabs(x1_ref - ref_) > band_ || dir != dir_) {
-    run_ = 0, ref_ = x1_ref, dir_ = dir, age_ = 0, creep_ = 0, sum_ = 0.0, x1_start_ = x1;
+    run_ = 0, ref_ = x1_ref, dir_ = dir, age_ = 0, creep_ = 0, sum_ = 0.0, x1_start_ = x1, sum_p_ = 0.0, p_start_ = p;
     // Both directions get the slower one's budget for this target: a controller's pulses lose
     // their opening delay, and the larger budget keeps the evaluation free of trips.
     limit_ = std::max(supply_limit_, exhaust_limit(x1_ref));
   }
-  // The creep: the piston's mean position over five consecutive equal parts of the latest
-  // stretch of this episode (the same target and side all along), each part's mean farther from
-  // today's target than the one before by more than creep_rate x the part. Means, not single
-  // samples, so that an oscillation (a limit cycle, valve pulses) shorter than a part does not
-  // read as a creep; four steps in a row, so that one jump (a stroke's end, a stick-slip), which
-  // moves one or two of them, does not either. Positions, not errors: a target moved within the
-  // band (no new episode) is no creep. Two scales, parts of a quarter and an eighth of
-  // creep_window, the shorter asking for 4x creep_rate: a fast creep trips sooner.
   const double ae = std::fabs(e);
-  sum_ += x1 - x1_start_;  // from the episode's first position: the running sum stays small
+  sum_ += x1 - x1_start_;  // from the episode's first position: the running sums stay small
+  sum_p_ += p - p_start_;
   ring_[pos_] = sum_;
+  ring_p_[pos_] = sum_p_;
   const int now = pos_;
   pos_ = pos_ + 1 < ring_len_ ? pos_ + 1 : 0;
   if (age_ < kRunMax) ++age_;
-  auto at = [&](int back) { int a = now - back; return ring_[a < 0 ? a + ring_len_ : a]; };
-  bool creeping = false;
-  if (ae > band_) {
-    const int scales[2] = {quarter_, std::max(1, quarter_ / 2)};
-    for (const int part : scales) {
-      if (creeping || age_ <= 5 * part) continue;  // the episode is younger than this scale
-      double least = 1e300;  // the smallest step's growth [m]
-      double prev = 0.0;
-      for (int i = 4; i >= 0; --i) {  // the oldest part first
-        const double mean = (at(i * part) - at((i + 1) * part)) / part + x1_start_;
-        const double d = std::fabs(mean - x1_ref);
-        if (i < 4) least = std::min(least, d - prev);
-        prev = d;
-      }
-      // The shorter scale asks for 4x the rate: its parts are not much longer than a limit
-      // cycle's period, whose wander must not read as a creep.
-      const double need = part == quarter_ ? quarter_min_ : quarter_min_ * 4.0 * part / quarter_;
-      if (need > 0.0) max_creep_ = std::max(max_creep_, least / need);
-      creeping = least > need;
+  auto idx = [&](int back) { int a = now - back; return a < 0 ? a + ring_len_ : a; };
+  auto at = [&](int back) { return ring_[idx(back)]; };
+  // The mean positions of the latest five parts of `part` ticks (xm[0] the oldest), and the
+  // smallest of the four steps by which each lies farther from today's target than the one
+  // before [m].
+  auto away = [&](int part, double* xm) {
+    double least = 1e300;
+    for (int i = 0; i < 5; ++i) {
+      const int back = (4 - i) * part;
+      xm[i] = (at(back) - at(back + part)) / part + x1_start_;
+      if (i > 0) least = std::min(least, std::fabs(xm[i] - x1_ref) - std::fabs(xm[i - 1] - x1_ref));
     }
+    return least;
+  };
+  double xm[5];
+  // The creep: the piston's mean position over five consecutive quarters of creep_window of
+  // this episode (the same target and side all along), each farther from today's target than
+  // the one before by more than creep_rate x the quarter. Means, not single samples, so that an
+  // oscillation (a limit cycle, valve pulses) shorter than a part does not read as a creep; four
+  // steps in a row, so that one jump (a stroke's end, a stick-slip), which moves one or two of
+  // them, does not either. Positions, not errors: a target moved within the band (no new
+  // episode) is no creep.
+  bool creeping = false;
+  if (ae > band_ && age_ > 5 * quarter_) {
+    const double least = away(quarter_, xm);
+    if (quarter_min_ > 0.0) max_creep_ = std::max(max_creep_, least / quarter_min_);
+    creeping = least > quarter_min_;
   }
-  creep_ = creeping ? creep_ + 1 : 0;
+  // The force creep: five parts of a fifth of force_window, each part's mean position farther
+  // from the target than the one before by more than force_rate x the part: the piston slid
+  // away all along, so friction held one direction. Then model (1) averaged over a part,
+  // A (p - P0) - fl(x1) - D x2 - M x2' = -F_f (x2's mean from the positions at the part's ends,
+  // x2' from the velocities there over kVel ticks), may not have grown against that motion
+  // (more upward force while it sinks, less while it rises) from the first part to the last by
+  // more than force_band (the sliding friction's own change, Fs - Fc: 50 N on the truck, and
+  // the means' noise) plus the load error's share of the model load's change. A pressure
+  // reading that ramps moves it by A x the ramp x 4 parts: 123 N at 1 bar/s.
+  bool forcing = false;
+  force_ratio_ = 0.0;
+  if (ae > band_ && fpart_ > 0 && age_ > 5 * fpart_ + kVel + 1 && away(fpart_, xm) > force_min_) {
+    const double T = fpart_ * dt_;
+    auto x_at = [&](int back) { return at(back) - at(back + 1) + x1_start_; };  // the sample `back` ticks ago
+    auto v_at = [&](int back) { return (x_at(back) - x_at(back + kVel)) / (kVel * dt_); };
+    auto balance = [&](int i) {  // part i (0: the oldest)
+      const int end = (4 - i) * fpart_, before = end + fpart_;  // its last sample; the one before its first
+      const double pm = (ring_p_[idx(end)] - ring_p_[idx(before)]) / fpart_ + p_start_;
+      return m_.A * (pm - m_.P0) - m_.fl(xm[i]) - m_.D * (x_at(end) - x_at(before)) / T -
+             m_.M * (v_at(end) - v_at(before)) / T;
+    };
+    const double against = dir * (balance(4) - balance(0));  // below the target (dir +1) it sinks
+    const double limit = force_band_ + tol_ * std::fabs(m_.fl(xm[4]) - m_.fl(xm[0]));
+    force_ratio_ = limit > 0.0 ? against / limit : 0.0;
+    max_force_ = std::max(max_force_, force_ratio_);
+    forcing = against > limit;
+  }
+  creep_ = creeping || forcing ? creep_ + 1 : 0;
   if (creep_ > confirm_) {
-    creep_tripped_ = true;
+    rule_ = creeping ? Rule::Creep : Rule::Force;
     return true;
   }
   if (ae <= band_) {
@@ -111,7 +142,7 @@ bool TrackingMonitor::tick(double x1, double x1_ref, bool supply, bool exhaust) 
   if (toward && run_ < kRunMax) ++run_;
   if (limit_ < kRunMax) max_ratio_ = std::max(max_ratio_, double(run_) / limit_);
   if (run_ > limit_) {
-    creep_tripped_ = false;
+    rule_ = Rule::Stroke;
     return true;
   }
   return false;

@@ -2,7 +2,9 @@
 // beside the per-frame and per-window rationality monitors (node/rationality.hpp):
 //  - tracking: the measured position off its target by more than error_band while the valves
 //    are commanded towards the target, for longer than the surest valve flow needs to stroke
-//    the whole way (time_margin times that): the air does not do what it was asked;
+//    the whole way (time_margin times that): the air does not do what it was asked; or
+//    moving away from the target (creep), or sliding away while the readings' force balance
+//    moves against that motion (force creep: a pressure reading that ramps);
 //  - slow drift: with both valves closed (over the whole closing pipeline) model (1) says the
 //    air x3 = p V(x1) cannot change (x3' = R T0 w = 0). A two-sided CUSUM of the change of the
 //    measured p V(x1) per sample, less the allowed rate (leak_rate) per sample, accumulates a
@@ -26,6 +28,8 @@ namespace clutchctl::node {
 
 // The creep window's longest span [ticks of 1 ms] (TrackingMonitor's fixed ring).
 inline constexpr int kCreepWindowMax = 2000;
+// Ticks over which the force creep takes a velocity from the positions.
+inline constexpr int kVel = 4;
 
 // config: safety.tracking.<field>
 struct TrackingParams {
@@ -43,16 +47,28 @@ struct TrackingParams {
   double load_tolerance = 0.3;
   // Creep: off the target by more than error_band while the piston's mean position moves away
   // from the target by more than creep_rate in each of four steps between five consecutive
-  // parts of a quarter of creep_window (or 4x creep_rate between parts of an eighth), the same
-  // target and side all along, on every tick of creep_confirm: it trips at once, whatever the
-  // valves do (TrackingMonitor::tick). A piston that keeps moving away from its target is no
-  // stroke that needs its time: issue 22's pressure ramp on the truck (the valves alternate, the
-  // piston sinks at 1.7 mm/s) tripped only by the stroke limit above, 5.19 mm off. 0.5 mm/s:
-  // 0.25 mm/s tripped controller III's limit cycle on the truck (valveset II) 1.1 mm below its
-  // target in the hour run (docs/SAFETY.md, "Tracking and slow drift").
+  // quarters of creep_window, the same target and side all along, on every tick of
+  // creep_confirm: it trips at once, whatever the valves do (TrackingMonitor::tick). A piston
+  // that keeps moving away from its target is no stroke that needs its time: issue 22's
+  // pressure ramp on the truck (the valves alternate, the piston sinks at 1.7 mm/s) tripped only
+  // by the stroke limit above, 5.19 mm off. 0.5 mm/s: 0.25 mm/s, and parts of an eighth at
+  // 4x the rate, tripped controller I's limit cycle on the truck (valveset II) 1.1-1.2 mm below
+  // its target in the hour run (docs/SAFETY.md, "Tracking and slow drift").
   double creep_rate = 0.5e-3;
   double creep_window = 0.4;   // [s]
-  double creep_confirm = 0.02;  // [s]
+  double creep_confirm = 0.02;  // [s] (the force creep's too)
+  // Force creep: off the target by more than error_band while the piston's mean position moves
+  // away from it by more than force_rate in each of four steps between five consecutive parts of
+  // force_window, and the force balance of model (1) over the parts' means changes *against*
+  // that motion from the first part to the last by more than force_band (+ load_tolerance x the
+  // model load's own change), on every tick of creep_confirm. A piston that slides one way has
+  // one friction direction, so the balance cannot move against its motion by more than the
+  // sliding friction changes; a pressure reading that ramps moves it (docs/SAFETY.md). A limit
+  // cycle, whose readings are true, does not; a fast ramp trips it within 2 mm where the creep
+  // rule alone did not.
+  double force_window = 0.125;  // [s] 5 parts of 25 ms
+  double force_rate = 2e-3;     // [m/s] a slide, not a settling piston's stick-slip
+  double force_band = 100.0;    // [N] 2 x the truck's Fs - Fc
 
   template <class F> static void for_each_field(F&& fn) {
     using namespace field;
@@ -72,10 +88,19 @@ struct TrackingParams {
              FieldInfo::kMinOpen),
        &S::creep_rate);
     fn(range("creep_window", "s", 0.004, kCreepWindowMax * 1e-3,
-             "the time over which the creep is measured (in four quarters, each of which must show it)"),
+             "the creep's part is a quarter of this: five parts, each of the four steps between them must show it"),
        &S::creep_window);
-    fn(range("creep_confirm", "s", 0.0, 10.0, "how long the creep must be seen before it trips"),
+    fn(range("creep_confirm", "s", 0.0, 10.0, "how long a creep or a force creep must be seen before it trips"),
        &S::creep_confirm);
+    fn(range("force_window", "s", 0.0, kCreepWindowMax * 1e-3,
+             "the time over which the force creep is measured (five parts; 0: that rule off)"),
+       &S::force_window);
+    fn(range("force_rate", "m/s", 0.0, 0.1,
+             "the force creep asks the piston to move away from its target faster than this in every part"),
+       &S::force_rate);
+    fn(range("force_band", "N", 0.0, 1e5,
+             "change of the readings' force balance against a creeping piston's motion that trips"),
+       &S::force_band);
   }
   std::string validate() const { return validate_fields(*this); }
 };
@@ -106,10 +131,11 @@ struct DriftParams {
 class TrackingMonitor {
  public:
   TrackingMonitor(const TrackingParams& t, const RationalityParams& r, const ControllerParams& c) noexcept;
-  void reset() noexcept { run_ = 0, dir_ = 0, ref_ = -1.0, age_ = 0, creep_ = 0, sum_ = 0.0; }
-  // Once per tick while the node acts on a reference (enabled, not safe): the latest sample and
-  // target [m], and the command sent on the previous tick. True: the fault holds.
-  bool tick(double x1, double x1_ref, bool supply, bool exhaust) noexcept;
+  void reset() noexcept { run_ = 0, dir_ = 0, ref_ = -1.0, age_ = 0, creep_ = 0, sum_ = 0.0, sum_p_ = 0.0; }
+  // Once per tick while the node acts on a reference (enabled, not safe): the latest sample
+  // (position [m], pressure [Pa]) and target [m], and the command sent on the previous tick.
+  // True: the fault holds.
+  bool tick(double x1, double p, double x1_ref, bool supply, bool exhaust) noexcept;
   // An episode's limit [ticks] is the larger of the supply limit and the exhaust limit of its
   // target (the pressure left to vent falls towards the rest stop: no limit near it).
   int limit_ticks() const noexcept { return supply_limit_; }
@@ -118,8 +144,14 @@ class TrackingMonitor {
   double max_ratio() const noexcept { return max_ratio_; }  // the longest episode so far, of its limit
   // The largest creep seen off the band (its smallest quarter's growth), of creep_rate x a quarter.
   double max_creep_ratio() const noexcept { return max_creep_; }
+  // The largest force creep seen (its force change against the motion, of its threshold) while
+  // the position moved away as the rule asks.
+  double max_force_ratio() const noexcept { return max_force_; }
+  double force_ratio() const noexcept { return force_ratio_; }  // this tick's (0 where the rule did not judge)
   int creep_ticks() const noexcept { return creep_; }
-  bool creep_tripped() const noexcept { return creep_tripped_; }  // the latest trip was the creep rule's
+  enum class Rule : std::uint8_t { None, Stroke, Creep, Force };
+  Rule last_rule() const noexcept { return rule_; }  // the rule of the latest trip
+  bool creep_tripped() const noexcept { return rule_ == Rule::Creep || rule_ == Rule::Force; }
 
  private:
   int ticks_for(double w) const noexcept;  // time_margin x the stroke's air at flow w, + pipeline
@@ -135,15 +167,18 @@ class TrackingMonitor {
   int dir_ = 0;          // the episode's direction: +1 supply (below the target), -1 exhaust
   double ref_ = -1.0;    // the episode's target
   // Creep: the positions of the latest ticks of this episode (ring), its age, the confirming run.
-  int quarter_, ring_len_, confirm_;  // [ticks]
+  int quarter_, fpart_, ring_len_, confirm_;  // [ticks] (fpart_: the force creep's part, 0: off)
   double quarter_min_;  // [m] the growth of the error over a quarter that counts
+  double force_min_;    // [m] force_rate x the force creep's part
+  double force_band_;   // [N]
   // [m s/tick] running sums of the position (from the episode's first one), the latest 5
   // quarters + 1: a part's mean is the difference of two over its length.
-  double ring_[5 * (kCreepWindowMax / 4) + 1] = {};
-  double sum_ = 0.0, x1_start_ = 0.0;
+  double ring_[5 * (kCreepWindowMax / 4) + kVel + 2] = {};
+  double ring_p_[5 * (kCreepWindowMax / 4) + kVel + 2] = {};  // [Pa s/tick] the same for the pressure
+  double sum_ = 0.0, x1_start_ = 0.0, sum_p_ = 0.0, p_start_ = 0.0;
   int pos_ = 0, age_ = 0, creep_ = 0;
-  double max_creep_ = 0;
-  bool creep_tripped_ = false;
+  double max_creep_ = 0, max_force_ = 0, force_ratio_ = 0;
+  Rule rule_ = Rule::None;
 };
 
 class DriftMonitor {

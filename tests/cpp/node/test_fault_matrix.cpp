@@ -551,8 +551,8 @@ TEST_CASE("a second sender costs genuine traffic no latency: a new reference act
   }
 }
 
-TEST_CASE("pressure ramps of either sign, 0.01 to 1 bar/s: up to 0.3 bar/s the safe state before the real piston is "
-          "2 mm off its target, paper and truck plants") {
+TEST_CASE("pressure ramps of either sign, 0.01 to 1 bar/s: the safe state before the real piston is 2 mm off its "
+          "target, paper and truck plants") {
   const double rates[] = {0.01, 0.03, 0.1, 0.3, 1.0, -0.03, -0.3, -1.0};  // [bar/s]
   for (const double r : rates) {
     for (const PlantPreset pr : {PlantPreset::Paper, PlantPreset::Truck}) {
@@ -564,13 +564,11 @@ TEST_CASE("pressure ramps of either sign, 0.01 to 1 bar/s: up to 0.3 bar/s the s
                   "piston %.2f mm off at the trip, %.2f mm at most\n", r, static_cast<int>(pr), m.detect,
                   static_cast<unsigned long long>(m.tracking_trips), static_cast<unsigned long long>(m.drift_trips),
                   m.off_at_trip_mm, m.max_off_mm);
-      // Up to 0.3 bar/s (the matrix's rates and between): the issue's 2 mm over the whole fault,
-      // tripped or not; from 0.03 bar/s on a trip. (At 0.01 bar/s the truck's piston stays within
-      // 1.1 mm of its target for the 30 s: no trip.) At 1 bar/s the 2 mm is NOT met (measured:
-      // 1.92 mm at the trip on the truck, 2.12 mm on the paper plant for -1 bar/s): the bound
-      // states today's behaviour, so that a change shows.
-      if (std::fabs(r) <= 0.3) CHECK(m.max_off_mm <= 2.0);
-      else CHECK(m.off_at_trip_mm >= 0.0 && m.off_at_trip_mm <= 2.2);
+      // The issue's 2 mm over the whole fault, tripped or not, at every rate here; from 0.03 bar/s
+      // on a trip. (At 0.01 bar/s the truck's piston stays within 1.1 mm of its target for the
+      // 30 s: no trip.) At 1 bar/s the force creep trips (measured: 1.49 mm at the trip on the
+      // truck, 1.38 mm on the paper plant for -1 bar/s; the creep rule alone: 1.92 and 2.12 mm).
+      CHECK(m.max_off_mm <= 2.0);
       if (std::fabs(r) >= 0.03) CHECK(m.detect != kNone);
       CHECK(m.hold_ok);
     }

@@ -254,6 +254,7 @@ TEST_CASE("no false trip: plants, load errors, noise, random sequences, fitted a
   double worst_drift = 0;  // the slow-drift CUSUM's largest value, of its threshold
   double worst_track = 0;  // the tracking monitor's longest episode, of its limit
   double worst_creep = 0;  // its largest creep (smallest quarter's growth), of the creep threshold
+  double worst_force = 0;  // its largest force creep, of that rule's threshold
   long tracking_losses = 0;  // tracking trips with the real piston > 2 mm off its target
   for (bool defaults : {false, true})
   for (int vs : {1, 2})
@@ -280,9 +281,12 @@ TEST_CASE("no false trip: plants, load errors, noise, random sequences, fitted a
           if (l.ctrl.stats().tracking_trips != tracking_before) {
             tracking_before = l.ctrl.stats().tracking_trips;
             const double off = std::fabs(l.plant.plant().state()(0) - seq.at(k));
-            std::printf("  tracking trip: valveset %d, plant %d, load %c x%.1f, type %d: the real piston %.2f mm "
-                        "at a %.2f mm target, %s\n", vs, static_cast<int>(pr), ld.p, ld.f, static_cast<int>(type),
-                        l.plant.plant().state()(0) * 1e3, seq.at(k) * 1e3,
+            const TrackingMonitor::Rule rule = l.ctrl.tracking().last_rule();
+            std::printf("  tracking trip: valveset %d, plant %d, load %c x%.1f, type %d (TypeCode: 1 = I, 3 = III): "
+                        "the real piston %.2f mm at a %.2f mm target, %s rule, %s\n", vs, static_cast<int>(pr), ld.p,
+                        ld.f, static_cast<int>(type), l.plant.plant().state()(0) * 1e3, seq.at(k) * 1e3,
+                        rule == TrackingMonitor::Rule::Force ? "force creep"
+                        : rule == TrackingMonitor::Rule::Creep ? "creep" : "stroke",
                         off > 2e-3 ? "a real loss of tracking" : "FALSE (within 2 mm)");
             if (off > 2e-3) ++losses, ++tracking_losses;
           }
@@ -301,6 +305,7 @@ TEST_CASE("no false trip: plants, load errors, noise, random sequences, fitted a
         worst_drift = std::max(worst_drift, l.ctrl.drift().max_ratio());
         worst_track = std::max(worst_track, l.ctrl.tracking().max_ratio());
         if (losses == 0) worst_creep = std::max(worst_creep, l.ctrl.tracking().max_creep_ratio());
+        if (losses == 0) worst_force = std::max(worst_force, l.ctrl.tracking().max_force_ratio());
         CHECK(st.drift_trips == 0);
         ticks += per_case;
         ++cases;
@@ -309,9 +314,10 @@ TEST_CASE("no false trip: plants, load errors, noise, random sequences, fitted a
               "largest observer innovation %.1f J (threshold %.0f J), lowest supply %.2f PS\n",
               cases, static_cast<double>(ticks) / 60000.0, false_trips, seen, worst_innov,
               RationalityParams{}.observer_threshold, min_tank);
-  std::printf("  tracking: longest episode %.2f of its limit, largest creep %.2f of its threshold (cases without a "
-              "loss), %ld real losses of tracking (> 2 mm off); slow drift: largest CUSUM %.2f of its threshold\n",
-              worst_track, worst_creep, tracking_losses, worst_drift);
+  std::printf("  tracking: longest episode %.2f of its limit, largest creep %.2f and force creep %.2f of their "
+              "thresholds (cases without a loss), %ld real losses of tracking (> 2 mm off); slow drift: largest CUSUM "
+              "%.2f of its threshold\n",
+              worst_track, worst_creep, worst_force, tracking_losses, worst_drift);
   CHECK(false_trips == 0);
   CHECK(ticks >= 2 * 600000);
 }

@@ -622,7 +622,7 @@ class TrackingParams:
     @property
     def creep_confirm(self) -> float:
         """
-        how long the creep must be seen before it trips [s], in [0, 10] s
+        how long a creep or a force creep must be seen before it trips [s], in [0, 10] s
         """
     @creep_confirm.setter
     def creep_confirm(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -638,7 +638,7 @@ class TrackingParams:
     @property
     def creep_window(self) -> float:
         """
-        the time over which the creep is measured (in four quarters, each of which must show it) [s], in [0.004, 2] s
+        the creep's part is a quarter of this: five parts, each of the four steps between them must show it [s], in [0.004, 2] s
         """
     @creep_window.setter
     def creep_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -658,6 +658,30 @@ class TrackingParams:
         """
     @error_band.setter
     def error_band(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def force_band(self) -> float:
+        """
+        change of the readings' force balance against a creeping piston's motion that trips [N], in [0, 100000] N
+        """
+    @force_band.setter
+    def force_band(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def force_rate(self) -> float:
+        """
+        the force creep asks the piston to move away from its target faster than this in every part [m/s], in [0, 0.1] m/s
+        """
+    @force_rate.setter
+    def force_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def force_window(self) -> float:
+        """
+        the time over which the force creep is measured (five parts; 0: that rule off) [s], in [0, 2] s
+        """
+    @force_window.setter
+    def force_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def load_tolerance(self) -> float:

@@ -54,12 +54,12 @@ def run_cell(case: Mapping[str, Any]) -> Dict[str, Any]:
             out["losses"] += 1
         else:
             out[f"false_{kind}"] += 1
-        trips.append({"t_s": t["tick"] * 1e-3, "monitor": kind, "x1_mm": t["x1"] * 1e3,
+        trips.append({"t_s": t["tick"] * 1e-3, "monitor": kind, "rule": str(t["tracking_rule"]), "x1_mm": t["x1"] * 1e3,
                       "ref_mm": t["x1_ref"] * 1e3, "faults": int(t["faults"]), "loss": off > LOSS_M})
     out["trips"] = int(r["trips"])
     out["unlogged"] = int(r["trips"]) - len(r["trip_log"])  # beyond the log's 64 (counted as trips only)
     out["ticks"] = int(r["ticks"])
-    for k in ("max_tracking_ratio", "max_creep_ratio", "max_drift_ratio"):
+    for k in ("max_tracking_ratio", "max_creep_ratio", "max_force_ratio", "max_drift_ratio"):
         out[k] = float(r[k])
     out["trip_log"] = trips
     return out
