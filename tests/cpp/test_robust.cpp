@@ -123,40 +123,45 @@ TEST_CASE("adaptation: from a +-20 % wrong load to within 2 % of the equilibrium
 }
 
 TEST_CASE("adaptation, eq (IV.10): from a +-25 % wrong load to within 2 % in 5 dwells") {
-  // Issue 21's target for the concurrent-learning estimator (rest_stack), Kl, Ml, Ll each 25 %
-  // off and all three together, on the noisy realistic plant and the truck; 15 dwells, so
-  // "stays there" is tested over 10 dwells after the fifth. The RLS's count is printed beside it.
+  // Issue 21's estimator target for IV's default (the stack of eq (IV.10)): Kl, Ml, Ll each
+  // 25 % off and all three together, on the noisy realistic plant and the truck; 15 dwells, so
+  // "stays there" is tested over the 10 dwells after the fifth. The RLS's count is printed
+  // beside it. benchmarks/bench_adaptation.py measures the same over more noise seeds.
   const double scales[][3] = {{0.75, 1, 1}, {1.25, 1, 1}, {1, 0.75, 1}, {1, 1.25, 1}, {1, 1, 0.75},
                               {1, 1, 1.25}, {0.75, 1.25, 0.75}, {1.25, 0.75, 1.25}};
   int truck_misses = 0;
+  double worst_realistic = 0.0;
   for (int vs : {1, 2})
     for (const auto& s : scales) {
       const PlantParams pp = scaled(noisy_realistic(vs), s);
-      ControllerParams cl = iv(vs);
-      cl.robust.rest_stack = 8;
-      double last_cl = 0.0, last_rls = 0.0;
-      const int n_cl = dwells_to_2pct(cl, pp, 15, &last_cl);
-      const int n_rls = dwells_to_2pct(iv(vs), pp, 15, &last_rls);
-      std::printf("  VS%d Kl x%.2f Ml x%.2f Ll x%.2f: dwells to 2 %%: CL %d (last %.2f %%), RLS %d (last %.2f %%)\n",
-                  vs, s[0], s[1], s[2], n_cl, 100 * last_cl, n_rls, 100 * last_rls);
-      CHECK(n_cl > 0);
-      CHECK(n_cl <= 5);
-      // The truck (stiction, 150 N Coulomb friction, quantised sensors): not met there in one
-      // case of 16 (VS2, Kl x1.25: within 2 % by dwell 1, out again later, back at dwell 15);
-      // counted, so that a second miss fails.
+      ControllerParams rls = iv(vs);
+      rls.robust.rest_stack = 0;
+      double last = 0.0, last_rls = 0.0;
+      const int n = dwells_to_2pct(iv(vs), pp, 15, &last);
+      const int n_rls = dwells_to_2pct(rls, pp, 15, &last_rls);
+      std::printf("  VS%d Kl x%.2f Ml x%.2f Ll x%.2f: dwells to 2 %%: stack %d (last %.2f %%), RLS %d (last %.2f %%)\n",
+                  vs, s[0], s[1], s[2], n, 100 * last, n_rls, 100 * last_rls);
+      CHECK(n > 0);
+      CHECK(n <= 5);
+      worst_realistic = std::max(worst_realistic, last);
+      // The truck (stiction 200 N, Coulomb friction 150 N, quantised sensors): a rest lies
+      // anywhere in its stick band, about +-1.6 % of the equilibrium pressure at 3-7 mm, so the
+      // 2 % is near what its rests can tell. Not met in one of the 16 cases (VS2, Kl x1.25:
+      // within 2 % from dwell 1, then 1.9-2.05 % from dwell 6 on, out at dwells 10-14; the RLS
+      // 1.0-1.3 % there); counted, so that a second miss fails.
       PlantParams pt = valveset_plant(vs, PlantPreset::Truck);
       pt.x1_noise = 5e-6;
       pt.p_noise = 200.0;
       pt.seed = 7;
       pt = scaled(pt, s);
-      const int t_cl = dwells_to_2pct(cl, pt, 15, &last_cl);
-      const int t_rls = dwells_to_2pct(iv(vs), pt, 15, &last_rls);
-      std::printf("    truck: CL %d (last %.2f %%), RLS %d (last %.2f %%)\n", t_cl, 100 * last_cl, t_rls,
-                  100 * last_rls);
-      truck_misses += !(t_cl > 0 && t_cl <= 5);
+      const int t = dwells_to_2pct(iv(vs), pt, 15, &last);
+      const int t_rls = dwells_to_2pct(rls, pt, 15, &last_rls);
+      std::printf("    truck: stack %d (last %.2f %%), RLS %d (last %.2f %%)\n", t, 100 * last, t_rls, 100 * last_rls);
+      truck_misses += !(t > 0 && t <= 5);
     }
   std::printf("  truck: %d of 16 miss the target\n", truck_misses);
   CHECK(truck_misses <= 1);
+  CHECK(worst_realistic < 0.01);  // on the realistic plant well inside: at most 1 %
 }
 
 TEST_CASE("parked 60 s with noise: no drift of the estimate, no valve opening") {
@@ -216,7 +221,7 @@ TEST_CASE("random inputs: never both valves, the timing rules hold, no NaN on a 
 TEST_CASE("the IV tick allocates nothing and repeats bit for bit") {
   const std::vector<double> ref = engage_dwells(6);
   for (int vs : {1, 2})
-    for (int stack : {0, 8}) {  // the RLS and concurrent learning (eq (IV.10))
+    for (int stack : {0, 32}) {  // the RLS and the stack (eq (IV.10), the default)
     const PlantParams pp = noisy_realistic(vs);
     ControllerParams cp = iv(vs);
     cp.robust.rest_stack = stack;
@@ -407,7 +412,7 @@ TEST_CASE("a reversal crosses the friction band only once a pulse was seen to st
 
 TEST_MAIN()
 
-TEST_CASE("a rest after a pulse that did not move the piston weighs stuck_noise in the RLS") {
+TEST_CASE("a rest after a pulse that did not move the piston weighs stuck_noise in the rest estimate") {
   // RobustCore on a synthetic piston at 5 mm: at rest on target, then a target 0.2 mm up; the
   // fine pulse IV gives raises the pressure but the piston stays (stuck) or moves 0.25 mm. The
   // estimate after the pulse's rest: a stuck rest moves it less with a larger stuck_noise; a rest

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 
 namespace clutchctl {
 
@@ -127,56 +127,42 @@ void LoadEstimator::regressor(double x1, double fc, Vec4& phi) const noexcept {
   phi << 1.0 - e, -x1, th_(0) * x1 * e, fc;  // eq (IV.3)
 }
 
-double LoadEstimator::stack_info_min(int skip, const StackRest& in) const noexcept {
-  Mat4 J = Mat4::Zero();
-  Vec4 phi;
-  for (int k = 0; k < n_stack_; ++k) {
-    const StackRest& r = k == skip ? in : stack_[k];
-    regressor(r.x1, r.fc, phi);
-    phi = phi.cwiseProduct(sd0_);
-    J.noalias() += r.w * phi * phi.transpose();
-  }
-  if (!friction_) J(3, 3) = 1e30;  // no friction column: never the least direction
-  Eigen::SelfAdjointEigenSolver<Mat4> es(J, Eigen::EigenvaluesOnly);
-  return es.eigenvalues()(0);
-}
-
 void LoadEstimator::rest_stack(double x1, double y, double fc, double w) noexcept {
-  // eq (IV.10), concurrent learning: the new rest always enters (it is the clutch as it is now),
-  // in place of a rest it repeats, else of the rest whose loss costs the stack's least singular
-  // value least. A repeat adds no weight: the estimate moves by the difference of the two, not
-  // by a fresh measurement's full gain.
-  const StackRest in{x1, y, fc, w};
-  // A repeat (same side, within kSame) is the newer measurement of the same balance: it takes
-  // that rest's place. By the least singular value alone copies of one rest far from the others
-  // piled up in the stack and gave it their summed weight.
+  // eq (IV.10). Every rest ages the stack: each rest in it keeps the share `forgetting` of its
+  // weight (a worn clutch's old rests fade). A repeat (the same side, within kSame of a rest in
+  // the stack) is the same balance measured again: it joins that rest (position and value their
+  // weighted means, the weight the larger of the two) and adds no weight. Any other rest enters
+  // at its full weight, in place of the lightest rest once the stack is full (the oldest, or
+  // an older rest after a stuck pulse, which entered with stuck_noise's weight).
   constexpr double kSame = 0.2e-3;
-  int same = -1;
-  for (int k = 0; k < n_stack_; ++k)
-    if (stack_[k].fc == fc && std::fabs(stack_[k].x1 - x1) < kSame &&
-        (same < 0 || std::fabs(stack_[k].x1 - x1) < std::fabs(stack_[same].x1 - x1)))
+  int same = -1, least = 0;
+  for (int k = 0; k < n_stack_; ++k) {
+    StackRest& r = stack_[k];
+    r.w *= forgetting_;
+    r.age = std::min(r.age + 1, kMaxAge);
+    // The lightest; of equally light ones (forgetting 1) the oldest.
+    const StackRest& l = stack_[least];
+    if (r.w < l.w || (r.w == l.w && r.age > l.age)) least = k;
+    if (r.fc == fc && std::fabs(r.x1 - x1) < kSame && (same < 0 || std::fabs(r.x1 - x1) < std::fabs(stack_[same].x1 - x1)))
       same = k;
+  }
   if (same >= 0) {
-    stack_[same] = in;
-  } else if (n_stack_ < stack_cap_) {
-    stack_[n_stack_++] = in;
+    StackRest& r = stack_[same];
+    const double sw = r.w + w;
+    r.x1 = (r.w * r.x1 + w * x1) / sw;
+    r.y = (r.w * r.y + w * y) / sw;
+    r.w = std::max(r.w, w);
+    r.age = 0;
   } else {
-    int best = 0;
-    double best_info = -1.0;
-    for (int k = 0; k < n_stack_; ++k) {
-      const double info = stack_info_min(k, in);
-      if (info > best_info) {
-        best_info = info;
-        best = k;
-      }
-    }
-    stack_[best] = in;
+    const StackRest in{x1, y, fc, w, 0};
+    if (n_stack_ < stack_cap_) stack_[n_stack_++] = in;
+    else stack_[least] = in;
   }
   // Gauss-Newton on sum_i w_i (y_i - y^_i)^2 + (theta - theta0)' W0 (theta - theta0) from the
   // current estimate (Ll re-linearised at every iteration), projected onto load_range.
   Mat4 H;
   Vec4 phi;
-  for (int it = 0; it < 3; ++it) {
+  for (int it = 0; it < kStackIterations; ++it) {
     H = info0_.asDiagonal();
     Vec4 g = info0_.cwiseProduct(th0_ - th_);
     for (int k = 0; k < n_stack_; ++k) {
@@ -190,9 +176,14 @@ void LoadEstimator::rest_stack(double x1, double y, double fc, double w) noexcep
     const double v[4] = {th_(0) + step(0), th_(1) + step(1), th_(2) + step(2), th_(3) + step(3)};
     project(v);
   }
-  // The covariance the gate of the friction band and p_std read: the inverse information.
+  // The covariance the gate of the friction band and p_std read: the inverse information
+  // (without friction Fc is no parameter: no variance, as in the RLS).
   P_ = H.inverse();
   P_ = 0.5 * (P_ + P_.transpose());
+  if (!friction_) {
+    P_.row(3).setZero();
+    P_.col(3).setZero();
+  }
 }
 
 void LoadEstimator::path_sample(double x1, double p, double v, double a) noexcept {

@@ -1,10 +1,11 @@
 // IV's estimate of the load: Kl, Ml, Ll and the Coulomb friction Fc from the static balance at
-// each rest (recursive least squares with forgetting, projected onto load_range; docs/
-// EQUATIONS.md, eqs (IV.1), (IV.3)-(IV.4)), and the estimate's error along the current motion
-// from the dynamic balance while the piston slides (the path correction, eqs (IV.2), (IV.5)).
-// From these, the air IV aims at: x3*(x1) of the estimate (eq (IV.1)) and its slope. With
-// rest_stack > 0 the rests go instead into concurrent learning over a fixed stack of the most
-// informative past rests, regularised towards the prior (eq (IV.10)).
+// each rest, and the estimate's error along the current motion from the dynamic balance while
+// the piston slides (the path correction, eqs (IV.2), (IV.5)). The rest estimate is either the
+// recursive least squares with forgetting of eqs (IV.3)-(IV.4) (rest_stack 0), or (rest_stack
+// n) the best fit of a stack of n rests and the prior, re-linearised at every rest, the rests'
+// weights fading with their age (eq (IV.10)); both projected onto load_range (docs/
+// EQUATIONS.md). From these, the air IV aims at: x3*(x1) of the estimate (eq (IV.1)) and its
+// slope.
 // Real-time safe: fixed-size state, no allocation, no throw.
 #pragma once
 
@@ -37,11 +38,18 @@ class LoadEstimator {
   double friction_var() const noexcept { return P_(3, 3); }
 
   // A rest at (x1, p) after a motion in direction d: one RLS step, eqs (IV.3)-(IV.4), or with
-  // rest_stack one stack update and solve (IV.10), with the balance's std `noise` [N]. The
-  // path correction is left as it is (path_end ends it).
+  // rest_stack one stack update and fit (IV.10), with the balance's std `noise` [N]. The path
+  // correction is left as it is (path_end ends it).
   void rest(double x1, double p, int d, double noise) noexcept;
-  // Rests held in the concurrent-learning stack (0 for the RLS).
+  // One rest of the stack of eq (IV.10): the balance at a position, from one side.
+  struct StackRest {
+    double x1 = 0.0, y = 0.0, fc = 0.0;  // position [m], A (p - P0) [N], friction sign
+    double w = 0.0;                      // weight [1/N^2]: 1/sigma^2, times `forgetting` per later rest
+    int age = 0;                         // later rests since it entered or was last repeated
+  };
+  // Rests held in the stack (0 for the RLS), and the k-th of them (for tests and diagnostics).
   int stack_size() const noexcept { return n_stack_; }
+  const StackRest& stack_rest(int k) const noexcept { return stack_[k]; }
   // A dynamic balance sample while sliding (eq (IV.2)): at x1, pressure p, velocity v and
   // acceleration a (the Savitzky-Golay fit), into the path correction of eq (IV.5).
   void path_sample(double x1, double p, double v, double a) noexcept;
@@ -64,12 +72,10 @@ class LoadEstimator {
   void project(const double (&v)[4]) noexcept;
   // Eq (IV.10): the rest enters the stack, then Gauss-Newton on the stack and the prior.
   void rest_stack(double x1, double y, double fc, double w) noexcept;
-  // The least eigenvalue of the stack's information, the regressor scaled by the prior's std
-  // (dimensionless), with slot `skip` replaced by the rest `in` (skip < 0: none).
-  struct StackRest {
-    double x1 = 0.0, y = 0.0, fc = 0.0, w = 0.0;  // position, A (p - P0), friction sign, 1/sigma^2
-  };
-  double stack_info_min(int skip, const StackRest& in) const noexcept;
+  // Gauss-Newton steps of (IV.10) per rest, each from the last (the estimate carries over from
+  // rest to rest, so a few suffice).
+  static constexpr int kStackIterations = 2;
+  static constexpr int kMaxAge = 1 << 30;  // ages saturate here
   void regressor(double x1, double fc, Vec4& phi) const noexcept;
 
   ActuatorModel m_;
@@ -80,8 +86,8 @@ class LoadEstimator {
   Vec4 th_ = Vec4::Zero();  // Kl, Ml, Ll, Fc
   Mat4 P_ = Mat4::Zero();
   int updates_ = 0;
-  // Concurrent learning (rest_stack > 0): the stack, the prior's centre (the preset, or a
-  // restored estimate) and information, and the prior's std (the stack's scaling).
+  // The stack of eq (IV.10) (rest_stack > 0), the prior's centre (the preset, or a restored
+  // estimate), its information and its std.
   int stack_cap_ = 0;
   StackRest stack_[RobustParams::kMaxStack];
   int n_stack_ = 0;

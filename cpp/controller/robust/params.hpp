@@ -61,17 +61,19 @@ struct RobustParams {
   double land_min = 1e-3;
   double land_max = 0.5e-3;
   // The rest estimator. 0: RLS with forgetting over every rest (eqs (IV.3)-(IV.4)); n >= 4:
-  // concurrent learning over a stack of n past rests kept for their information (least
-  // singular value of their regressor) and solved with the prior at every rest (eq (IV.10)).
-  // In the engage area exp(-Ll x1) is 0.02-0.1, so rests there barely determine Kl, Ml, Ll and
-  // the RLS let one rest at a new position throw them onto their bounds.
-  int rest_stack = 0;
+  // the estimate that best fits the n rests of a stack and the prior together, re-linearised
+  // at every rest, each rest's weight times `forgetting` per later rest (eq (IV.10)). In the
+  // engage area exp(-Ll x1) is 0.02-0.1, so rests there barely determine Kl, Ml, Ll, and the
+  // RLS, linearised in Ll once per rest and its covariance inflated by the forgetting along
+  // directions the rests do not excite, ran Ml onto its bound 0 in 25 of the tuning matrix's
+  // 480 IV cells; the stack in none (docs/CONTROL.md, round 8).
+  int rest_stack = 32;
   // (IV.10): the weight of the prior (the preset, or a calibration's belief; its RLS covariance)
   // against the stack's rests.
   double prior_weight = 1.0;
 
   static constexpr int kMaxWindow = 32;
-  static constexpr int kMaxStack = 16;
+  static constexpr int kMaxStack = 32;
 
   template <class F> static void for_each_field(F&& fn) {
     using namespace field;
@@ -100,7 +102,7 @@ struct RobustParams {
     fn(range("rest_curve", "m", 0.0, kX, "rest: ends minus middle of the window below this (no turning point); 0: off"),
        &S::rest_curve);
     fn(range("rest_quiet", "s", 0.0, kT, "rest: no valve action for this long"), &S::rest_quiet);
-    fn(range("forgetting", "", 0.5, 1.0, "RLS forgetting factor per rest point", FieldInfo::kMinOpen),
+    fn(range("forgetting", "", 0.5, 1.0, "rest estimator: the RLS's forgetting factor per rest; the stack's: the share of its weight a rest keeps per later rest", FieldInfo::kMinOpen),
        &S::forgetting);
     fn(range("force_noise", "N", 0.0, kF, "RLS: std of the static force balance at rest", FieldInfo::kMinOpen), &S::force_noise);
     fn(range("stuck_noise", "N", 0.0, kF, "RLS: the same at a rest after a pulse that did not move the piston", FieldInfo::kMinOpen),
@@ -136,10 +138,10 @@ struct RobustParams {
              "at most land_min"), &S::land_max);
     fn(range("sec_reach", "m", 0.0, kX, "fine: the last pulse's measured air per position sizes the next within this distance"),
        &S::sec_reach);
-    fn(range("rest_stack", "", 0.0, kMaxStack, "rest estimator: 0 RLS with forgetting; n >= 4: concurrent learning over the n most informative rests with the prior, eq (IV.10)"),
+    fn(range("rest_stack", "", 0.0, kMaxStack, "rest estimator: 0 RLS with forgetting, eq (IV.4); n >= 4: the best fit of a stack of n rests and the prior, eq (IV.10)"),
        &S::rest_stack);
     // Up to a thousand times the rests' weight: beyond that the estimate would be the prior.
-    fn(range("prior_weight", "", 0.0, 1e3, "concurrent learning (rest_stack): weight of the prior against the rests, eq (IV.10)",
+    fn(range("prior_weight", "", 0.0, 1e3, "stack (rest_stack): weight of the prior against the rests, eq (IV.10)",
              FieldInfo::kMinOpen),
        &S::prior_weight);
   }
