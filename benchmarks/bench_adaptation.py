@@ -11,8 +11,8 @@ matrix's sensor noise (x1 5 um, p 200 Pa; the truck quantises on top). The error
 is max over x1 = 3, 4, 5, 6, 7 mm of |p_eq(estimate) - p_eq(clutch)| / p_eq(clutch), p_eq =
 P0 + fl(x1) / A, read at the dwell's last period. "Dwells" is the first dwell from which the
 error stays within 2 % to the end of the run (- if it never settles there); "worst after 5" is
-the largest error over dwells 5 to the end. Each estimator: IV's default, and the RLS
-(`robust.rest_stack` = 0) beside it.
+the largest error over dwells 5 to the end. Each estimator: the stack of eq (IV.10)
+(`robust.rest_stack` = 32), and IV's default, the RLS (`rest_stack` = 0), beside it.
 """
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ TARGETS = (7e-3, 5e-3, 4e-3, 3e-3, 6e-3)
 DWELL = 500  # periods of 1 ms
 SCALES = ((0.75, 1, 1), (1.25, 1, 1), (1, 0.75, 1), (1, 1.25, 1), (1, 1, 0.75), (1, 1, 1.25),
           (0.75, 1.25, 0.75), (1.25, 0.75, 1.25))
-ESTIMATORS = {"default": {}, "rls": {"rest_stack": 0}}
+ESTIMATORS = {"stack": {"rest_stack": 32}, "rls": {"rest_stack": 0}}
 LIMIT = 0.02
 BY = 5  # the target: within 2 % after at most 5 dwells, and staying there
 

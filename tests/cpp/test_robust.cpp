@@ -123,7 +123,7 @@ TEST_CASE("adaptation: from a +-20 % wrong load to within 2 % of the equilibrium
 }
 
 TEST_CASE("adaptation, eq (IV.10): from a +-25 % wrong load to within 2 % in 5 dwells") {
-  // Issue 21's estimator target for IV's default (the stack of eq (IV.10)): Kl, Ml, Ll each
+  // Issue 21's estimator target for the stack of eq (IV.10) (rest_stack 32): Kl, Ml, Ll each
   // 25 % off and all three together, on the noisy realistic plant and the truck; 15 dwells, so
   // "stays there" is tested over the 10 dwells after the fifth. The RLS's count is printed
   // beside it. benchmarks/bench_adaptation.py measures the same over more noise seeds.
@@ -134,10 +134,11 @@ TEST_CASE("adaptation, eq (IV.10): from a +-25 % wrong load to within 2 % in 5 d
   for (int vs : {1, 2})
     for (const auto& s : scales) {
       const PlantParams pp = scaled(noisy_realistic(vs), s);
-      ControllerParams rls = iv(vs);
+      ControllerParams rls = iv(vs), st = iv(vs);
       rls.robust.rest_stack = 0;
+      st.robust.rest_stack = 32;
       double last = 0.0, last_rls = 0.0;
-      const int n = dwells_to_2pct(iv(vs), pp, 15, &last);
+      const int n = dwells_to_2pct(st, pp, 15, &last);
       const int n_rls = dwells_to_2pct(rls, pp, 15, &last_rls);
       std::printf("  VS%d Kl x%.2f Ml x%.2f Ll x%.2f: dwells to 2 %%: stack %d (last %.2f %%), RLS %d (last %.2f %%)\n",
                   vs, s[0], s[1], s[2], n, 100 * last, n_rls, 100 * last_rls);
@@ -154,7 +155,7 @@ TEST_CASE("adaptation, eq (IV.10): from a +-25 % wrong load to within 2 % in 5 d
       pt.p_noise = 200.0;
       pt.seed = 7;
       pt = scaled(pt, s);
-      const int t = dwells_to_2pct(iv(vs), pt, 15, &last);
+      const int t = dwells_to_2pct(st, pt, 15, &last);
       const int t_rls = dwells_to_2pct(rls, pt, 15, &last_rls);
       std::printf("    truck: stack %d (last %.2f %%), RLS %d (last %.2f %%)\n", t, 100 * last, t_rls, 100 * last_rls);
       truck_misses += !(t > 0 && t <= 5);

@@ -64,10 +64,10 @@ struct RobustParams {
   // the estimate that best fits the n rests of a stack and the prior together, re-linearised
   // at every rest, each rest's weight times `forgetting` per later rest (eq (IV.10)). In the
   // engage area exp(-Ll x1) is 0.02-0.1, so rests there barely determine Kl, Ml, Ll, and the
-  // RLS, linearised in Ll once per rest and its covariance inflated by the forgetting along
-  // directions the rests do not excite, ran Ml onto its bound 0 in 25 of the tuning matrix's
-  // 480 IV cells; the stack in none (docs/CONTROL.md, round 8).
-  int rest_stack = 32;
+  // RLS, linearised in Ll once per rest, ran Ml onto its bound 0 in 25 of the tuning matrix's
+  // 480 IV cells; a stack of 32 in none. Not the default: with it the CI gate of the reduced
+  // matrix fails (worst limit cycle 1.385 mm against its 1.2 mm bound; docs/CONTROL.md, round 8).
+  int rest_stack = 0;
   // (IV.10): the weight of the prior (the preset, or a calibration's belief; its RLS covariance)
   // against the stack's rests.
   double prior_weight = 1.0;

@@ -21,7 +21,7 @@ RobustParams rls() {
   p.rest_stack = 0;
   return p;
 }
-RobustParams stack(int n = RobustParams{}.rest_stack) {
+RobustParams stack(int n = RobustParams::kMaxStack) {
   RobustParams p;
   p.rest_stack = n;
   return p;
@@ -35,9 +35,9 @@ double moved(const LoadEstimator& e, const double (&before)[3]) {
 }
 }  // namespace
 
-TEST_CASE("the default rest estimator is the stack of eq (IV.10), 32 rests") {
-  CHECK(RobustParams{}.rest_stack == 32);
-  CHECK(RobustParams{}.rest_stack <= RobustParams::kMaxStack);
+TEST_CASE("the default rest estimator is the RLS of eq (IV.4); the stack holds up to 32 rests") {
+  CHECK(RobustParams{}.rest_stack == 0);
+  CHECK(RobustParams::kMaxStack == 32);
 }
 
 TEST_CASE("from reset: the preset, its prior, and the preset's own equilibrium air") {
