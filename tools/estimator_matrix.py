@@ -2,9 +2,9 @@
 and targets for IV with RobustParams overrides, plus the cells whose load estimate touched a bound
 of load_range at any period.
 
-    .venv/bin/python tools/estimator_matrix.py --set tuning  --variant rls --variant cl8
-    .venv/bin/python tools/estimator_matrix.py --set eval    --variant rls --variant cl8
-    .venv/bin/python tools/estimator_matrix.py --set tuning-changing --variant rls --variant cl8
+    .venv/bin/python tools/estimator_matrix.py --set tuning  --variant rls --variant s32
+    .venv/bin/python tools/estimator_matrix.py --set eval    --variant rls --variant s32
+    .venv/bin/python tools/estimator_matrix.py --set tuning-changing --variant rls --variant s32
 
 Sets: tuning (random 1001-1005 x noise seeds 101/102, the earlier rounds' tuning matrix), eval
 (the evaluation matrix's sequences and seeds, evaluate.FULL's constant part), tuning-changing
@@ -31,6 +31,8 @@ VARIANTS = {
     "cl16": {"rest_stack": 16, "prior_weight": 1.0},
     "cl12w03": {"rest_stack": 12, "prior_weight": 0.3},
     "cl16w03": {"rest_stack": 16, "prior_weight": 0.3},
+    # Round 8 (eq (IV.10) as it is now): the stack of 32, aged by `forgetting`.
+    "s32": {"rest_stack": 32, "prior_weight": 1.0},
 }
 
 SETS = {
