@@ -760,7 +760,7 @@ class RobustParams:
     @property
     def forgetting(self) -> float:
         """
-        RLS forgetting factor per rest point, in (0.5, 1]
+        rest estimator: the RLS's forgetting factor per rest; the stack's: the share of its weight a rest keeps per later rest, in (0.5, 1]
         """
     @forgetting.setter
     def forgetting(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -872,7 +872,7 @@ class RobustParams:
     @property
     def prior_weight(self) -> float:
         """
-        concurrent learning (rest_stack): weight of the prior against the rests, eq (IV.10), in (0, 1000]
+        stack (rest_stack): weight of the prior against the rests, eq (IV.10), in (0, 1000]
         """
     @prior_weight.setter
     def prior_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -912,7 +912,7 @@ class RobustParams:
     @property
     def rest_stack(self) -> int:
         """
-        rest estimator: 0 RLS with forgetting; n >= 4: concurrent learning over the n most informative rests with the prior, eq (IV.10), in [0, 16]
+        rest estimator: 0 RLS with forgetting, eq (IV.4); n >= 4: the best fit of a stack of n rests and the prior, eq (IV.10), in [0, 32]
         """
     @rest_stack.setter
     def rest_stack(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
