@@ -283,3 +283,71 @@ def test_the_comparison_columns_stand_under_their_headings():
     for heading, value in (("req met", "1/1"), ("worst t<0.2mm[s]", "0.042"), ("worst end|e|[mm]", "0.123")):
         end = head.index(heading) + len(heading)
         assert row[end - len(value):end] == value, (heading, head, row)
+
+
+def test_the_step_tables_columns_stand_under_their_headings():
+    """Each number of format_table's step rows ends where its heading ends, with the decimals the
+    module gives it (mutation survivors widened the t<0.2mm column by one character and gave it a
+    fourth decimal; every column after it moves)."""
+    run = engage_step()
+    steps = m.step_metrics(run)
+    lines = m.format_table(steps, m.run_metrics(run)).splitlines()
+    head, row = lines[0], lines[2]               # the 5 mm step: t_02 0.020 s, t_04 0.019 s
+    for heading, value in (("start[s]", "0.100"), ("ref[mm]", "5.00"), ("t<0.2mm[s]", "0.020"),
+                           ("t<0.4mm[s]", "0.019"), ("overshoot[mm]", "0.500"), ("end|e|[mm]", "0.150"),
+                           ("cycle p-p[mm]", "0.300")):
+        end = head.index(heading) + len(heading)
+        assert row[end - len(value):end] == value and row[end - len(value) - 1] == " ", (heading, head, row)
+
+
+def test_the_limit_cycle_of_a_short_dwell_is_over_the_last_half_of_its_constant_part():
+    """A dwell shorter than twice CYCLE_WINDOW (200 ms) measures its limit cycle over the last half
+    of the part where the reference is constant, not over the transient before it (a mutation
+    survivor took a window that starts past the step's end: nan)."""
+    ref = np.r_[np.zeros(100), np.full(200, 5 * MM), np.full(600, 4 * MM)]
+    x1 = ref.copy()
+    x1[100:200] = 5.6 * MM                        # the first half: 0.6 mm above, the transient
+    x1[200:300] += 0.1 * MM * np.where(np.arange(100) % 2 == 0, 1.0, -1.0)  # then +-0.1 mm
+    x1[300:400] = 4.5 * MM                        # the 600 ms dwell: 0.5 mm off for 100 ms ...
+    x1[700:900] += 0.05 * MM * np.where(np.arange(200) % 2 == 0, 1.0, -1.0)  # ... +-0.05 mm at its end
+    _, short, long = m.step_metrics(FakeRun(ref, x1))
+    assert short.limit_cycle_mm == pytest.approx(0.2)   # the last 100 ms of 200
+    assert long.limit_cycle_mm == pytest.approx(0.1)    # the last 200 ms (CYCLE_WINDOW)
+    # after a smooth ramp: the constant part starts where the reference arrives
+    ramped = sq.smooth(np.r_[np.zeros(100), np.full(300, 5 * MM)], 0.101)
+    x1 = ramped.copy()
+    x1[200:300] = 5.7 * MM                        # the constant part's first half, 0.7 mm off
+    x1[300:400] += 0.1 * MM * np.where(np.arange(100) % 2 == 0, 1.0, -1.0)
+    _, step = m.step_metrics(FakeRun(ramped, x1))
+    assert step.ramp_s == pytest.approx(0.1) and step.limit_cycle_mm == pytest.approx(0.2)
+
+
+def test_a_step_dict_keeps_its_numbers_and_only_nan_becomes_none():
+    """StepMetrics.as_dict is what the JSON reports carry: every number as it is, only a nan
+    (never reached) as None (a mutation survivor made every value None)."""
+    _, step = m.step_metrics(engage_step())
+    d = step.as_dict()
+    assert d["ref_mm"] == pytest.approx(5.0) and d["t_02"] == pytest.approx(0.020)
+    assert (d["openings_supply"], d["openings_exhaust"], d["input_changes"]) == (2, 1, 6)
+    assert d["in_engage_area"] is True and d["meets_requirement"] is True
+    assert d == {k: getattr(step, k) for k in d} and len(d) == len(m.StepMetrics.__dataclass_fields__)
+    run = engage_step()
+    run.x1[100:] = 3 * MM
+    never = m.step_metrics(run)[1].as_dict()
+    assert never["t_02"] is None and never["t_04"] is None and never["ref_mm"] == pytest.approx(5.0)
+
+
+def test_a_valve_open_on_the_first_sample_is_an_opening():
+    """The run starts with both valves closed: a valve commanded open on sample 0 is one opening
+    of the first step, as the run's total counts it (a mutation survivor took the supply valve as
+    open before the run)."""
+    ref = np.r_[np.zeros(100), np.full(200, 5 * MM)]
+    sup, exh = np.zeros(300), np.zeros(300)
+    sup[0:5] = 1
+    sup[120:130] = 1
+    exh[0:3] = 1       # not a real command (both at once), but the counts are per valve
+    first, step = m.step_metrics(FakeRun(ref, ref, sup, exh))
+    assert (first.openings_supply, first.openings_exhaust) == (1, 1)
+    assert (step.openings_supply, step.openings_exhaust) == (1, 0)
+    tot = m.run_metrics(FakeRun(ref, ref, sup, exh))
+    assert (tot["openings_supply"], tot["openings_exhaust"]) == (2, 1)

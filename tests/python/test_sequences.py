@@ -336,6 +336,10 @@ def test_a_bad_number_names_its_column_and_a_bad_ramp_its_positions(tmp_path):
             sq.load(bad)
     with pytest.raises(ValueError, match=r"0\.600 s ramp from 16 to 10 mm at t = 1\.500 s does not fit"):
         sq.smooth(sq.benchmark(1), 0.6)
+    # the dwell it does not fit in is the 10 mm one, 1.5 s to 2.0 s (a mutation survivor gave
+    # its end plus its start)
+    with pytest.raises(ValueError, match=r"does not fit in its 0\.500 s dwell; "):
+        sq.smooth(sq.benchmark(1), 0.6)
 
 
 def test_step_end_times_out_of_order_say_what_is_required():
