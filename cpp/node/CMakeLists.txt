@@ -9,7 +9,7 @@ target_compile_options(clutchctl_nodes PRIVATE ${CLUTCHCTL_WARNINGS})
 
 if(NOT SKBUILD AND BUILD_TESTING)
   clutchctl_cpp_tests(node clutchctl_nodes test_controller_node test_plant_node test_config test_rationality test_e2e
-                      test_fault_matrix test_xcp)
+                      test_fault_matrix test_xcp test_tracking)
 endif()
 
 # The node's time arithmetic near the int64 wrap, with the node sources compiled again under
