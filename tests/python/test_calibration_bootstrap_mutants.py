@@ -157,6 +157,41 @@ def test_bootstraps_defaults_ten_refits_of_six_evaluations_seed_1_on_two_forked_
     np.testing.assert_array_equal(three, here)
 
 
+def test_the_refits_starts_are_clipped_to_the_search_range(problem, monkeypatch):
+    """With start_cov, each refit starts at a draw of N(solution, start_cov) clipped to the
+    parameter's search range: a spread wider than the range puts starts on both bounds, never
+    beyond."""
+    spy = _Spy(monkeypatch)
+    cov = np.diag([1.0, 0.0, 0.0])        # umax_supply: sd 1 kg/s against its range [1e-4, 0.2]
+    _boot(problem, reps=12, max_nfev=1, seed=3, workers=1, start_cov=cov)
+    u = np.array([f["start"]["umax_supply"] for f in spy.fits])
+    lo, hi = fit.PARAMS["umax_supply"].lo, fit.PARAMS["umax_supply"].hi
+    assert np.all((u >= lo) & (u <= hi))
+    assert np.any(u == lo) and np.any(u == hi)
+    assert all(f["start"]["model.Kl"] == problem["start"]["model.Kl"] for f in spy.fits)   # variance 0: unmoved
+
+
+def test_the_pool_forks_whatever_the_default_start_method(problem, monkeypatch):
+    """The workers are forked even where the process's default start method is another (Python
+    3.14 makes it forkserver on Linux): a spawned or forkserver worker would not inherit the
+    problem the refits read."""
+    import multiprocessing as mp
+    real_pool = mpc.BaseContext.Pool
+
+    def pool(self, processes=None, *a, **k):
+        assert isinstance(self, mpc.ForkContext), type(self)
+        return real_pool(self, processes, *a, **k)
+
+    monkeypatch.setattr(mpc.BaseContext, "Pool", pool)
+    before = mp.get_start_method(allow_none=True)
+    mp.set_start_method("spawn", force=True)
+    try:
+        out = _boot(problem, reps=2, max_nfev=1, seed=1, workers=2)
+    finally:
+        mp.set_start_method(before, force=True)
+    np.testing.assert_allclose(out, [[problem["start"][n] for n in NAMES]] * 2, rtol=1e-12)
+
+
 def test_the_spread_is_a_root_of_the_finite_psd_part_of_the_covariance():
     """_spread: a square root S (S S' = C) of the covariance with its unbounded entries (1e100 and
     above: a direction no sample sees, which _sandwich gives 1e200) set to 0 and its negative

@@ -103,6 +103,11 @@ TEST_CASE("tracking: only ticks commanded towards the target count, and within t
   CHECK(!band.tick(ref - 0.999e-3, ref, true, false));
   CHECK_EQ(band.run(), 0);
   CHECK_EQ(ticks_to_trip(band, below, ref, true, false, 2000), 1154);
+  // Exactly error_band off is within it ("more than error_band" counts): 1 mm below a 2 mm
+  // target (1e-3 - 2e-3 is -1e-3 exactly in doubles), supply on, never a count.
+  TrackingMonitor at = cfg.tracking();
+  CHECK_EQ(ticks_to_trip(at, 1e-3, 2e-3, true, false, 3000), 0);
+  CHECK_EQ(at.run(), 0);
   // A position just off the band counts.
   TrackingMonitor edge = cfg.tracking();
   CHECK_EQ(ticks_to_trip(edge, ref - 1.0001e-3, ref, true, false, 2000), 1154);
@@ -157,6 +162,10 @@ TEST_CASE("creep: a piston moving away from its target trips after five parts an
   TrackingMonitor m = cfg.tracking();
   CHECK_EQ(creep_trip(m, 10.5e-3, -1.7e-3, 12e-3, 3000), 521);
   CHECK(m.creep_tripped());
+  // creep_tripped() names the latest trip's rule: a stroke-limit trip after a creep trip is not the creep's.
+  m.reset();
+  CHECK_EQ(ticks_to_trip(m, 10.5e-3, 12e-3, true, false, 3000), 1154);
+  CHECK(!m.creep_tripped());
   // 3 mm/s: 150 um a 50 ms part, above 100 um: the shorter scale, creeping from tick 251: 271.
   TrackingMonitor fast = cfg.tracking();
   CHECK_EQ(creep_trip(fast, 10.5e-3, -3e-3, 12e-3, 3000), 271);
