@@ -32,17 +32,26 @@ struct Monitors {
   TrackingMonitor tracking() const { return TrackingMonitor(t, r, c); }
 };
 
+// The pressure reading that holds the load at x1 (model (1) at rest, the monitor's model): with
+// it a moving piston's force balance stays where it was, so the force creep does not judge.
+double p_held(const Monitors& cfg, double x1) { return cfg.c.model.P0 + cfg.c.model.fl(x1) / cfg.c.model.A; }
+
 // Ticks until the monitor trips (0: not within n), x1 and the commands fixed.
-int ticks_to_trip(TrackingMonitor& m, double x1, double ref, bool supply, bool exhaust, int n) {
+int ticks_to_trip(TrackingMonitor& m, double x1, double ref, bool supply, bool exhaust, int n,
+                  double p = 4e5) {
   for (int k = 1; k <= n; ++k)
-    if (m.tick(x1, ref, supply, exhaust)) return k;
+    if (m.tick(x1, p, ref, supply, exhaust)) return k;
   return 0;
 }
 
-// A piston moving at `rate` [m/s] from x0, valves closed: the tick it trips on (0: not in n).
-int creep_trip(TrackingMonitor& m, double x0, double rate, double ref, int n, double dt = 1e-3) {
-  for (int k = 1; k <= n; ++k)
-    if (m.tick(x0 + rate * dt * (k - 1), ref, false, false)) return k;
+// A piston moving at `rate` [m/s] from x0, valves closed, the pressure reading holding its load
+// plus `ramp` [Pa/s] since the start: the tick it trips on (0: not in n).
+int creep_trip(TrackingMonitor& m, const Monitors& cfg, double x0, double rate, double ref, int n,
+               double ramp = 0.0, double dt = 1e-3) {
+  for (int k = 1; k <= n; ++k) {
+    const double x1 = x0 + rate * dt * (k - 1);
+    if (m.tick(x1, p_held(cfg, x1) + ramp * dt * (k - 1), ref, false, false)) return k;
+  }
   return 0;
 }
 
@@ -94,13 +103,13 @@ TEST_CASE("tracking: only ticks commanded towards the target count, and within t
   TrackingMonitor alt = cfg.tracking();
   int trip = 0;
   for (int k = 1; k <= 5000 && !trip; ++k)
-    if (alt.tick(below, ref, k % 2 == 1, false)) trip = k;
+    if (alt.tick(below, 4e5, ref, k % 2 == 1, false)) trip = k;
   CHECK_EQ(trip, 2 * 1153 + 1);
   // Within the band (1 mm) the run ends; back off it a new count starts.
   TrackingMonitor band = cfg.tracking();
   CHECK_EQ(ticks_to_trip(band, below, ref, true, false, 1000), 0);
   CHECK_EQ(band.run(), 1000);
-  CHECK(!band.tick(ref - 0.999e-3, ref, true, false));
+  CHECK(!band.tick(ref - 0.999e-3, 4e5, ref, true, false));
   CHECK_EQ(band.run(), 0);
   CHECK_EQ(ticks_to_trip(band, below, ref, true, false, 2000), 1154);
   // Exactly error_band off is within it ("more than error_band" counts): 1 mm below a 2 mm
@@ -141,7 +150,7 @@ TEST_CASE("tracking: off with either switch, and a reading or target that is not
     (which ? cfg.r.enabled : cfg.t.enabled) = false;
     TrackingMonitor m = cfg.tracking();
     CHECK_EQ(ticks_to_trip(m, 8e-3, 12e-3, true, false, 5000), 0);
-    CHECK_EQ(creep_trip(m, 10e-3, -5e-3, 12e-3, 2000), 0);
+    CHECK_EQ(creep_trip(m, cfg, 10e-3, -5e-3, 12e-3, 2000), 0);
   }
   TrackingMonitor m = Monitors(1).tracking();
   CHECK_EQ(ticks_to_trip(m, 8e-3, 12e-3, true, false, 1000), 0);
@@ -153,37 +162,38 @@ TEST_CASE("tracking: off with either switch, and a reading or target that is not
 }
 
 TEST_CASE("creep: a piston moving away from its target trips after five parts and creep_confirm, whatever the valves") {
-  // Defaults: creep_rate 0.5 mm/s, creep_window 0.4 s (parts of 100 ms; of 50 ms at 4x the rate),
-  // creep_confirm 20 ms. 12 mm target, the piston 1.5 mm below it and sinking.
+  // Defaults: creep_rate 0.5 mm/s, creep_window 0.4 s (parts of 100 ms), creep_confirm 20 ms.
+  // 12 mm target, the piston 1.5 mm below it and sinking, the pressure reading holding its load.
   const Monitors cfg(1);
-  // 1.7 mm/s (issue 22's pressure ramp on the truck): 170 um a 100 ms part, above 50 um; 85 um a
-  // 50 ms part, below the 100 um of the shorter scale. Creeping from the tick the episode is older
-  // than five parts (501), confirmed 20 ticks later: tick 521.
+  // 1.7 mm/s (issue 22's pressure ramp on the truck): 170 um a 100 ms part, above 50 um.
+  // Creeping from the tick the episode is older than five parts (501), confirmed 20 ticks later:
+  // tick 521.
   TrackingMonitor m = cfg.tracking();
-  CHECK_EQ(creep_trip(m, 10.5e-3, -1.7e-3, 12e-3, 3000), 521);
+  CHECK_EQ(creep_trip(m, cfg, 10.5e-3, -1.7e-3, 12e-3, 3000), 521);
   CHECK(m.creep_tripped());
   // creep_tripped() names the latest trip's rule: a stroke-limit trip after a creep trip is not the creep's.
   m.reset();
   CHECK_EQ(ticks_to_trip(m, 10.5e-3, 12e-3, true, false, 3000), 1154);
   CHECK(!m.creep_tripped());
-  // 3 mm/s: 150 um a 50 ms part, above 100 um: the shorter scale, creeping from tick 251: 271.
+  // 3 mm/s: one scale of parts for every rate (the 50 ms one at 4x the rate tripped controller
+  // I's limit cycle in the hour run, docs/SAFETY.md): the same tick 521.
   TrackingMonitor fast = cfg.tracking();
-  CHECK_EQ(creep_trip(fast, 10.5e-3, -3e-3, 12e-3, 3000), 271);
-  CHECK(fast.creep_tripped());
+  CHECK_EQ(creep_trip(fast, cfg, 10.5e-3, -3e-3, 12e-3, 3000), 521);
+  CHECK(fast.last_rule() == TrackingMonitor::Rule::Creep);
   // Above the target and rising: the same.
   TrackingMonitor up = cfg.tracking();
-  CHECK_EQ(creep_trip(up, 13.5e-3, 1.7e-3, 12e-3, 3000), 521);
+  CHECK_EQ(creep_trip(up, cfg, 13.5e-3, 1.7e-3, 12e-3, 3000), 521);
   // Slower than creep_rate (0.45 mm/s: 45 um a part): never, within 3 s (valves closed: no stroke count).
   TrackingMonitor slow = cfg.tracking();
-  CHECK_EQ(creep_trip(slow, 10.5e-3, -0.45e-3, 12e-3, 3000), 0);
+  CHECK_EQ(creep_trip(slow, cfg, 10.5e-3, -0.45e-3, 12e-3, 3000), 0);
   CHECK(slow.max_creep_ratio() > 0.8 && slow.max_creep_ratio() < 1.0);
   // Moving towards the target (and still off it): no creep.
   TrackingMonitor back = cfg.tracking();
-  CHECK_EQ(creep_trip(back, 6e-3, 1.7e-3, 12e-3, 3000), 0);
+  CHECK_EQ(creep_trip(back, cfg, 6e-3, 1.7e-3, 12e-3, 3000), 0);
   CHECK(back.max_creep_ratio() == 0.0);
   // Within the band, moving away: no creep (1.5 mm/s from the target, 0.6 s to leave the band).
   TrackingMonitor near = cfg.tracking();
-  CHECK_EQ(creep_trip(near, 12e-3, -1.5e-3, 12e-3, 600), 0);
+  CHECK_EQ(creep_trip(near, cfg, 12e-3, -1.5e-3, 12e-3, 600), 0);
   CHECK_EQ(near.creep_ticks(), 0);
 }
 
@@ -193,25 +203,59 @@ TEST_CASE("creep: an oscillation shorter than a part, or one jump, is no creep")
   TrackingMonitor osc = cfg.tracking();
   int trip = 0;
   for (int k = 1; k <= 3000 && !trip; ++k)
-    if (osc.tick(10e-3 + ((k / 10) % 2 ? 0.4e-3 : -0.4e-3), 12e-3, false, false)) trip = k;
+    if (osc.tick(10e-3 + ((k / 10) % 2 ? 0.4e-3 : -0.4e-3), 4e5, 12e-3, false, false)) trip = k;
   CHECK_EQ(trip, 0);
   // One jump of 1 mm away, then still: moves one or two parts' means, never four steps in a row.
   TrackingMonitor jump = cfg.tracking();
   trip = 0;
   for (int k = 1; k <= 3000 && !trip; ++k)
-    if (jump.tick(k < 700 ? 10.5e-3 : 9.5e-3, 12e-3, false, false)) trip = k;
+    if (jump.tick(k < 700 ? 10.5e-3 : 9.5e-3, 4e5, 12e-3, false, false)) trip = k;
   CHECK_EQ(trip, 0);
 }
 
 TEST_CASE("creep: the parts scale with creep_window and the confirmation with creep_confirm") {
   Monitors cfg(1);
-  cfg.t.creep_window = 0.8;   // parts of 200 ms (and 100 ms at 4x the rate)
+  cfg.t.creep_window = 0.8;   // parts of 200 ms
   cfg.t.creep_confirm = 0.05;
   TrackingMonitor m = cfg.tracking();
-  CHECK_EQ(creep_trip(m, 10.5e-3, -1.7e-3, 12e-3, 3000), 1000 + 51);
+  CHECK_EQ(creep_trip(m, cfg, 10.5e-3, -1.7e-3, 12e-3, 3000), 1000 + 51);
   cfg.t.creep_rate = 2e-3;    // 1.7 mm/s is below it now
   TrackingMonitor slow = cfg.tracking();
-  CHECK_EQ(creep_trip(slow, 10.5e-3, -1.7e-3, 12e-3, 3000), 0);
+  CHECK_EQ(creep_trip(slow, cfg, 10.5e-3, -1.7e-3, 12e-3, 3000), 0);
+}
+
+TEST_CASE("force creep: a slide away whose readings' force balance grows against it trips within its window") {
+  // Defaults: force_window 0.125 s (five parts of 25 ms), force_rate 2 mm/s, force_band 100 N,
+  // creep_confirm 20 ms. The piston 1.5 mm below a 12 mm target, sinking at 3 mm/s.
+  const Monitors cfg(1);
+  // The reading ramps +1 bar/s on top of the load's pressure: the upward force grows against the
+  // sinking motion by A x 1 bar/s x 4 parts = 123 N over the parts, above 100 N + the load
+  // tolerance's share of the load's change: the force creep trips long before the creep rule's
+  // tick 521 (judged from the tick the episode is older than five parts + the velocity's ticks).
+  TrackingMonitor up = cfg.tracking();
+  const int t_up = creep_trip(up, cfg, 10.5e-3, -3e-3, 12e-3, 3000, 1e5);
+  CHECK(t_up > 5 * 25 + kVel + 1 + 20 && t_up < 200);
+  CHECK(up.last_rule() == TrackingMonitor::Rule::Force && up.creep_tripped());
+  CHECK(up.max_force_ratio() > 1.0);
+  // The reading falling instead: the balance moves with the motion, no force creep; the creep
+  // rule trips at its own tick.
+  TrackingMonitor down = cfg.tracking();
+  CHECK_EQ(creep_trip(down, cfg, 10.5e-3, -3e-3, 12e-3, 3000, -1e5), 521);
+  CHECK(down.last_rule() == TrackingMonitor::Rule::Creep);
+  // A true reading (the load's pressure all along): no force creep either.
+  TrackingMonitor held = cfg.tracking();
+  CHECK_EQ(creep_trip(held, cfg, 10.5e-3, -3e-3, 12e-3, 3000), 521);
+  CHECK(held.max_force_ratio() < 0.5);
+  // Slower than force_rate (1.7 mm/s): the force creep does not judge, whatever the reading.
+  TrackingMonitor slow = cfg.tracking();
+  CHECK_EQ(creep_trip(slow, cfg, 10.5e-3, -1.7e-3, 12e-3, 3000, 1e5), 521);
+  CHECK(slow.last_rule() == TrackingMonitor::Rule::Creep && slow.max_force_ratio() == 0.0);
+  // force_window 0 switches the rule off.
+  Monitors off(1);
+  off.t.force_window = 0.0;
+  TrackingMonitor none = off.tracking();
+  CHECK_EQ(creep_trip(none, off, 10.5e-3, -3e-3, 12e-3, 3000, 1e5), 521);
+  CHECK(none.last_rule() == TrackingMonitor::Rule::Creep);
 }
 
 TEST_CASE("slow drift: p V(x1) changing with the valves closed trips at threshold_bands readings' bands") {
