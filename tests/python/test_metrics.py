@@ -1,4 +1,5 @@
 """Metrics on synthetic runs whose answers are worked out by hand, and consistency on a real run."""
+import dataclasses
 import json
 import math
 import re
@@ -274,6 +275,25 @@ def test_the_step_tables_numbers_end_under_their_headings():
     for row in lines[1:1 + len(steps)]:
         got = [mt.end() for mt in re.finditer(r"\S+", row)][:len(ends)]
         assert got == ends, (row, head)
+
+
+def test_the_worst_engage_step_is_the_largest_and_one_never_reached_makes_it_none():
+    """run_metrics' worst engage-area t_02, end error and limit cycle are the largest over those
+    steps, None when one never reached its band (a mutation survivor always gave None)."""
+    run = engage_step()
+    steps = m.step_metrics(run)
+    a = next(s for s in steps if s.in_engage_area)
+    tot = m.run_metrics(run, steps=steps)
+    assert tot["engage_worst_t_02"] == pytest.approx(a.t_02) and a.t_02 > 0
+    assert tot["engage_worst_end_error_mm"] == pytest.approx(a.end_error_mm) and a.end_error_mm > 0
+    more = steps + [dataclasses.replace(a, t_02=a.t_02 + 0.03, end_error_mm=a.end_error_mm + 0.04,
+                                        limit_cycle_mm=a.limit_cycle_mm / 3)]
+    tot2 = m.run_metrics(run, steps=more)
+    assert tot2["engage_worst_t_02"] == pytest.approx(a.t_02 + 0.03)
+    assert tot2["engage_worst_end_error_mm"] == pytest.approx(a.end_error_mm + 0.04)
+    assert tot2["engage_worst_limit_cycle_mm"] == pytest.approx(a.limit_cycle_mm)
+    never = steps + [dataclasses.replace(a, t_02=math.nan)]
+    assert m.run_metrics(run, steps=never)["engage_worst_t_02"] is None
 
 
 def test_the_summary_uses_the_runs_period():

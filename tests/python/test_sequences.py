@@ -85,6 +85,15 @@ def test_save_then_load_is_exact(tmp_path, suffix):
     np.testing.assert_allclose(seq.ref, sq.from_steps(steps), rtol=4e-16, atol=0)
 
 
+def test_the_benchmark_repeated_is_refused_only_beyond_the_longest_sequence():
+    """benchmark(n) is n x 4.5 s: accepted up to MAX_DURATION_S, refused one repeat beyond (a
+    mutation survivor checked n x the last step's start, 4.0 s)."""
+    n = int(sq.MAX_DURATION_S // sq.FIG2_RECONSTRUCTION[-1][0])
+    assert sq.benchmark(n).size == n * sq.benchmark(1).size
+    with pytest.raises(SequenceError, match=r"the benchmark x%d" % (n + 1)):
+        sq.benchmark(n + 1)
+
+
 def test_to_steps_inverts_from_steps_on_the_benchmark():
     assert sq.to_steps(sq.benchmark(1)) == sq.FIG2_RECONSTRUCTION
 
@@ -400,7 +409,7 @@ def test_toml_without_a_reader_says_what_to_install(tmp_path, monkeypatch):
     monkeypatch.setattr(sq, "_toml_module", lambda: None)
     with pytest.raises(SequenceError) as info:
         sq.load(path)
-    assert "reading TOML needs Python 3.11 or the 'tomli' package" in str(info.value)
+    assert str(info.value) == f"{path}: reading TOML needs Python 3.11 or the 'tomli' package"
 
 
 def test_a_toml_point_without_its_position_names_the_keys_a_point_takes(tmp_path):
