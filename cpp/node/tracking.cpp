@@ -112,7 +112,6 @@ bool TrackingMonitor::tick(double x1, double p, double x1_ref, bool supply, bool
   // the means' noise) plus the load error's share of the model load's change. A pressure
   // reading that ramps moves it by A x the ramp x 4 parts: 123 N at 1 bar/s.
   bool forcing = false;
-  force_ratio_ = 0.0;
   if (ae > band_ && fpart_ > 0 && age_ > 5 * fpart_ + kVel + 1 && away(fpart_, xm) > force_min_) {
     const double T = fpart_ * dt_;
     auto x_at = [&](int back) { return at(back) - at(back + 1) + x1_start_; };  // the sample `back` ticks ago
@@ -125,8 +124,7 @@ bool TrackingMonitor::tick(double x1, double p, double x1_ref, bool supply, bool
     };
     const double against = dir * (balance(4) - balance(0));  // below the target (dir +1) it sinks
     const double limit = force_band_ + tol_ * std::fabs(m_.fl(xm[4]) - m_.fl(xm[0]));
-    force_ratio_ = limit > 0.0 ? against / limit : 0.0;
-    max_force_ = std::max(max_force_, force_ratio_);
+    if (limit > 0.0) max_force_ = std::max(max_force_, against / limit);
     forcing = against > limit;
   }
   creep_ = creeping || forcing ? creep_ + 1 : 0;

@@ -147,7 +147,6 @@ class TrackingMonitor {
   // The largest force creep seen (its force change against the motion, of its threshold) while
   // the position moved away as the rule asks.
   double max_force_ratio() const noexcept { return max_force_; }
-  double force_ratio() const noexcept { return force_ratio_; }  // this tick's (0 where the rule did not judge)
   int creep_ticks() const noexcept { return creep_; }
   enum class Rule : std::uint8_t { None, Stroke, Creep, Force };
   Rule last_rule() const noexcept { return rule_; }  // the rule of the latest trip
@@ -177,7 +176,7 @@ class TrackingMonitor {
   double ring_p_[5 * (kCreepWindowMax / 4) + kVel + 2] = {};  // [Pa s/tick] the same for the pressure
   double sum_ = 0.0, x1_start_ = 0.0, sum_p_ = 0.0, p_start_ = 0.0;
   int pos_ = 0, age_ = 0, creep_ = 0;
-  double max_creep_ = 0, max_force_ = 0, force_ratio_ = 0;
+  double max_creep_ = 0, max_force_ = 0;
   Rule rule_ = Rule::None;
 };
 
