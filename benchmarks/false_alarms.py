@@ -6,6 +6,8 @@ per monitor: false (the real piston within 2 mm of its target) or a real loss of
 
     nice .venv/bin/python benchmarks/false_alarms.py --json false_alarms.json [--workers 2] [--part changing]
         [--every 10: the changing cells and every 10th constant cell]
+        [--controller II ...: those controllers' cells only] [--config clutchd.toml: the monitors'
+        settings from clutchd's configuration file instead of its defaults, to measure a trade]
 """
 from __future__ import annotations
 
@@ -16,9 +18,10 @@ import platform
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 
 from clutchctl.evaluate import matrix
-from clutchctl.evaluate.false_alarms import MONITORS, run_cell
+from clutchctl.evaluate.false_alarms import MONITORS, node_config, run_cell
 
 PARTS = {"all": matrix.FULL, "constant": matrix.FULL_CONSTANT, "changing": matrix.CHANGING}
 
@@ -31,8 +34,25 @@ def main() -> int:
     ap.add_argument("--limit", type=int, default=0, help="the first N cells only (a quick look)")
     ap.add_argument("--every", type=int, default=1,
                     help="of the constant cells every Nth only (the changing cells all); 1: the whole matrix")
+    ap.add_argument("--controller", nargs="+", help="only these controllers' cells (e.g. II IV)")
+    ap.add_argument("--config", help="clutchd TOML whose settings the controller node runs (default: clutchd's defaults)")
     a = ap.parse_args()
+    config_text = ""
+    if a.config:
+        try:
+            with open(a.config, encoding="utf-8") as f:
+                config_text = f.read()
+            node_config({"controller": "III", "valveset": 1, "plant": "paper"}, config_text, a.config)
+        except (OSError, ValueError) as e:
+            print(f"false_alarms.py: {e}", file=sys.stderr)
+            return 2
     cases = PARTS[a.part].cases()
+    if a.controller:
+        known = sorted({str(c["controller"]) for c in cases})
+        if bad := [c for c in a.controller if c not in known]:
+            print(f"false_alarms.py: no cells of controller {', '.join(bad)} (the matrix has {', '.join(known)})", file=sys.stderr)
+            return 2
+        cases = [c for c in cases if str(c["controller"]) in a.controller]
     # The long wear cells first, so that the pool's two workers finish together.
     cases.sort(key=lambda c: not matrix.is_changing(str(c["sequence"])))
     changing = [c for c in cases if matrix.is_changing(str(c["sequence"]))]
@@ -41,7 +61,7 @@ def main() -> int:
         cases = cases[: a.limit]
     t0, c0 = time.perf_counter(), os.times()
     with ProcessPoolExecutor(max_workers=a.workers) as ex:
-        results = list(ex.map(run_cell, cases, chunksize=4))
+        results = list(ex.map(partial(run_cell, config_text=config_text), cases, chunksize=4))
     wall = time.perf_counter() - t0
     c1 = os.times()
     cpu = (c1.children_user + c1.children_system) - (c0.children_user + c0.children_system)
@@ -49,7 +69,8 @@ def main() -> int:
     losses = sum(r["losses"] for r in results)
     ticks = sum(r["ticks"] for r in results)
     summary = {
-        "cells": len(results), "every": a.every, "part": a.part, "simulated_h": ticks / 3.6e6, "false_trips": false, "real_losses": losses,
+        "cells": len(results), "every": a.every, "part": a.part, "controllers": a.controller or "all",
+        "config": a.config or "clutchd's defaults", "simulated_h": ticks / 3.6e6, "false_trips": false, "real_losses": losses,
         "unlogged_trips": sum(r["unlogged"] for r in results),
         "max_tracking_ratio": max(r["max_tracking_ratio"] for r in results),
         "max_creep_ratio_without_trips": max((r["max_creep_ratio"] for r in results if r["trips"] == 0), default=0.0),

@@ -53,3 +53,20 @@ def test_the_node_loop_counts_a_real_fault():
                                               (0.2, _core.PlantChange(supply_max=1.5e5))])
     assert r["trips"] >= 1
     assert any(abs(t["x1"] - t["x1_ref"]) > false_alarms.LOSS_M for t in r["trip_log"])
+
+
+def test_a_cell_runs_the_monitors_of_a_given_clutchd_config():
+    # benchmarks/false_alarms.py --config: the monitors' settings from clutchd's TOML, the
+    # controller always the cell's; a bad value is clutchd's own one-line error.
+    case = cell(2, "truck", "nominal", "benchmark", "II")
+    c = false_alarms.node_config(case, "[safety.rationality]\nflow_min_factor = 0.7\n")
+    assert c.rationality.flow_min_factor == 0.7
+    assert false_alarms.node_config(case).rationality.flow_min_factor == 0.8
+    assert c.controller.type == _core.ControllerType.GLOBAL != _core.node.ControllerNodeConfig().controller.type
+    with pytest.raises(ValueError, match=r"^x\.toml:2: safety\.rationality\.flow_min_factor"):
+        false_alarms.node_config(case, "[safety.rationality]\nflow_min_factor = 7\n", "x.toml")
+    # The setting reaches the run: with the tracking monitor off, a short stroke that the
+    # defaults hold without a trip still runs, and the monitor's margin stays at 0.
+    off = false_alarms.run_cell(cell(1, "paper", "nominal", "benchmark", "III"), "[safety.tracking]\nenabled = false\n")
+    on = false_alarms.run_cell(cell(1, "paper", "nominal", "benchmark", "III"))
+    assert off["max_tracking_ratio"] == 0.0 < on["max_tracking_ratio"]

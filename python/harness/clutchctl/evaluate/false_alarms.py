@@ -20,9 +20,11 @@ LOSS_M = 2e-3  # [m] a trip with the real piston farther than this from its targ
 MONITORS = ("tracking", "drift", "rationality", "other")
 
 
-def node_config(case: Mapping[str, Any]) -> Any:
-    """The controller node's configuration of a cell: clutchd's defaults, the cell's controller."""
-    c = _core.node.ControllerNodeConfig()
+def node_config(case: Mapping[str, Any], config_text: str = "", config_name: str = "<config>") -> Any:
+    """The controller node's configuration of a cell: clutchd's defaults, or the clutchd TOML
+    ``config_text`` (its monitors' settings: to measure what a setting trades), and the cell's
+    controller in either case."""
+    c = _core.node.parse_config(config_text, config_name) if config_text else _core.node.ControllerNodeConfig()
     c.controller = controller_for(str(case["controller"]), int(case["valveset"]), str(case["plant"]))
     return c
 
@@ -38,12 +40,13 @@ def monitor_of(trip: Mapping[str, Any]) -> str:
     return "other"
 
 
-def run_cell(case: Mapping[str, Any]) -> Dict[str, Any]:
-    """One cell through the nodes -> its trips: false ones per monitor, real losses, margins."""
+def run_cell(case: Mapping[str, Any], config_text: str = "") -> Dict[str, Any]:
+    """One cell through the nodes -> its trips: false ones per monitor, real losses, margins.
+    config_text: clutchd TOML for the controller node (:func:`node_config`); "" the defaults."""
     vs, plant, seq = int(case["valveset"]), str(case["plant"]), str(case["sequence"])
     pc = _core.node.PlantNodeConfig()
     pc.plant = plant_for(plant, vs, str(case["load"]), int(case["seed"]))
-    r = _core.node.run_node_loop(node_config(case), pc, reference(seq), change_knots(changes(seq)))
+    r = _core.node.run_node_loop(node_config(case, config_text), pc, reference(seq), change_knots(changes(seq)))
     out: Dict[str, Any] = {f"false_{m}": 0 for m in MONITORS}
     out["losses"] = 0
     trips = []
