@@ -343,6 +343,16 @@ def test_the_step_tables_columns_stand_under_their_headings():
                            ("cycle p-p[mm]", "0.300")):
         end = head.index(heading) + len(heading)
         assert row[end - len(value):end] == value and row[end - len(value) - 1] == " ", (heading, head, row)
+    # the openings' counts sit under "open S/E", the changes end under theirs, and the verdict
+    # starts under "requirement" (they stood one character right of their headings)
+    s = steps[1]
+    opened = f"{s.openings_supply:4d}/{s.openings_exhaust:<4d}"
+    start = head.index("open S/E")
+    assert row[start:start + len(opened)] == opened, (head, row)
+    end = head.index("changes") + len("changes")
+    assert row[end - len(str(s.input_changes)):end] == str(s.input_changes) and row[end] == " ", (head, row)
+    req = "met" if s.meets_requirement else "MISSED"
+    assert row[head.index("requirement"):] == req, (head, row)
 
 
 def test_the_limit_cycle_of_a_short_dwell_is_over_the_last_half_of_its_constant_part():

@@ -204,7 +204,7 @@ def _f(v: Optional[float], width: int, prec: int) -> str:
 def format_table(steps: List[StepMetrics], totals: dict) -> str:
     """A readable table: one row per step, then the totals."""
     lines = ["  start[s]  ref[mm]  t<0.2mm[s]  t<0.4mm[s]  overshoot[mm]  end|e|[mm]  cycle p-p[mm]"
-             "  open S/E  changes  requirement"]
+             "  open S/E   changes  requirement"]
     for s in steps:
         req = "" if s.meets_requirement is None else ("met" if s.meets_requirement else "MISSED")
         lines.append(f"  {s.t_start:8.3f}  {s.ref_mm:7.2f}  {_f(s.t_02, 10, 3)}  {_f(s.t_04, 10, 3)}"
