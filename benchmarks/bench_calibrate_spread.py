@@ -17,7 +17,16 @@ segment's measured initial state (a parametric bootstrap conditional on the log'
 refit as the segment bootstrap's: from a draw around the solution, 15 evaluations). Prints per
 parameter, in units of the reported 95 % half-width: the replicates' half-width (t quantile x
 their standard deviation), their mean minus the solution (the estimator's bias this design and
-quantisation give), and the truth minus the solution."""
+quantisation give), and the truth minus the solution.
+
+    python benchmarks/bench_calibrate_spread.py --seed 3007 --basin 4 [--spread 10]
+
+instead asks whether stage C ended in the cost's lowest basin: it calibrates one run of the plan,
+then evaluates stage C's own cost (its segments, its soft-L1 loss) at the solution and at the
+truth, refits from the truth, and from N starts drawn around the solution (N(solution,
+(spread x the Jacobian's sd)^2)). Prints each one's cost, its largest error in the Jacobian's
+standard deviations, and how many of the reported intervals hold it. A truth cheaper than the
+solution: the fit stopped in another basin (an error the intervals cannot show)."""
 import argparse
 import os
 import sys
@@ -39,9 +48,15 @@ def main() -> int:
     ap.add_argument("--valveset", type=int, default=2)
     ap.add_argument("--parametric", type=int, default=0, metavar="N",
                     help="a parametric bootstrap of N replicates of one run instead of fresh runs")
+    ap.add_argument("--basin", type=int, default=0, metavar="N",
+                    help="stage C's cost at the solution, the truth and N restarts around the solution")
+    ap.add_argument("--spread", type=float, default=10.0,
+                    help="--basin: the restarts' spread, in the Jacobian's standard deviations")
     args = ap.parse_args()
     if args.parametric:
         return parametric(args)
+    if args.basin:
+        return basin(args)
     truth0 = fit.clone(B.draw_clutch(args.seed, args.valveset))
     ref = plan.plan_reference(args.valveset, 120.0)
     est = []
@@ -66,10 +81,9 @@ def main() -> int:
     return 0
 
 
-def parametric(args) -> int:
-    from scipy import stats
-    from clutchctl.calibration import pipeline
-    truth = B.draw_clutch(args.seed, args.valveset)
+def stage_c(args, truth, bootstrap: int):
+    """One run of the plan on `truth`, calibrated; and what stage C handed the bootstrap (its
+    data, segments, base, names, noise, dead time, solution and the starts' covariance)."""
     cap = {}
     real_bootstrap = fit.bootstrap
 
@@ -83,9 +97,57 @@ def parametric(args) -> int:
         B.can_log(cc.simulate(plan.plan_reference(args.valveset, 120.0), "IV", args.valveset, plant=truth), log)
         fit.bootstrap = spy
         try:
-            cal = calibrate(log, args.valveset, bootstrap=10)
+            cal = calibrate(log, args.valveset, bootstrap=bootstrap)
         finally:
             fit.bootstrap = real_bootstrap
+    return cal, cap
+
+
+def basin(args) -> int:
+    from clutchctl.calibration import pipeline
+    if pipeline.LOSS != "soft_l1":
+        raise SystemExit(f"--basin evaluates the soft-L1 cost; the pipeline's loss is {pipeline.LOSS}")
+    truth = B.draw_clutch(args.seed, args.valveset)
+    cal, cap = stage_c(args, truth, bootstrap=2)  # 2: the least that hands stage C on
+    names, sol = cap["names"], cap["start"]
+    prob = fit.Problem(cap["recs"], cap["segs"], cap["base"], names, cap["noise"], cap["dead_time"])
+    f_scale, nfev = 3.0, 25  # fit_stage's f_scale; calibrate's max_iterations
+
+    def cost(v):  # least_squares' cost of loss soft_l1: f^2 sum (sqrt(1 + (r/f)^2) - 1)
+        r = prob.residuals(prob.theta0(v))
+        return float(f_scale ** 2 * np.sum(np.sqrt(1.0 + (r / f_scale) ** 2) - 1.0))
+
+    C = fit.fit_stage(prob, sol, max_nfev=1, loss=pipeline.LOSS)  # the Jacobian's sd at the solution
+    sd = dict(zip(names, np.sqrt(np.clip(np.diag(C.cov), 1e-300, None))))
+    tv = {n: fit.get_value(truth, n) for n in names}
+    held = [n for n in names if cal.estimates[n].verdict in ("identified", "weak")]
+    hw = {n: (cal.estimates[n].high - cal.estimates[n].low) / 2 for n in held}
+
+    def line(label, v, c):
+        z = max(abs(v[n] - tv[n]) / sd[n] for n in names)
+        near = sum(abs(v[n] - tv[n]) <= hw[n] for n in held)
+        print(f"{label:26s} cost {c:10.1f}   largest |error| {z:6.1f} Jacobian sd   "
+              f"within the reported half-width of the truth: {near} of {len(held)}", flush=True)
+
+    print(f"clutch seed {args.seed}, one run of the plan; stage C's cost over its {len(cap['segs'])} segments")
+    line("solution", sol, cost(sol))
+    line("truth", tv, cost(tv))
+    R = fit.fit_stage(prob, tv, max_nfev=nfev, loss=pipeline.LOSS)
+    line("refit from the truth", R.values, R.cost)
+    rng = np.random.default_rng(args.seed)
+    for k in range(args.basin):
+        start = {n: float(np.clip(sol[n] + args.spread * sd[n] * rng.standard_normal(), fit.PARAMS[n].lo,
+                                  fit.PARAMS[n].hi)) for n in names}
+        R = fit.fit_stage(prob, start, max_nfev=nfev, loss=pipeline.LOSS)
+        line(f"restart {k + 1} ({args.spread:g} sd)", R.values, R.cost)
+    return 0
+
+
+def parametric(args) -> int:
+    from scipy import stats
+    from clutchctl.calibration import pipeline
+    truth = B.draw_clutch(args.seed, args.valveset)
+    cal, cap = stage_c(args, truth, bootstrap=10)
     names, noise, dt, sol = cap["names"], cap["noise"], cap["dead_time"], cap["start"]
     base = fit.Problem(cap["recs"], cap["segs"], cap["base"], names, noise, dt)
     xs, ps = base.simulate(fit.set_values(cap["base"], sol, dt))
