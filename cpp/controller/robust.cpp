@@ -14,7 +14,8 @@ constexpr double kMoved = 20e-6;
 RobustCore::RobustCore(const ActuatorModel& m, const RobustParams& p, double period,
                        double near_zero) noexcept
     : m_(m), p_(p), near_zero_(near_zero), rest_(p), velocity_(p.dyn_half), air_(m, p, period), est_(m, p),
-      planner_(p), lessons_(m, p, near_zero), landing_(p) {
+      planner_(p), lessons_(m, p, near_zero), landing_(p),
+      hold_grace_ticks_(int(std::lround(p.hold_grace / period))) {
   reset();
 }
 
@@ -30,6 +31,8 @@ void RobustCore::reset() noexcept {
   pulse_pred_ = 0.0;
   have_rest_ = false;
   rest_x3_ = rest_x_ = 0.0;
+  hold_x_ = 0.0;
+  hold_ticks_ = 0;
   lessons_.reset();
   landing_.reset();
   window_.reset();
@@ -198,16 +201,25 @@ int RobustCore::want(double x1, double p, double x1_ref) noexcept {
       break;
     case RobustMode::Settle:
     case RobustMode::Hold: {
+      if (mode_ == RobustMode::Hold && hold_ticks_ < hold_grace_ticks_) ++hold_ticks_;
       // The rest test, eq (IV.9): the valves quiet and the window still.
       double xa = 0.0, pa = 0.0;
       if (window_.size() < rest_.window() || air_.busy() || !rest_.still(window_, xa, pa)) break;
       const bool settling = mode_ == RobustMode::Settle;
-      if (settling) on_rest(xa, pa);
+      if (settling) {
+        on_rest(xa, pa);
+        hold_x_ = xa;
+        hold_ticks_ = 0;
+      }
       const double e = x1_ref - xa;
-      // Hold wakes up only at twice the tolerance: no hunting about its edge.
+      // Hold wakes up only at twice the tolerance: no hunting about its edge; with hold_wake,
+      // only once the piston really moved (not on noise, nor a new plan of the same rest).
       const double band = (settling ? 1.0 : 2.0) * tol(x1_ref);
+      const bool wake = settling || p_.hold_wake <= 0.0 || hold_ticks_ < hold_grace_ticks_ ||
+                        std::fabs(xa - hold_x_) > p_.hold_wake;
       mode_ = RobustMode::Hold;
-      if (p_.fine && x1_ref >= near_zero_ && std::fabs(e) > band) {
+      if (p_.fine && x1_ref >= near_zero_ && std::fabs(e) > band && wake) {
+        hold_x_ = xa;  // a plan that holds again waits for the next real motion
         plan(xa, pa, e);  // from Hold: the same rest as before, nothing new to learn
         if (mode_ == RobustMode::Pulse) {
           ++fine_count_;

@@ -93,6 +93,7 @@ class RobustCore {
   PulsePlanner planner_;
   PulseLessons lessons_;
   LandingAim landing_;
+  int hold_grace_ticks_ = 0;  // hold_grace in periods
 
   // The mode machine's state.
   RobustMode mode_ = RobustMode::Settle;
@@ -105,6 +106,8 @@ class RobustCore {
   bool pair_pending_ = false;  // the last pulse was the first of a pair
   double pulse_pred_ = 0.0;           // air the last fine pulse was to move [J]; 0: none
   double rest_x3_ = 0.0, rest_x_ = 0.0;
+  double hold_x_ = 0.0;               // the rest Hold was decided at [m] (hold_wake)
+  int hold_ticks_ = 0;                // periods since then (hold_grace)
   bool have_rest_ = false;
 };
 

@@ -113,7 +113,7 @@ TEST_CASE("every field of every parameter struct is visited exactly once") {
   CHECK(check_tiles<ControllerParams>("ControllerParams") == 17);
   CHECK(check_tiles<PidParams>("PidParams") == 7);
   CHECK(check_tiles<SmcParams>("SmcParams") == 4);
-  CHECK(check_tiles<RobustParams>("RobustParams") == 40);
+  CHECK(check_tiles<RobustParams>("RobustParams") == 42);
   CHECK(check_tiles<ValveBelief>("ValveBelief") == 9);
   CHECK(check_tiles<PlantParams>("PlantParams") == 22);
   CHECK(check_tiles<FrictionParams>("FrictionParams") == 6);

@@ -474,3 +474,44 @@ TEST_CASE("a rest after a pulse that did not move the piston weighs stuck_noise 
   CHECK(m30.after.Fc == m300.after.Fc);
   std::printf("stuck rest: estimate moved %.1f (stuck_noise 30 N) vs %.1f (300 N)\n", d30, d300);
 }
+
+TEST_CASE("hold_wake: Hold re-plans only once its rest really moved, after hold_grace") {
+  // RobustCore on a synthetic piston held at 5 mm, 30 um off its target (inside the tolerance:
+  // Hold without a pulse). At period 300 the reading jumps by 110 um (as sensor noise or a new
+  // plan of the same rest would look to Hold's wake test), at 900 by 60 um more. Off (the
+  // default), Hold pulses after the first jump; with hold_wake 150 um only after the second
+  // (170 um from the rest Hold was decided at); with hold_grace 1 s after the first again, as
+  // that Hold is younger than its grace.
+  const ControllerParams cp = iv(1);
+  const double x_ref = 5e-3, T = cp.period;
+  const double p = p_eq(cp.model, cp.model.Kl, cp.model.Ml, cp.model.Ll, x_ref);
+  auto first_pulse = [&](double wake, double grace) {
+    RobustParams rp = cp.robust;
+    rp.hold_wake = wake;
+    rp.hold_grace = grace;
+    RobustCore core(cp.model, rp, T, cp.near_zero);
+    for (int k = 0; k < 1500; ++k) {
+      const double x = x_ref + 30e-6 + (k >= 300 ? 110e-6 : 0.0) + (k >= 900 ? 60e-6 : 0.0);
+      const int w = core.want(x, p, x_ref);
+      core.commit(w);
+      if (w != 0) return k;
+      if (k == 299) CHECK(core.mode() == RobustMode::Hold);  // the first rest: no pulse, Hold
+    }
+    return -1;
+  };
+  CHECK(RobustParams{}.hold_wake == 0.0);
+  const int off = first_pulse(0.0, 0.0), on = first_pulse(150e-6, 0.0), young = first_pulse(150e-6, 1.0);
+  CHECK(off >= 300);
+  CHECK(off < 340);    // the first still window after the jump
+  CHECK(on >= 900);
+  CHECK(on < 940);
+  CHECK(young >= 300);
+  CHECK(young < 340);
+  // A grace that has run out by the first jump: as without one.
+  CHECK(first_pulse(150e-6, 0.1) >= 900);
+  // The registry declares both, with their units.
+  RobustParams rp;
+  CHECK(rp.validate().empty());
+  rp.hold_wake = -1e-6;
+  CHECK(!rp.validate().empty());
+}

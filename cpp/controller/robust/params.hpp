@@ -71,6 +71,13 @@ struct RobustParams {
   // (IV.10): the weight of the prior (the preset, or a calibration's belief; its RLS covariance)
   // against the stack's rests.
   double prior_weight = 1.0;
+  // Hold re-plans only once its rest moved more than this [m] from the rest Hold was decided at.
+  // Off (0), Hold re-plans from every still window: one that sensor noise carries across the
+  // wake band (2x the tolerance), or a new plan of the same rest, starts a late fine pulse (a
+  // pair on a truck's stick-slip piston, 0.5 mm per jump): round 9 of docs/CONTROL.md.
+  double hold_wake = 0.0;
+  // ... once Hold has lasted this long [s]: before, a new plan of the same rest may still land it.
+  double hold_grace = 0.0;
 
   static constexpr int kMaxWindow = 32;
   static constexpr int kMaxStack = 32;
@@ -144,6 +151,10 @@ struct RobustParams {
     fn(range("prior_weight", "", 0.0, 1e3, "stack (rest_stack): weight of the prior against the rests, eq (IV.10)",
              FieldInfo::kMinOpen),
        &S::prior_weight);
+    fn(range("hold_wake", "m", 0.0, kX, "hold: re-plans only once the rest moved more than this from the one Hold was decided at; 0: from every still window"),
+       &S::hold_wake);
+    fn(range("hold_grace", "s", 0.0, kT, "hold: hold_wake applies once Hold has lasted this long (before, Hold re-plans from every still window)"),
+       &S::hold_grace);
   }
 
   std::string validate() const;

@@ -798,6 +798,22 @@ class RobustParams:
     def friction_prior(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def hold_grace(self) -> float:
+        """
+        hold: hold_wake applies once Hold has lasted this long (before, Hold re-plans from every still window) [s], in [0, 1] s
+        """
+    @hold_grace.setter
+    def hold_grace(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def hold_wake(self) -> float:
+        """
+        hold: re-plans only once the rest moved more than this from the one Hold was decided at; 0: from every still window [m], in [0, 0.1] m
+        """
+    @hold_wake.setter
+    def hold_wake(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def land_max(self) -> float:
         """
         sticking piston: largest aim short of (or past) the target [m], at most land_min
