@@ -5,6 +5,11 @@ of load_range at any period.
     .venv/bin/python tools/estimator_matrix.py --set tuning  --variant rls --variant s32
     .venv/bin/python tools/estimator_matrix.py --set eval    --variant rls --variant s32
     .venv/bin/python tools/estimator_matrix.py --set tuning-changing --variant rls --variant s32
+    .venv/bin/python tools/estimator_matrix.py --set tuning --variant rls --cycles
+
+--cycles: instead of the table, every engage-area step whose limit cycle (peak-to-peak of x1 over
+the last 200 ms, or the last half of a shorter dwell: clutchctl.metrics) exceeds 0.2 mm, sorted
+into what moved the piston inside that window (docs/CONTROL.md, round 9).
 
 Sets: tuning (random 1001-1005 x noise seeds 101/102, the earlier rounds' tuning matrix), eval
 (the evaluation matrix's sequences and seeds, evaluate.FULL's constant part), tuning-changing
@@ -18,7 +23,7 @@ import sys
 import numpy as np
 
 import clutchctl as cc
-from clutchctl import _core, batch, evaluate
+from clutchctl import _core, batch, evaluate, metrics
 
 # name -> RobustParams overrides
 VARIANTS = {
@@ -33,6 +38,18 @@ VARIANTS = {
     "cl16w03": {"rest_stack": 16, "prior_weight": 0.3},
     # Round 8 (eq (IV.10) as it is now): the stack of 32, aged by `forgetting`.
     "s32": {"rest_stack": 32, "prior_weight": 1.0},
+    # Round 9: Hold re-plans only once its rest moved (hold_wake), after a grace (hold_grace).
+    "hw20": {"hold_wake": 20e-6},
+    "hw20g100": {"hold_wake": 20e-6, "hold_grace": 0.1},
+    "hw20g200": {"hold_wake": 20e-6, "hold_grace": 0.2},
+    "hw20g300": {"hold_wake": 20e-6, "hold_grace": 0.3},
+    "s32hw20g100": {"rest_stack": 32, "prior_weight": 1.0, "hold_wake": 20e-6, "hold_grace": 0.1},
+    # Round 9: existing parameters against the limit cycle (each costs end error).
+    "pr04": {"pair_reach": 0.4e-3},
+    "pr06": {"pair_reach": 0.6e-3},
+    "mf4": {"max_fine_pulses": 4},
+    "rw8": {"rest_window": 8},
+    "rw6": {"rest_window": 6},
 }
 
 SETS = {
@@ -68,15 +85,73 @@ def worker(case):
     return out
 
 
+CYCLE_MM = 0.2  # issue 21's limit-cycle target
+
+
+def cycle_steps(case):
+    """IV's engage-area steps of one constant-plant cell whose limit cycle exceeds CYCLE_MM, each
+    with what happened inside its measurement window."""
+    vs, plant = int(case["valveset"]), str(case["plant"])
+    cp = evaluate.controller_for("IV", vs, plant)
+    for k, v in VARIANTS[str(case["controller"]).partition(":")[2]].items():
+        setattr(cp.robust, k, v)
+    run = cc.simulate(evaluate.reference(str(case["sequence"])), cp,
+                      plant=evaluate.plant_for(plant, vs, str(case["load"]), int(case["seed"])))
+    x1, w = np.asarray(run.x1), np.asarray(run.w)
+    n_win = int(round(metrics.CYCLE_WINDOW / metrics.PERIOD))
+    out = []
+    for s in metrics.step_metrics(run):
+        if not s.in_engage_area or not s.limit_cycle_mm > CYCLE_MM:
+            continue
+        a, b = int(round(s.t_start / metrics.PERIOD)), int(round(s.t_end / metrics.PERIOD))
+        w0 = max(a + (b - a) // 2, b - n_win)  # the metric's window (a jump: no ramp)
+        e0 = (x1[w0] - s.ref_mm * 1e-3) * 1e3
+        acts = np.flatnonzero(w[a:b] != 0)
+        if abs(e0) > 0.2:
+            kind = "approach unfinished (|e| > 0.2 mm as the window opens)"
+        elif np.any(w[w0:b] != 0):
+            kind = "a correction started inside the window from within 0.2 mm"
+        else:
+            kind = "no valve action in the window (creep, stick-slip)"
+        out.append(dict(label=evaluate.cell_label(case), step=f"{s.from_mm:.2f} -> {s.ref_mm:.2f} mm",
+                        dwell=(b - a) * metrics.PERIOD, window=(w0 - a) * metrics.PERIOD, e0=e0,
+                        last=(acts[-1] * metrics.PERIOD) if acts.size else math.nan,
+                        lc=s.limit_cycle_mm, end=s.end_error_mm, kind=kind, plant=plant))
+    return out
+
+
+def print_cycles(cases, workers):
+    from concurrent.futures import ProcessPoolExecutor
+    with ProcessPoolExecutor(workers) as ex:
+        steps = [s for part in ex.map(cycle_steps, cases, chunksize=8) for s in part]
+    print(f"engage-area steps with a limit cycle above {CYCLE_MM} mm: {len(steps)}")
+    for kind in sorted({s["kind"] for s in steps}):
+        k = [s for s in steps if s["kind"] == kind]
+        plants = {p: sum(1 for s in k if s["plant"] == p) for p in evaluate.PLANTS}
+        print(f"  {kind}: {len(k)} (above 0.5 mm {sum(s['lc'] > 0.5 for s in k)}), worst "
+              f"{max(s['lc'] for s in k):.3f} mm, dwell median {np.median([s['dwell'] for s in k]):.3f} s, {plants}")
+    for s in sorted(steps, key=lambda s: -s["lc"])[:12]:
+        print(f"    {s['lc']:.3f} mm  {s['label']}, {s['step']}: dwell {s['dwell']:.3f} s, window from "
+              f"{s['window']:.3f} s at e {s['e0']:+.3f} mm, last valve command {s['last']:.3f} s, end {s['end']:.3f} mm")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--set", choices=SETS, default="tuning")
     ap.add_argument("--variant", action="append", choices=VARIANTS, required=True)
     ap.add_argument("--plants", nargs="*", default=list(evaluate.PLANTS))
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--cycles", action="store_true", help="the limit cycles above 0.2 mm, sorted by cause")
     a = ap.parse_args(argv)
     names = ("II",) + tuple(f"IV:{v}" for v in a.variant)
     m = evaluate.Matrix(plants=tuple(a.plants), controllers=names, **SETS[a.set])
+    if a.cycles:
+        if a.set == "tuning-changing":
+            ap.error("--cycles: the constant-plant sets only")
+        for name in names[1:]:
+            print(f"== {name} ({a.set})")
+            print_cycles([c for c in m.cases() if c["controller"] == name], a.workers)
+        return 0
     table = batch.run_batch(m.cases(), max_workers=a.workers, progress=False, worker=worker)
     for name in names[1:]:
         rows = table[table["controller"] == name]
