@@ -222,10 +222,14 @@ TEST_CASE("random inputs: never both valves, the timing rules hold, no NaN on a 
 TEST_CASE("the IV tick allocates nothing and repeats bit for bit") {
   const std::vector<double> ref = engage_dwells(6);
   for (int vs : {1, 2})
-    for (int stack : {0, 32}) {  // the RLS and the stack (eq (IV.10), the default)
+    for (int variant : {0, 32, 1}) {  // the RLS, the stack (eq (IV.10)), the RLS with hold_wake
     const PlantParams pp = noisy_realistic(vs);
     ControllerParams cp = iv(vs);
-    cp.robust.rest_stack = stack;
+    cp.robust.rest_stack = variant == 32 ? 32 : 0;
+    if (variant == 1) {
+      cp.robust.hold_wake = 20e-6;
+      cp.robust.hold_grace = 0.1;
+    }
     Controller c(cp);
     Plant plant(pp);
     const long before = alloc_counter::count();
