@@ -9,7 +9,9 @@ of load_range at any period.
 
 --cycles: instead of the table, every engage-area step whose limit cycle (peak-to-peak of x1 over
 the last 200 ms, or the last half of a shorter dwell: clutchctl.metrics) exceeds 0.2 mm, sorted
-into what moved the piston inside that window (docs/CONTROL.md, round 9).
+into what moved the piston inside that window (docs/CONTROL.md, round 9). --first-pulse: per band,
+the engage-area steps whose first fine pulse started from within it, and how their end error and
+limit cycle came out (what a rule "no fine pulse from within the band" could gain at most).
 
 Sets: tuning (random 1001-1005 x noise seeds 101/102, the earlier rounds' tuning matrix), eval
 (the evaluation matrix's sequences and seeds, evaluate.FULL's constant part), tuning-changing
@@ -86,6 +88,7 @@ def worker(case):
 
 
 CYCLE_MM = 0.2  # issue 21's limit-cycle target
+END_FINE_MM = 0.1  # issue 21's "within 0.1 mm on 99 % of the steps"
 
 
 def cycle_steps(case):
@@ -120,6 +123,44 @@ def cycle_steps(case):
     return out
 
 
+FIRST_BANDS_MM = (0.1, 0.12, 0.15, 0.2)
+
+
+def first_pulses(case):
+    """(error at the first fine pulse [mm] or nan, end error [mm], limit cycle [mm]) of each
+    engage-area step of one constant-plant cell."""
+    vs, plant = int(case["valveset"]), str(case["plant"])
+    cp = evaluate.controller_for("IV", vs, plant)
+    for k, v in VARIANTS[str(case["controller"]).partition(":")[2]].items():
+        setattr(cp.robust, k, v)
+    run = cc.simulate(evaluate.reference(str(case["sequence"])), cp,
+                      plant=evaluate.plant_for(plant, vs, str(case["load"]), int(case["seed"])))
+    x1, w, mode = np.asarray(run.x1), np.asarray(run.w), np.asarray(run.iv_mode)
+    pulse = int(_core.RobustMode.PULSE)
+    out = []
+    for s in metrics.step_metrics(run):
+        if not s.in_engage_area:
+            continue
+        a, b = int(round(s.t_start / metrics.PERIOD)), int(round(s.t_end / metrics.PERIOD))
+        k = np.flatnonzero((mode[a:b] == pulse) & (w[a:b] != 0))
+        e1 = abs(x1[a + k[0]] - s.ref_mm * 1e-3) * 1e3 if k.size else math.nan
+        out.append((e1, s.end_error_mm, s.limit_cycle_mm))
+    return out
+
+
+def print_first_pulses(cases, workers):
+    from concurrent.futures import ProcessPoolExecutor
+    with ProcessPoolExecutor(workers) as ex:
+        steps = [s for part in ex.map(first_pulses, cases, chunksize=8) for s in part]
+    print(f"engage-area steps: {len(steps)}")
+    for band in FIRST_BANDS_MM:
+        hit = [s for s in steps if s[0] <= band]
+        print(f"  first fine pulse from within {band} mm: {len(hit)} steps; of them ending within "
+              f"{END_FINE_MM} mm though it started outside {sum(1 for e, end, _ in hit if end <= END_FINE_MM < e)}, "
+              f"ending outside though it started within {sum(1 for e, end, _ in hit if e <= END_FINE_MM < end)}, "
+              f"limit cycle above {CYCLE_MM} mm {sum(1 for _, _, lc in hit if lc > CYCLE_MM)}")
+
+
 def print_cycles(cases, workers):
     from concurrent.futures import ProcessPoolExecutor
     with ProcessPoolExecutor(workers) as ex:
@@ -142,9 +183,17 @@ def main(argv=None):
     ap.add_argument("--plants", nargs="*", default=list(evaluate.PLANTS))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--cycles", action="store_true", help="the limit cycles above 0.2 mm, sorted by cause")
+    ap.add_argument("--first-pulse", action="store_true", help="the steps by the error their first fine pulse started from")
     a = ap.parse_args(argv)
     names = ("II",) + tuple(f"IV:{v}" for v in a.variant)
     m = evaluate.Matrix(plants=tuple(a.plants), controllers=names, **SETS[a.set])
+    if a.first_pulse:
+        if a.set == "tuning-changing":
+            ap.error("--first-pulse: the constant-plant sets only")
+        for name in names[1:]:
+            print(f"== {name} ({a.set}, plants {', '.join(a.plants)})")
+            print_first_pulses([c for c in m.cases() if c["controller"] == name], a.workers)
+        return 0
     if a.cycles:
         if a.set == "tuning-changing":
             ap.error("--cycles: the constant-plant sets only")
