@@ -92,13 +92,14 @@ END_FINE_MM = 0.1  # issue 21's "within 0.1 mm on 99 % of the steps"
 
 
 def cycle_steps(case):
-    """IV's engage-area steps of one constant-plant cell whose limit cycle exceeds CYCLE_MM, each
-    with what happened inside its measurement window."""
+    """IV's engage-area steps of one cell whose limit cycle exceeds CYCLE_MM, each with what
+    happened inside its measurement window."""
     vs, plant = int(case["valveset"]), str(case["plant"])
     cp = evaluate.controller_for("IV", vs, plant)
     for k, v in VARIANTS[str(case["controller"]).partition(":")[2]].items():
         setattr(cp.robust, k, v)
-    run = cc.simulate(evaluate.reference(str(case["sequence"])), cp,
+    seq = str(case["sequence"])
+    run = cc.simulate(evaluate.reference(seq), cp, changes=evaluate.changes(seq),
                       plant=evaluate.plant_for(plant, vs, str(case["load"]), int(case["seed"])))
     x1, w = np.asarray(run.x1), np.asarray(run.w)
     n_win = int(round(metrics.CYCLE_WINDOW / metrics.PERIOD))
@@ -169,7 +170,8 @@ def print_cycles(cases, workers):
     for kind in sorted({s["kind"] for s in steps}):
         k = [s for s in steps if s["kind"] == kind]
         plants = {p: sum(1 for s in k if s["plant"] == p) for p in evaluate.PLANTS}
-        print(f"  {kind}: {len(k)} (above 0.5 mm {sum(s['lc'] > 0.5 for s in k)}), worst "
+        print(f"  {kind}: {len(k)} (above 0.5 mm {sum(s['lc'] > 0.5 for s in k)}, in dwells of 0.5 s or more "
+              f"{sum(s['dwell'] >= 0.5 for s in k)}), worst "
               f"{max(s['lc'] for s in k):.3f} mm, dwell median {np.median([s['dwell'] for s in k]):.3f} s, {plants}")
     for s in sorted(steps, key=lambda s: -s["lc"])[:12]:
         print(f"    {s['lc']:.3f} mm  {s['label']}, {s['step']}: dwell {s['dwell']:.3f} s, window from "
@@ -195,8 +197,6 @@ def main(argv=None):
             print_first_pulses([c for c in m.cases() if c["controller"] == name], a.workers)
         return 0
     if a.cycles:
-        if a.set == "tuning-changing":
-            ap.error("--cycles: the constant-plant sets only")
         for name in names[1:]:
             print(f"== {name} ({a.set})")
             print_cycles([c for c in m.cases() if c["controller"] == name], a.workers)
