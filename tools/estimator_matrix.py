@@ -45,6 +45,10 @@ VARIANTS = {
     "hw20g100": {"hold_wake": 20e-6, "hold_grace": 0.1},
     "hw20g200": {"hold_wake": 20e-6, "hold_grace": 0.2},
     "hw20g300": {"hold_wake": 20e-6, "hold_grace": 0.3},
+    "hw20g050": {"hold_wake": 20e-6, "hold_grace": 0.05},
+    "hw20g150": {"hold_wake": 20e-6, "hold_grace": 0.15},
+    "hw10g100": {"hold_wake": 10e-6, "hold_grace": 0.1},
+    "hw40g100": {"hold_wake": 40e-6, "hold_grace": 0.1},
     "s32hw20g100": {"rest_stack": 32, "prior_weight": 1.0, "hold_wake": 20e-6, "hold_grace": 0.1},
     # Round 9: existing parameters against the limit cycle (each costs end error).
     "pr04": {"pair_reach": 0.4e-3},
