@@ -396,3 +396,14 @@ def test_a_valve_open_on_the_first_sample_is_an_opening():
     assert (step.openings_supply, step.openings_exhaust) == (1, 0)
     tot = m.run_metrics(FakeRun(ref, ref, sup, exh))
     assert (tot["openings_supply"], tot["openings_exhaust"]) == (2, 1)
+
+
+def test_the_run_totals_measure_their_steps_at_the_runs_period():
+    """run_metrics(run, period) without steps measures the steps at that period, as summary does:
+    at 2 ms a sample the engage step reaches 0.2 mm in 40 ms, not 20 ms (a mutation survivor
+    measured them at the default 1 ms)."""
+    run = engage_step()
+    at_2ms = m.run_metrics(run, 2e-3)
+    assert at_2ms["engage_worst_t_02"] == pytest.approx(0.040)
+    assert at_2ms == m.run_metrics(run, 2e-3, m.step_metrics(run, 2e-3))
+    assert m.run_metrics(run)["engage_worst_t_02"] == pytest.approx(0.020)

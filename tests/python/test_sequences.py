@@ -443,3 +443,55 @@ def test_a_saved_csv_has_the_lowercase_header_the_docs_name(tmp_path):
     path = tmp_path / "seq.csv"
     sq.save(path, [(0.5, 0.0), (1.0, 0.004)], name="two")
     assert path.read_text(encoding="utf-8").splitlines()[:2] == ["# two", "t_end_s,ref_mm"]
+
+
+def test_a_sequence_of_exactly_the_longest_duration_is_allowed():
+    """MAX_DURATION_S (600 s) is the longest sequence, inclusive: 600 s is refused only one
+    period beyond it (a mutation survivor refused 600 s itself)."""
+    assert sq.from_steps([(0.5, 0.0), (sq.MAX_DURATION_S, 5e-3)]).size == sq.MAX_SAMPLES
+    assert sq.from_points([(0.0, 0.0), (sq.MAX_DURATION_S, 5e-3)]).size == sq.MAX_SAMPLES
+    with pytest.raises(SequenceError, match=r"lasts 600\.001 s"):
+        sq.from_steps([(0.5, 0.0), (sq.MAX_DURATION_S + sq.PERIOD, 5e-3)])
+
+
+def test_a_period_that_is_not_positive_is_a_sequence_error():
+    """A zero period is one SequenceError ("inf samples"), not a ZeroDivisionError (a mutation
+    survivor divided by it)."""
+    with pytest.raises(SequenceError, match=r"^the sequence lasts 1 s \(inf samples\): at most 600 s"):
+        sq.from_steps([(1.0, 0.0)], period=0.0)
+
+
+def test_a_toml_error_is_tomllibs_message_without_its_position(tmp_path):
+    """tomllib's "(at line 3, column 10)" is replaced by the file:line prefix, and nothing else
+    of its message changes (a mutation survivor put text in the position's place)."""
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[[step]]\nuntil_s = 0.5\nref_mm = = 3\n", encoding="utf-8")
+    with pytest.raises(SequenceError) as e:
+        sq.load(bad)
+    assert str(e.value) == f"{bad}:3: not valid TOML: Invalid value"
+
+
+def test_a_repeated_point_profile_is_no_step_sequence():
+    """Only a step sequence has steps: a point profile repeated, and repeated again, has None
+    (a mutation survivor gave it "", which the next repeat took for an empty step list)."""
+    prof = sq.Sequence(sq.from_points([(0.0, 0.0), (0.5, 5e-3), (1.0, 5e-3)]), "profile")
+    twice = sq.repeat(prof, 2)
+    assert twice.steps is None and len(twice) == 2 * len(prof)
+    again = sq.repeat(twice, 2)
+    assert again.steps is None and len(again) == 4 * len(prof)
+    steps = sq.repeat(sq.Sequence(sq.from_steps([(0.5, 0.0), (1.0, 5e-3)]), "s", ((0.5, 0.0), (1.0, 5e-3))), 2)
+    assert steps.steps == ((0.5, 0.0), (1.0, 5e-3), (1.5, 0.0), (2.0, 5e-3))
+
+
+def test_smoothing_a_float32_or_integer_reference_ramps_in_float64():
+    """smooth() works in float64 whatever the reference's dtype: a float32 reference gives the
+    ramp of its values in float64, an integer one is not truncated (a mutation survivor kept the
+    input's dtype: float32 ramps, integer ramps rounded to whole metres)."""
+    ref = np.r_[np.zeros(100), np.full(300, 5e-3)]
+    f32 = ref.astype(np.float32)
+    out = sq.smooth(f32, 0.05)
+    assert out.dtype == np.float64
+    np.testing.assert_array_equal(out, sq.smooth(f32.astype(np.float64), 0.05))
+    ints = sq.smooth([0] * 100 + [1] * 300, 0.05)   # a unit step (1 m: smooth checks no stroke)
+    assert ints.dtype == np.float64 and 0.0 < ints[110] < 1.0
+    np.testing.assert_array_equal(ints, sq.smooth(np.r_[np.zeros(100), np.ones(300)], 0.05))

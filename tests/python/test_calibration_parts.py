@@ -1,0 +1,216 @@
+"""The calibration's parts on hand-made inputs, without a calibration run: the result
+(calibration/result.py: a Calibration written to clutch.toml and read back, its provenance,
+estimates and plant tables as written; TOML strings and keys escaped; the text table's display
+units), the plan's staircase (plan.py) and a run's columns as a record (record.py). Quick and in
+this process, so that mutmut's campaign sees them (test_calibration.py needs whole calibrations)."""
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from clutchctl._extras import MissingExtra
+from clutchctl.calibration import CalibrationInputError, plan
+from clutchctl.calibration.record import record_from_run
+from clutchctl.calibration.result import (Calibration, ClutchFileError, Estimate, _display, _toml_value,
+                                          read_clutch_toml)
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib
+
+# A log name with what a TOML basic string must escape: a quote, a backslash, a tab; and a
+# character beyond the BMP, which it must not (JSON would write a surrogate pair).
+ODD_NAME = 'bench "B"\\run\t2 \U0001F527.blf'
+
+
+def _calibration(valveset=1):
+    nan, inf = math.nan, math.inf
+    estimates = {
+        "model.Kl": Estimate("model.Kl", "N/m", 5000.0, 5630.6, 5500.0, 5760.25, "identified", ""),
+        "dead_time": Estimate("dead_time", "s", 1e-3, 1e-3, nan, nan, "not identified", 'the "log" never says'),
+        "friction.Fv": Estimate("friction.Fv", "N s/m", 0.0, 12.5, 0.0, inf, "weak", "one side only"),
+    }
+    return Calibration(
+        valveset=valveset, base="truck", plant_params=None, estimates=estimates,
+        correlation_names=["model.Kl", "friction.Fv"], correlation=np.array([[1.0, -0.25], [-0.25, 1.0]]),
+        fit={"position_fit_percent": 97.1, "segments": 5, "method": "held out", "converged": True,
+             "held out %": 20.0, "per_segment": [96.0, 98.0]},
+        logs=[{"name": ODD_NAME, "sha256": "ab" * 32, "kind": "can", "seconds": 61.0},
+              {"name": "run.csv", "kind": "run"}],
+        version="0.9.0", date="2026-12-24T10:00:00+00:00",
+        plant_fields={"umax_supply": 0.0138, "model.Kl": 5630.6, "friction.Fc": 126.2, "friction.Fv": 12.5})
+
+
+@pytest.mark.parametrize("valveset", [1, 2])
+def test_a_written_clutch_toml_reads_back_with_its_provenance(tmp_path, valveset):
+    """Every table of a written clutch.toml reads back as written: [calibration] (version, date,
+    valveset, base, each log's name, sha256 and kind), [calibration.fit] (its scalars), [plant]
+    flattened to the registry's dotted names, [estimates.*] with NaN and inf kept."""
+    path = tmp_path / "clutch.toml"
+    assert _calibration(valveset).to_toml(path) == str(path)
+    doc = read_clutch_toml(path)
+    assert doc["valveset"] == valveset and doc["base"] == "truck"
+    assert doc["plant"] == {"umax_supply": 0.0138, "model.Kl": 5630.6, "friction.Fc": 126.2, "friction.Fv": 12.5}
+    cal = doc["calibration"]
+    assert {k: cal[k] for k in ("clutchctl", "date", "valveset", "base")} == {
+        "clutchctl": "0.9.0", "date": "2026-12-24T10:00:00+00:00", "valveset": valveset, "base": "truck"}
+    assert cal["logs"] == [{"name": ODD_NAME, "sha256": "ab" * 32, "kind": "can"},
+                           {"name": "run.csv", "sha256": "", "kind": "run"}]
+    # The fit's scalars, a key that needs quotes among them; a list is not a fit statistic.
+    assert cal["fit"] == {"position_fit_percent": 97.1, "segments": 5, "method": "held out",
+                          "converged": True, "held out %": 20.0}
+    assert set(cal) == {"clutchctl", "date", "valveset", "base", "logs", "fit"}
+    est = doc["estimates"]
+    assert est["model"]["Kl"] == {"unit": "N/m", "preset": 5000.0, "value": 5630.6, "low": 5500.0,
+                                  "high": 5760.25, "verdict": "identified", "reason": ""}
+    dt = est["dead_time"]
+    assert math.isnan(dt["low"]) and math.isnan(dt["high"])
+    assert (dt["verdict"], dt["reason"], dt["value"]) == ("not identified", 'the "log" never says', 1e-3)
+    assert est["friction"]["Fv"]["high"] == math.inf and est["friction"]["Fv"]["low"] == 0.0
+
+
+def test_the_file_starts_with_what_it_is_and_where_it_goes(tmp_path):
+    """The header comment says what the file is and where it is used; the tables follow in the
+    order of the module text."""
+    path = tmp_path / "clutch.toml"
+    _calibration().to_toml(path)
+    text = path.read_text(encoding="utf-8")
+    lines = text.splitlines()
+    assert lines[0] == "# clutchctl calibration of one clutch: use it wherever a plant preset goes"
+    assert all(line.startswith("# ") for line in lines[:4]) and lines[4] == ""
+    assert "--plant clutch.toml" in lines[1] and "docs/PARAMETERS.md" in lines[3]
+    heads = [line for line in lines if line.startswith("[")]
+    assert heads == ["[calibration]", "[calibration.fit]", "[plant]", "[plant.friction]", "[plant.model]",
+                     "[estimates.model.Kl]", "[estimates.dead_time]", "[estimates.friction.Fv]"]
+
+
+@pytest.mark.parametrize("value, toml", [
+    (True, "true"), (False, "false"), (3, "3"), (np.int64(-7), "-7"), (0.1, "0.1"), (np.float32(0.5), "0.5"),
+    (math.nan, "nan"), (math.inf, "inf"), (-math.inf, "-inf"),
+    ('a "q" \\ b', '"a \\"q\\" \\\\ b"'), ("tab\there", '"tab\\u0009here"'), ("del\x7f", '"del\\u007F"'),
+    ("\U0001F527", '"\U0001F527"'), ([1, "x"], '[1, "x"]'), ({"a_b": 1, "c d": 2.5}, '{ a_b = 1, "c d" = 2.5 }'),
+])
+def test_toml_values_are_written_as_toml_reads_them(value, toml):
+    """Each kind of value as TOML text, exactly, and TOML reads it back as the value."""
+    assert _toml_value(value) == toml
+    back = tomllib.loads(f"v = {toml}\n")["v"]
+    if isinstance(value, float) and math.isnan(value):
+        assert math.isnan(back)
+    else:
+        assert back == (value.item() if isinstance(value, np.generic) else value)
+
+
+def test_a_value_toml_has_no_form_for_is_refused():
+    with pytest.raises(TypeError, match="no TOML for object"):
+        _toml_value(object())
+
+
+def test_a_file_without_a_base_is_the_truck_and_a_bad_valveset_is_named(tmp_path):
+    path = tmp_path / "clutch.toml"
+    path.write_text("[calibration]\nvalveset = 2\n[plant]\numax_supply = 0.01\n", encoding="utf-8")
+    doc = read_clutch_toml(path)
+    assert (doc["base"], doc["estimates"], doc["plant"]) == ("truck", {}, {"umax_supply": 0.01})
+    for bad in ("3", "0", '"1"'):
+        path.write_text(f"[calibration]\nvalveset = {bad}\n[plant]\n", encoding="utf-8")
+        with pytest.raises(ClutchFileError) as e:
+            read_clutch_toml(path)
+        assert str(e.value) == f"{path}: calibration.valveset must be 1 or 2, got {tomllib.loads('v = ' + bad)['v']!r}"
+
+
+def test_the_text_table_shows_people_units():
+    """SI inside, mm / bar / ms / g/s / cm^3 in the command line's table; other units as they
+    are, none as "-"."""
+    assert _display("m") == (1e3, "mm") and _display("Pa") == (1e-5, "bar") and _display("s") == (1e3, "ms")
+    assert _display("kg/s") == (1e3, "g/s") and _display("m^3") == (1e6, "cm^3")
+    assert _display("N/m") == (1.0, "N/m") and _display("") == (1.0, "-")
+    cal = _calibration()
+    cal.estimates = {"x0": Estimate("x0", "m", 0.004, 0.0045, 0.0044, 0.0046),
+                     "V0": Estimate("V0", "m^3", 2e-5, 2.5e-5, verdict="weak", reason="few rests"),
+                     "Kl": Estimate("Kl", "N/m", 5000.0, 5630.6, 5500.0, 5760.0)}
+    rows = [line.split() for line in cal.text().splitlines()]
+    assert rows[0][:3] == ["parameter", "unit", "preset"]
+    assert rows[1] == ["x0", "mm", "4", "4.5", "[4.4,", "4.6]", "identified"]
+    assert rows[2] == ["V0", "cm^3", "20", "25", "-", "weak", "(few", "rests)"]
+    assert rows[3] == ["Kl", "N/m", "5000", "5630.6", "[5500,", "5760]", "identified"]
+    # The columns are aligned: every row's unit starts where the heading's does.
+    lines = cal.text().splitlines()
+    col = lines[0].index("unit")
+    assert all(line[col - 2:col] == "  " and line[col] != " " for line in lines)
+
+
+def test_the_dict_form_carries_every_part():
+    cal = _calibration()
+    d = cal.as_dict()
+    assert (d["valveset"], d["base"], d["clutchctl"], d["date"]) == (1, "truck", "0.9.0", "2026-12-24T10:00:00+00:00")
+    assert d["logs"] is cal.logs and d["fit"] is cal.fit and d["plant"] is cal.plant_fields
+    assert d["estimates"]["model.Kl"] == {"name": "model.Kl", "unit": "N/m", "preset": 5000.0, "value": 5630.6,
+                                          "low": 5500.0, "high": 5760.25, "verdict": "identified", "reason": ""}
+    assert d["correlation"] == {"names": ["model.Kl", "friction.Fv"], "matrix": [[1.0, -0.25], [-0.25, 1.0]]}
+    assert cal.intervals == {"model.Kl": (5500.0, 5760.25), "friction.Fv": (0.0, math.inf)}
+
+
+def test_the_table_without_pandas_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "pandas", None)
+    with pytest.raises(MissingExtra) as e:
+        _calibration().table()
+    assert str(e.value) == "pandas is not installed (needed for Calibration.table()): pip install 'clutchctl[parquet]'"
+
+
+def test_the_staircase_climbs_the_stroke_then_comes_down_between_its_stairs():
+    """The plan's staircase rests at 1, 2.25, ... 16 mm going up, then at 16.4, 15.15, ... 1.4 mm
+    coming down from above the top stair, each further down rest between two up ones (the load curve from below and from above;
+    a mutation survivor left one stair up)."""
+    for seconds in (60.0, 120.0):
+        pts = plan.plan_points(2, seconds)
+        stairs = [x for t, x, part in pts if part == "staircase"][::2]   # each rest is two points
+        up, down = stairs[:13], stairs[13:]
+        np.testing.assert_allclose(up, 1.0 + 1.25 * np.arange(13))
+        np.testing.assert_allclose(down, 16.4 - 1.25 * np.arange(13))
+        assert len(stairs) == 26
+        assert down[0] > up[-1] and all(any(a < x < b for a, b in zip(up, up[1:])) for x in down[1:])
+        assert pts[-1][0] == pytest.approx(seconds)
+
+
+def _columns(n=6):
+    return {"x1_meas": np.full(n, 5e-3), "p_meas": np.full(n, 2e5),
+            "supply_cmd": np.zeros(n), "exhaust_cmd": np.zeros(n)}
+
+
+def test_a_run_without_its_columns_names_the_missing_ones():
+    cols = _columns()
+    del cols["p_meas"], cols["exhaust_cmd"]
+    with pytest.raises(CalibrationInputError) as e:
+        record_from_run(cols, "bench.csv")
+    assert str(e.value) == ("bench.csv: a run file needs the columns x1_meas, p_meas, supply_cmd, "
+                            "exhaust_cmd; missing p_meas, exhaust_cmd")
+
+
+def test_a_runs_commands_both_open_or_not_0_1_are_unknown_ticks():
+    """A tick whose commands are not 0 or 1, or open both valves (no controller commands that),
+    is a tick of unknown command with the valves taken as closed; the others are the commands
+    as bits (supply 1, exhaust 2)."""
+    cols = _columns()
+    cols["supply_cmd"] = np.array([0, 1, 1, 0.5, np.nan, 0])
+    cols["exhaust_cmd"] = np.array([0, 0, 1, 0, 0, 1])
+    rec = record_from_run(cols, "r")
+    assert rec.cmd_known.tolist() == [True, True, False, False, False, True]
+    assert rec.cmd.tolist() == [0, 1, 0, 0, 0, 2] and rec.cmd.dtype == np.uint8
+    assert rec.kind == "run" and rec.name == "r"
+
+
+def test_a_runs_missing_samples_are_nan_whatever_they_are_given_as():
+    """NaN or None (a JSON null) in x1 or p is a missing sample, NaN in both of the record's
+    signals; numbers of any dtype become float64 [SI] (a mutation survivor kept p as given:
+    None failed, float32 stayed float32)."""
+    cols = _columns()
+    cols["p_meas"] = [2e5, None, 2.5e5, 2e5, 2e5, 2e5]
+    cols["x1_meas"] = np.array([5e-3, 5e-3, 5e-3, np.nan, 5e-3, 5e-3], np.float32)
+    rec = record_from_run(cols)
+    assert rec.x1.dtype == np.float64 and rec.p.dtype == np.float64
+    assert np.isnan(rec.x1).tolist() == np.isnan(rec.p).tolist() == [False, True, False, True, False, False]
+    assert rec.p[2] == 2.5e5 and rec.x1[0] == np.float32(5e-3)
+    cols = _columns()
+    cols["p_meas"] = np.full(6, 2e5, np.float32)
+    assert record_from_run(cols).p.dtype == np.float64
