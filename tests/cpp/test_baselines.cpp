@@ -244,3 +244,22 @@ TEST_CASE("bit-identical repeat, also after reset") {
 }
 
 TEST_MAIN()
+
+TEST_CASE("PID: a PWM frame lasts `frame` periods, its pulse the first duty x frame of them") {
+  // A constant pressure error of 0.52 / duty_gain: a duty of 0.52, lround(0.52 x 20) = 10 periods
+  // of supply, then 10 closed, and the next frame the same (the frame is valveset II's 20 ms
+  // opening interval: one period short, the PID would ask to reopen every 19 ms).
+  for (int frame : {20, 7}) {
+    ControllerParams cp = valveset_controller(1, ControllerType::Pid);
+    cp.pid.frame = frame;
+    PidCore pid(cp.model, cp.pid, cp.period);
+    const double x1 = 5e-3, p = p_equilibrium(cp.model, x1) - 0.52 / cp.pid.duty_gain;
+    const int on = int(std::lround(0.52 * frame));
+    int mismatches = 0;
+    for (int k = 0; k < 3 * frame; ++k) {
+      const BaselineWant b = pid.want(x1, 0.0, p, x1);
+      if (b.w != (k % frame < on ? 1 : 0) || b.hold) ++mismatches;
+    }
+    CHECK(mismatches == 0);
+  }
+}

@@ -240,3 +240,28 @@ TEST_CASE("a changing run is bit-reproducible, also in chunks, and allocates not
 }
 
 TEST_MAIN()
+
+TEST_CASE("a load change is the plant with that load: Kl, Ml and Ll each scaled, bit for bit") {
+  // PlantChange's load factors scale the model's load characteristic fl(x1) = Kl (1 - exp(-Ll x1))
+  // + Ml x1 (Table III); each is checked alone, on a run that moves through the load curve.
+  for (int which = 0; which < 3; ++which) {
+    PlantParams scaled = valveset_plant(1, PlantPreset::Realistic);
+    PlantChange c;
+    double& f = which == 0 ? c.Kl : which == 1 ? c.Ml : c.Ll;
+    f = 0.8;
+    (which == 0 ? scaled.model.Kl : which == 1 ? scaled.model.Ml : scaled.model.Ll) *= 0.8;
+    ChangeSchedule s;
+    s.add(0.0, c);
+    Plant a(scaled), b(valveset_plant(1, PlantPreset::Realistic));
+    b.set_changes(s);
+    bool same = true;
+    for (int k = 0; k < 600; ++k) {
+      const ValveCommand cmd = k < 40 ? kSupply : k < 300 ? kClosed : k < 320 ? kExhaust : kClosed;
+      a.step(cmd);
+      b.step(cmd);
+      for (int i = 0; i < 3; ++i) same = same && same_bits(a.state()(i), b.state()(i));
+    }
+    CHECK(same);
+    CHECK(a.state()(0) > 1e-3);  // it moved through the load curve
+  }
+}

@@ -342,3 +342,43 @@ TEST_CASE("controller names: one table, read exactly by parse_controller_type") 
         "\"I\", \"II\", \"III\", \"IV\", \"PID\" or \"SMC\" (or \"local\", \"global\", \"combined\", \"robust\", "
         "\"pid\", \"smc\")");
 }
+
+TEST_CASE("each valveset's gains: the paper's (docs/EQUATIONS.md) and the baselines' tuning (docs/BASELINES.md)") {
+  // A valveset given the other's gains still runs and still obeys every rule: only these numbers
+  // (and the Python goldens) tell. The paper's Appendix A for I-III, Section IV's 20 ms rule.
+  for (ControllerType t : {ControllerType::Local, ControllerType::Global, ControllerType::Combined}) {
+    const ControllerParams a = valveset_controller(1, t), b = valveset_controller(2, t);
+    CHECK(a.gains.k == 382.0 && a.gains.b == 10.0 && a.gains.alpha1 == 400.0 && a.gains.beta1 == 0.003);
+    CHECK(a.gains.lambda1 == 0.1 && a.gains.alpha2 == 3.839 && a.gains.lambda2 == 1.0 && a.eps == 9.7e-7);
+    CHECK(a.timing.min_open_interval == 0.0);
+    CHECK(b.gains.k == 10.0 && b.gains.b == 10.0 && b.gains.alpha1 == 400.0 && b.gains.beta1 == 4.0);
+    CHECK(b.gains.lambda1 == 1e-5 && b.gains.alpha2 == 2.726 && b.gains.lambda2 == 1.0 && b.eps == 4.5e-7);
+    CHECK(b.timing.min_open_interval == 20e-3);
+  }
+  // The baselines' chosen gains ("chosen" lines of docs/BASELINES.md).
+  const PidParams p1 = valveset_controller(1, ControllerType::Pid).pid, p2 = valveset_controller(2, ControllerType::Pid).pid;
+  CHECK(p1.frame == 20 && p1.kp == 2e7 && p1.ki == 0.0 && p1.kd == 0.0 && p1.duty_gain == 1.5e-5 && p1.p_dead == 8000.0);
+  CHECK(p2.frame == 20 && p2.kp == 4e7 && p2.ki == 0.0 && p2.kd == 0.0 && p2.duty_gain == 0.75e-5 && p2.p_dead == 8000.0);
+  const SmcParams s1 = valveset_controller(1, ControllerType::Smc).smc, s2 = valveset_controller(2, ControllerType::Smc).smc;
+  CHECK(s1.lam == 1000.0 && s1.kpress == 4e-5 && s1.phi == 0.4 && s1.phi_off == 0.4);
+  CHECK(s2.lam == 500.0 && s2.kpress == 2e-5 && s2.phi == 0.4 && s2.phi_off == 0.4);
+}
+
+TEST_CASE("IV and the baselines report x3 = p V(x1) (eq 21) and z1 = x1 - x1*, as I-III do") {
+  // Their laws do not use these outputs (the cached-terms case checks I-III's): the log, the
+  // FMU and the XCP tables do, and a wrong x3 there reads as a wrong air mass.
+  Rng r(11);
+  for (ControllerType t : {ControllerType::Robust, ControllerType::Pid, ControllerType::Smc})
+    for (int vs : {1, 2}) {
+      const ControllerParams cp = valveset_controller(vs, t);
+      Controller c(cp);
+      int bad = 0;
+      for (int k = 0; k < 400; ++k) {
+        const double x1 = 1e-3 + 15e-3 * r.uniform(), p = 1.2e5 + 5e5 * r.uniform();
+        const double ref = k < 200 ? 6e-3 : 3e-3 + 10e-3 * r.uniform();
+        const ControllerOutput o = c.step(input(x1, p, ref));
+        if (!(o.x3 == p * cp.model.V(x1)) || !(o.z1 == x1 - ref)) ++bad;
+      }
+      CHECK(bad == 0);
+    }
+}

@@ -254,3 +254,20 @@ TEST_CASE("validate() names the bad field") {
 }
 
 TEST_MAIN()
+
+TEST_CASE("reset() starts the air counters afresh: a run after it counts as a fresh plant does") {
+  // The run summary's air totals are per run: a plant reset for the next run counts from zero.
+  for (int flow : {0, 1}) {
+    const PlantParams pp = valveset_plant(2, flow == 1);
+    Plant used(pp), fresh(pp);
+    for (int k = 0; k < 300; ++k) used.step(k < 100 ? kSupply : k < 200 ? kClosed : kExhaust);
+    CHECK(used.air_in() > 0.0 && used.air_out() > 0.0);
+    used.reset();
+    CHECK(used.air_in() == 0.0 && used.air_out() == 0.0 && used.air_compressor() == 0.0);
+    for (int k = 0; k < 50; ++k) {
+      used.step(kSupply);
+      fresh.step(kSupply);
+    }
+    CHECK(used.air_in() == fresh.air_in() && used.air_in() > 0.0);
+  }
+}

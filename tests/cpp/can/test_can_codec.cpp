@@ -489,3 +489,26 @@ TEST_CASE("encode and decode allocate nothing and are deterministic") {
 }
 
 TEST_MAIN()
+
+TEST_CASE("supervisor frame: round trip; a refused frame gives the zero frame, counter invalid") {
+  std::uint8_t d[8];
+  const SupervisorFrame in{2, 1, 0x05, 40, 5, 33, 7, 200, 9, 4};
+  encode(in, d);
+  SupervisorFrame out{};
+  CHECK(decode(d, 8, out) == DecodeStatus::Ok);
+  CHECK(out.sensor_e2e_state == 2 && out.reference_e2e_state == 1 && out.escalation == 0x05);
+  CHECK(out.sensor_ok == 40 && out.sensor_errors == 5 && out.reference_ok == 33 && out.reference_errors == 7);
+  CHECK(out.overrun_ticks == 200 && out.sensor_lost == 9 && out.counter == 4);
+  // A refused frame keeps nothing of the frame decoded into `out` before it: a reader of a
+  // failed frame gets "nothing known", never the last good frame's states and counts.
+  for (const std::uint8_t dlc : {std::uint8_t{8}, std::uint8_t{7}}) {
+    std::uint8_t bad[8];
+    std::memcpy(bad, d, 8);
+    bad[3] ^= 0x01;  // one bit: the CRC fails (and with dlc 7 the length first)
+    SupervisorFrame o = out;
+    CHECK(decode(bad, dlc, o) == (dlc == 8 ? DecodeStatus::BadCrc : DecodeStatus::BadDlc));
+    CHECK(o.sensor_e2e_state == 0 && o.reference_e2e_state == 0 && o.escalation == 0);
+    CHECK(o.sensor_ok == 0 && o.sensor_errors == 0 && o.reference_ok == 0 && o.reference_errors == 0);
+    CHECK(o.overrun_ticks == 0 && o.sensor_lost == 0 && o.counter == kCounterInvalid);
+  }
+}

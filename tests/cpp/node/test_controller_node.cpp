@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "check.hpp"
+#include "node/node_loop.hpp"
 #include "node_helpers.hpp"
 
 using namespace helpers;
@@ -1001,3 +1002,27 @@ TEST_CASE("every type's parameters are checked: the node builds all six") {
 }
 
 TEST_MAIN()
+
+TEST_CASE("run_node_loop: the TCU acknowledges a latched trip, so the next fault trips again") {
+  // A 5 mm position offset for 1 s: its step on at 2 s and its step back at 3 s are each a
+  // PositionRate jump (docs/SAFETY.md, row 6: latched until enable 0 -> 1). The loop's TCU sends
+  // enable = 0 from the reference after a latched trip, so the step back is a trip of its own;
+  // unacknowledged, the first latch would hold to the end and hide it.
+  PlantNodeConfig pc = plant_config(1);
+  PlantFault f;
+  f.kind = PlantFaultKind::PositionOffset;
+  f.start = 2.0 - 0.5e-3;
+  f.duration = 1.0;
+  f.value = 5e-3;
+  pc.faults.push_back(f);
+  std::vector<double> ref(5000, 5e-3);
+  for (int k = 0; k < 500; ++k) ref[std::size_t(k)] = 0.0;
+  const NodeLoopResult r = run_node_loop(default_config(1), pc, ChangeSchedule{}, ref.data(), ref.size());
+  CHECK(r.trips >= 2 && r.trip_log.size() == r.trips);
+  if (!r.trip_log.empty()) {
+    CHECK(r.trip_log.front().tick >= 2000 && r.trip_log.front().tick <= 2020);
+    CHECK((r.trip_log.front().faults & can::fault::kPositionRate) != 0);
+    CHECK(r.trip_log.back().tick >= 3000 && r.trip_log.back().tick <= 3020);
+    CHECK((r.trip_log.back().faults & can::fault::kPositionRate) != 0);
+  }
+}

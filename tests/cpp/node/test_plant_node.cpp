@@ -215,3 +215,22 @@ TEST_CASE("with faults injected, ticking and copying a plant node allocate nothi
 }
 
 TEST_MAIN()
+
+TEST_CASE("the plant node counts each sensor frame it corrupted once: a CRC error or a changed reading") {
+  // stats().sensor_corrupted is the run summary's fault_corrupted: the frames a fault changed.
+  Faulty crc(PlantFaultKind::CrcError, 0.5);
+  CHECK(crc.n.stats().sensor_corrupted == 10);   // every other frame of the 20 (the case above)
+  Faulty every(PlantFaultKind::CrcError);
+  CHECK(every.n.stats().sensor_corrupted == 20);
+  Faulty offset(PlantFaultKind::PressureOffset, 1e5);
+  CHECK(offset.n.stats().sensor_corrupted == 20);
+  Faulty frozen(PlantFaultKind::PositionFrozen);
+  CHECK(frozen.n.stats().sensor_corrupted == 20);
+  // spaced() takes a sum within 1e-9 of a whole frame as due (ten rates of 0.1 sum to
+  // 0.9999999999999999): a rate 1e-9 short of 1 is due on the fault's first frame; then 2e-9
+  // short, it skips the next one.
+  Faulty near_one(PlantFaultKind::CrcError, 1.0 - 1e-9);
+  CHECK(!near_one.crc_ok[11] && near_one.crc_ok[12] && near_one.n.stats().sensor_corrupted == 19);
+  Faulty tenth(PlantFaultKind::CrcError, 0.1);
+  CHECK(tenth.n.stats().sensor_corrupted == 2);
+}

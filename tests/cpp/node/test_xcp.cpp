@@ -1,6 +1,7 @@
 // The XCP slave (node/xcp.hpp) against a minimal master in the test: the session commands,
 // upload and download, safe calibration writes, DAQ lists on the 1 ms tick, the A2L, and a tick
 // path that allocates nothing.
+#include <algorithm>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -321,3 +322,46 @@ TEST_CASE("A2L: every parameter a CHARACTERISTIC, every signal a MEASUREMENT, th
 }
 
 int main() { return check::run_all(); }
+
+TEST_CASE("DAQ: SET_DAQ_PTR's entry is its byte 5: entries written in any order, one past the ODT refused") {
+  Rig r;
+  r.connect();
+  CHECK(r.positive({0xD6}));
+  CHECK(r.positive({0xD5, 0, 1, 0}));
+  CHECK(r.positive({0xD4, 0, 0, 0, 1}));
+  CHECK(r.positive({0xD3, 0, 0, 0, 0, 2}));            // ODT 0: two entries
+  CHECK(r.error_code({0xE2, 0, 0, 0, 0, 2}) == 0x22);  // entry 2 of 2: OUT_OF_RANGE
+  CHECK(r.positive({0xE2, 0, 0, 0, 0, 1}));            // entry 1 first: the supply valve
+  CHECK(r.positive(cat({0xE1, 0xFF, 1, 0}, le32(sig_addr("supply")))));
+  CHECK(r.positive({0xE2, 0, 0, 0, 0, 0}));            // then entry 0: x1
+  CHECK(r.positive(cat({0xE1, 0xFF, 4, 0}, le32(sig_addr("x1")))));
+  CHECK(r.positive({0xE0, 0x00, 0, 0, 0, 0, 1, 0}));
+  CHECK(r.positive({0xDE, 2, 0, 0}));
+  CHECK(r.positive({0xDD, 1}));
+  r.step(3);
+  CHECK(r.daq.size() == 3);
+  if (!r.daq.empty()) {
+    const TxFrame& f = r.daq.back();
+    float x1;
+    std::memcpy(&x1, f.data + 1, 4);
+    CHECK(f.dlc == 6 && x1 == float(r.bench.ctrl.sample().x1_m));  // x1 first, then the valve
+    CHECK(f.data[5] == r.slave.signals_now().supply);
+  }
+}
+
+TEST_CASE("DAQ: sample() adds its frames after those already in Out, never past its capacity") {
+  Rig r;
+  r.connect();
+  setup_daq(r);  // three DTO frames a tick
+  const int cap = int(r.out.frame.size());
+  for (const int filled : {cap, cap - 1, cap - 3}) {
+    r.out.clear();
+    r.slave.service(r.out);
+    const ControllerTick t = r.bench.step(10e-3);
+    Out o;
+    o.n = filled;
+    r.slave.sample(t, o);
+    CHECK(o.n == std::min(filled + 3, cap));
+    if (filled < cap) CHECK(o.frame[std::size_t(filled)].data[0] == 0);  // ODT 0 first
+  }
+}
