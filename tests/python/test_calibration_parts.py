@@ -33,12 +33,12 @@ def _calibration(valveset=1):
         "friction.Fv": Estimate("friction.Fv", "N s/m", 0.0, 12.5, 0.0, inf, "weak", "one side only"),
     }
     return Calibration(
-        valveset=valveset, base="truck", plant_params=None, estimates=estimates,
+        valveset=valveset, base="paper", plant_params=None, estimates=estimates,
         correlation_names=["model.Kl", "friction.Fv"], correlation=np.array([[1.0, -0.25], [-0.25, 1.0]]),
         fit={"position_fit_percent": 97.1, "segments": 5, "method": "held out", "converged": True,
              "held out %": 20.0, "per_segment": [96.0, 98.0]},
         logs=[{"name": ODD_NAME, "sha256": "ab" * 32, "kind": "can", "seconds": 61.0},
-              {"name": "run.csv", "kind": "run"}],
+              {"name": "run.csv", "kind": "run"}, {"name": "old.log"}],
         version="0.9.0", date="2026-12-24T10:00:00+00:00",
         plant_fields={"umax_supply": 0.0138, "model.Kl": 5630.6, "friction.Fc": 126.2, "friction.Fv": 12.5})
 
@@ -51,17 +51,22 @@ def test_a_written_clutch_toml_reads_back_with_its_provenance(tmp_path, valveset
     path = tmp_path / "clutch.toml"
     assert _calibration(valveset).to_toml(path) == str(path)
     doc = read_clutch_toml(path)
-    assert doc["valveset"] == valveset and doc["base"] == "truck"
+    assert doc["valveset"] == valveset and doc["base"] == "paper"
     assert doc["plant"] == {"umax_supply": 0.0138, "model.Kl": 5630.6, "friction.Fc": 126.2, "friction.Fv": 12.5}
     cal = doc["calibration"]
     assert {k: cal[k] for k in ("clutchctl", "date", "valveset", "base")} == {
-        "clutchctl": "0.9.0", "date": "2026-12-24T10:00:00+00:00", "valveset": valveset, "base": "truck"}
+        "clutchctl": "0.9.0", "date": "2026-12-24T10:00:00+00:00", "valveset": valveset, "base": "paper"}
     assert cal["logs"] == [{"name": ODD_NAME, "sha256": "ab" * 32, "kind": "can"},
-                           {"name": "run.csv", "sha256": "", "kind": "run"}]
+                           {"name": "run.csv", "sha256": "", "kind": "run"},
+                           {"name": "old.log", "sha256": "", "kind": ""}]   # what a log does not say: ""
     # The fit's scalars, a key that needs quotes among them; a list is not a fit statistic.
     assert cal["fit"] == {"position_fit_percent": 97.1, "segments": 5, "method": "held out",
                           "converged": True, "held out %": 20.0}
     assert set(cal) == {"clutchctl", "date", "valveset", "base", "logs", "fit"}
+    # [plant] holds the top-level fields; the dotted ones are its sub-tables'.
+    with open(path, "rb") as f:
+        raw = tomllib.load(f)
+    assert raw["plant"] == {"umax_supply": 0.0138, "model": {"Kl": 5630.6}, "friction": {"Fc": 126.2, "Fv": 12.5}}
     est = doc["estimates"]
     assert est["model"]["Kl"] == {"unit": "N/m", "preset": 5000.0, "value": 5630.6, "low": 5500.0,
                                   "high": 5760.25, "verdict": "identified", "reason": ""}
@@ -80,7 +85,7 @@ def test_the_file_starts_with_what_it_is_and_where_it_goes(tmp_path):
     lines = text.splitlines()
     assert lines[0] == "# clutchctl calibration of one clutch: use it wherever a plant preset goes"
     assert all(line.startswith("# ") for line in lines[:4]) and lines[4] == ""
-    assert "--plant clutch.toml" in lines[1] and "docs/PARAMETERS.md" in lines[3]
+    assert "--plant clutch.toml" in lines[1] and "SI units" in lines[2] and "docs/PARAMETERS.md" in lines[3]
     heads = [line for line in lines if line.startswith("[")]
     assert heads == ["[calibration]", "[calibration.fit]", "[plant]", "[plant.friction]", "[plant.model]",
                      "[estimates.model.Kl]", "[estimates.dead_time]", "[estimates.friction.Fv]"]
@@ -90,7 +95,7 @@ def test_the_file_starts_with_what_it_is_and_where_it_goes(tmp_path):
     (True, "true"), (False, "false"), (3, "3"), (np.int64(-7), "-7"), (0.1, "0.1"), (np.float32(0.5), "0.5"),
     (math.nan, "nan"), (math.inf, "inf"), (-math.inf, "-inf"),
     ('a "q" \\ b', '"a \\"q\\" \\\\ b"'), ("tab\there", '"tab\\u0009here"'), ("del\x7f", '"del\\u007F"'),
-    ("\U0001F527", '"\U0001F527"'), ([1, "x"], '[1, "x"]'), ({"a_b": 1, "c d": 2.5}, '{ a_b = 1, "c d" = 2.5 }'),
+    ("\U0001F527", '"\U0001F527"'), ("aXb", '"aXb"'), ([1, "x"], '[1, "x"]'), ({"a_b": 1, "c d": 2.5}, '{ a_b = 1, "c d" = 2.5 }'),
 ])
 def test_toml_values_are_written_as_toml_reads_them(value, toml):
     """Each kind of value as TOML text, exactly, and TOML reads it back as the value."""
@@ -130,20 +135,25 @@ def test_the_text_table_shows_people_units():
                      "V0": Estimate("V0", "m^3", 2e-5, 2.5e-5, verdict="weak", reason="few rests"),
                      "Kl": Estimate("Kl", "N/m", 5000.0, 5630.6, 5500.0, 5760.0)}
     rows = [line.split() for line in cal.text().splitlines()]
-    assert rows[0][:3] == ["parameter", "unit", "preset"]
+    assert rows[0] == ["parameter", "unit", "preset", "estimate", "95", "%", "interval", "verdict"]
     assert rows[1] == ["x0", "mm", "4", "4.5", "[4.4,", "4.6]", "identified"]
     assert rows[2] == ["V0", "cm^3", "20", "25", "-", "weak", "(few", "rests)"]
     assert rows[3] == ["Kl", "N/m", "5000", "5630.6", "[5500,", "5760]", "identified"]
-    # The columns are aligned: every row's unit starts where the heading's does.
+    # The columns are aligned: each row's cell starts where its heading does.
     lines = cal.text().splitlines()
-    col = lines[0].index("unit")
-    assert all(line[col - 2:col] == "  " and line[col] != " " for line in lines)
+    for heading, cells in (("unit", ["mm", "cm^3", "N/m"]), ("preset", ["4", "20", "5000"]),
+                           ("95 % interval", ["[4.4, 4.6]", "-", "[5500, 5760]"]),
+                           ("verdict", ["identified", "weak (few rests)", "identified"])):
+        col = lines[0].index(heading)
+        assert [line[col:col + len(c)] for line, c in zip(lines[1:], cells)] == cells, heading
+    cal.estimates = {"Fv": Estimate("Fv", "N s/m", math.nan, math.inf, verdict="not identified")}
+    assert cal.text().splitlines()[1].split() == ["Fv", "N", "s/m", "-", "-", "-", "not", "identified"]
 
 
 def test_the_dict_form_carries_every_part():
     cal = _calibration()
     d = cal.as_dict()
-    assert (d["valveset"], d["base"], d["clutchctl"], d["date"]) == (1, "truck", "0.9.0", "2026-12-24T10:00:00+00:00")
+    assert (d["valveset"], d["base"], d["clutchctl"], d["date"]) == (1, "paper", "0.9.0", "2026-12-24T10:00:00+00:00")
     assert d["logs"] is cal.logs and d["fit"] is cal.fit and d["plant"] is cal.plant_fields
     assert d["estimates"]["model.Kl"] == {"name": "model.Kl", "unit": "N/m", "preset": 5000.0, "value": 5630.6,
                                           "low": 5500.0, "high": 5760.25, "verdict": "identified", "reason": ""}
@@ -214,3 +224,49 @@ def test_a_runs_missing_samples_are_nan_whatever_they_are_given_as():
     cols = _columns()
     cols["p_meas"] = np.full(6, 2e5, np.float32)
     assert record_from_run(cols).p.dtype == np.float64
+
+
+def test_a_file_that_is_no_calibration_is_named_with_what_is_wrong(tmp_path):
+    missing = tmp_path / "none.toml"
+    with pytest.raises(ClutchFileError) as e:
+        read_clutch_toml(missing)
+    assert str(e.value) == f"{missing}: no such file"
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[calibration\n", encoding="utf-8")
+    with pytest.raises(ClutchFileError) as e:
+        read_clutch_toml(bad)
+    assert str(e.value).startswith(f"{bad}: not a TOML file: ")
+    for text in ("[calibration]\nvalveset = 2\n", "[plant]\numax_supply = 0.01\n"):   # one table of the two
+        bad.write_text(text, encoding="utf-8")
+        with pytest.raises(ClutchFileError) as e:
+            read_clutch_toml(bad)
+        assert str(e.value) == (f"{bad}: not a clutchctl calibration (no [calibration] and [plant] tables; "
+                                "write one with `clutchctl calibrate`)")
+
+
+def test_the_estimates_table_is_indexed_by_name():
+    df = _calibration().table()   # pandas: a test dependency
+    assert df.index.tolist() == ["model.Kl", "dead_time", "friction.Fv"] and df.index.name == "name"
+    assert df.loc["model.Kl", "value"] == 5630.6 and df.loc["dead_time", "verdict"] == "not identified"
+    assert list(df.columns) == ["unit", "preset", "value", "low", "high", "verdict", "reason"]
+
+
+def test_clutch_toml_is_utf8_whatever_the_locale(tmp_path):
+    """to_toml writes UTF-8 under an ASCII locale too (TOML files are UTF-8). The child process
+    imports the package from this process's path, so a mutant under test is the one it runs; it
+    starts in a UTF-8 locale (its environment, where mutmut names the mutant, decodes as such)
+    and switches to the ASCII "C" locale before it writes."""
+    import os
+    import subprocess
+    _calibration().to_toml(tmp_path / "here.toml")   # in-process too (mutmut traces only this process)
+    env = dict(os.environ, LC_ALL="C.UTF-8", LANG="C.UTF-8", PYTHONUTF8="0", PYTHONPATH=os.pathsep.join(sys.path))
+    if env.get("MUTANT_UNDER_TEST") in ("stats", "fail"):  # mutmut's own passes: the child runs the original
+        env["MUTANT_UNDER_TEST"] = ""
+    code = ("import locale, sys; locale.setlocale(locale.LC_CTYPE, 'C'); "
+            "assert locale.getpreferredencoding(False) != 'UTF-8'; "
+            "from clutchctl.calibration.result import Calibration; "
+            f"Calibration(2, 'paper', None, {{}}, [], None, {{}}, [{{'name': {ascii(ODD_NAME)}}}]).to_toml(sys.argv[1])")
+    path = tmp_path / "clutch.toml"
+    subprocess.run([sys.executable, "-c", code, str(path)], env=env, check=True, cwd=tmp_path)
+    with open(path, "rb") as f:
+        assert tomllib.load(f)["calibration"]["logs"] == [{"name": ODD_NAME, "sha256": "", "kind": ""}]
