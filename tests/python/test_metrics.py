@@ -407,3 +407,11 @@ def test_the_run_totals_measure_their_steps_at_the_runs_period():
     assert at_2ms["engage_worst_t_02"] == pytest.approx(0.040)
     assert at_2ms == m.run_metrics(run, 2e-3, m.step_metrics(run, 2e-3))
     assert m.run_metrics(run)["engage_worst_t_02"] == pytest.approx(0.020)
+
+
+def test_dwells_are_the_constant_pieces_of_the_reference():
+    """dwells(ref): (start, stop) sample indices of each piece of constant reference, stop
+    exclusive, covering the run (the CLI's per-dwell tables; no other test calls it here)."""
+    ref = np.r_[np.zeros(100), np.full(200, 5 * MM), np.full(50, 3 * MM)]
+    assert [(int(a), int(b)) for a, b in m.dwells(ref)] == [(0, 100), (100, 300), (300, 350)]
+    assert [(int(a), int(b)) for a, b in m.dwells(np.zeros(7))] == [(0, 7)]

@@ -495,3 +495,18 @@ def test_smoothing_a_float32_or_integer_reference_ramps_in_float64():
     ints = sq.smooth([0] * 100 + [1] * 300, 0.05)   # a unit step (1 m: smooth checks no stroke)
     assert ints.dtype == np.float64 and 0.0 < ints[110] < 1.0
     np.testing.assert_array_equal(ints, sq.smooth(np.r_[np.zeros(100), np.ones(300)], 0.05))
+
+
+def test_a_point_outside_the_stroke_is_named_by_its_index():
+    with pytest.raises(SequenceError, match=r"^point 1: position .*0\.03.* m is outside \[0, 0\.025\] m"):
+        sq.from_points([(0.0, 0.0), (0.5, 0.03)])
+
+
+def test_a_ramp_that_fills_its_whole_dwell_fits():
+    """A ramp may take the whole dwell up to the next step (k + n == the next edge); one period
+    more does not fit (a mutation survivor refused the exact fit)."""
+    ref = np.r_[np.zeros(100), np.full(50, 5e-3), np.full(100, 3e-3)]
+    out = sq.smooth(ref, 0.050)
+    assert out[149] == 5e-3 and out[148] < 5e-3 and out[150] < 5e-3
+    with pytest.raises(ValueError, match="does not fit in its 0.050 s dwell"):
+        sq.smooth(ref, 0.051)
