@@ -521,3 +521,17 @@ TEST_CASE("E2E supervision allocates nothing per frame or tick") {
 }
 
 TEST_MAIN()
+
+TEST_CASE("E2E parameters at their edges: a count may equal its window, one more is refused") {
+  // "At most": sender_limit = sender_window (every frame of the window two-sender evidence) and a
+  // count = window_size are valid; one more is refused with its name.
+  ControllerNodeConfig c = default_config();
+  c.e2e.sensor.sender_limit = c.e2e.sensor.sender_window;
+  c.e2e.reference.min_ok_valid = c.e2e.reference.window_size;
+  CHECK(c.validate().empty());
+  c.e2e.sensor.sender_limit = c.e2e.sensor.sender_window + 1;
+  CHECK(c.validate() == "e2e.sensor.sender_limit must be at most sender_window (20) (got 21)");
+  c = default_config();
+  c.e2e.reference.max_error_invalid = c.e2e.reference.window_size + 1;
+  CHECK(c.validate() == "e2e.reference.max_error_invalid must be at most window_size (20) (got 21)");
+}
