@@ -456,6 +456,48 @@ def fit_stage(problem: Problem, start: Dict[str, float], max_nfev: int = 60, f_s
                        problem.evaluations, time.perf_counter() - t0, r)
 
 
+_RESTART: Dict[str, Any] = {}
+
+
+def _restart_one(start: Dict[str, float]) -> StageResult:
+    r = _RESTART
+    return fit_stage(r["problem"], start, max_nfev=r["max_nfev"], loss=r["loss"])
+
+
+def restart_stage(problem: Problem, best: StageResult, restarts: int, sigmas: float, max_nfev: int,
+                  loss: str = "soft_l1", seed: int = 0, workers: int = 2) -> StageResult:
+    """The cheapest of ``best`` and ``restarts`` refits of the same problem, each from a draw of
+    N(best, (sigmas x the Jacobian's sd)^2) clipped to the search range. The stick-slip cost is
+    rough: a fit can stop in a basin other than the lowest (docs/CALIBRATION.md, "Interval
+    coverage"), which no interval around it shows. Deterministic for a seed (the starts are
+    drawn here, the refits run on ``workers`` forked processes where fork exists)."""
+    import multiprocessing as mp
+    if restarts <= 0:
+        return best
+    rng = np.random.default_rng(seed)
+    var = np.diag(best.cov)
+    sd = np.where(np.isfinite(var) & (var > 0), np.sqrt(np.abs(var)), 0.0)
+    starts = []
+    for _ in range(restarts):
+        z = rng.standard_normal(len(best.names))
+        starts.append({n: float(np.clip(best.values[n] + sigmas * sd[i] * z[i], PARAMS[n].lo, PARAMS[n].hi))
+                       for i, n in enumerate(best.names)})
+    _RESTART.update(problem=problem, max_nfev=max_nfev, loss=loss)
+    try:
+        if workers > 1 and "fork" in mp.get_all_start_methods():
+            with mp.get_context("fork").Pool(min(workers, restarts)) as pool:
+                found = pool.map(_restart_one, starts)
+        else:
+            found = [_restart_one(st) for st in starts]
+    finally:
+        _RESTART.clear()
+    out = best
+    for r in found:  # in the starts' order: ties keep the earlier, so the result does not depend on workers
+        if r.cost < out.cost:
+            out = r
+    return out
+
+
 # --------------------------------------------------------------------- segment bootstrap
 _BOOT: Dict[str, Any] = {}
 

@@ -25,6 +25,12 @@ HOLDOUT_EVERY = 5
 # The segment bootstrap's refits: evaluations each, and how far from the solution they start
 # (in standard deviations of the Jacobian's covariance); see the bootstrap call below.
 BOOT_NFEV, BOOT_START_SIGMAS = 15, 2.0
+# Stage C refitted from this many starts around its solution, RESTART_SIGMAS Jacobian sd away;
+# the cheapest wins. On tuning clutch 3007 stage C stopped at cost 26 235 in another basin than the
+# truth's (22 427 refitted from it; errors up to 86 sd); one of 4 such starts at 10 sd reached it
+# (`benchmarks/bench_calibrate_spread.py --seed 3007 --basin 4`). 2, not 4: 4 took the worst
+# calibration of the 20 benchmark clutches to 82 s against the 60 s target (docs/CALIBRATION.md).
+RESTARTS, RESTART_SIGMAS = 2, 10.0
 LOSS = "soft_l1"  # against the odd stick-slip event the model gets wrong
 # Quantities held at the preset, and why (reported with the verdict "not identified" / "given").
 STRUCTURAL = {
@@ -80,7 +86,7 @@ def _check_valveset_traffic(values: Dict[str, float], valveset: int, base: str) 
 
 def calibrate(sources: Union[Any, Sequence[Any]], valveset: int = 2, *, base: str = "truck",
               supply_bar: Optional[float] = None, bootstrap: int = 10, workers: int = 2,
-              max_iterations: int = 25, progress: bool = False) -> Calibration:
+              max_iterations: int = 25, progress: bool = False, restarts: int = RESTARTS) -> Calibration:
     """Calibrates the plant model to recorded data (see :mod:`clutchctl.calibration`).
 
     sources: one or more CAN logs (any python-can format, candump -L), run files
@@ -88,7 +94,9 @@ def calibrate(sources: Union[Any, Sequence[Any]], valveset: int = 2, *, base: st
     one data set. valveset: the actuator's valveset (1 or 2). base: the preset every quantity
     not calibrated comes from ('truck', 'realistic' or 'paper'). supply_bar: the supply pressure
     [bar, absolute] of the bench, else the preset's. bootstrap: refits on resampled segments
-    for the intervals (0: the Jacobian's alone, faster), on ``workers`` processes. Raises CalibrationInputError (a
+    for the intervals (0: the Jacobian's alone, faster), on ``workers`` processes. restarts:
+    stage C refitted from this many starts around its solution, the cheapest kept (0: none,
+    faster). Raises CalibrationInputError (a
     ValueError) with one line for input it cannot use."""
     from .. import __version__
     vs = check_valveset(valveset)
@@ -107,11 +115,11 @@ def calibrate(sources: Union[Any, Sequence[Any]], valveset: int = 2, *, base: st
         raise CalibrationInputError("no logs given")
     from ..progress import Progress
     with Progress(7, "clutchctl calibrate", enabled=None if progress else False) as bar:
-        return _calibrate(srcs, vs, base, preset, supply_bar, bootstrap, workers, max_iterations, bar)
+        return _calibrate(srcs, vs, base, preset, supply_bar, bootstrap, workers, max_iterations, bar, restarts)
 
 
 def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Optional[float], bootstrap: int,
-               workers: int, max_iterations: int, bar: Any) -> Calibration:
+               workers: int, max_iterations: int, bar: Any, restarts: int = RESTARTS) -> Calibration:
     from .. import __version__
     t_start = time.perf_counter()
     recs: List[Record] = [load_record(s) for s in srcs]
@@ -162,6 +170,7 @@ def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Opt
     _check_valveset_traffic(start, vs, base)
     stage_c = F.Problem(recs, fit_segs, preset, list(F.PARAMS), noise, dead_time)
     C = F.fit_stage(stage_c, start, max_nfev=max_iterations, loss=LOSS)
+    C = F.restart_stage(stage_c, C, int(restarts), RESTART_SIGMAS, max_iterations, loss=LOSS, workers=workers)
     bar.advance(note="all together")
     sd = np.sqrt(np.clip(np.diag(C.cov), 0.0, None))
     from scipy import stats
