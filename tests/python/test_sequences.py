@@ -337,6 +337,10 @@ def test_a_points_profile_must_last_a_period_and_keeps_its_period(tmp_path):
     two = tmp_path / "two.csv"
     two.write_text("time_s,position_mm\n0,0\n0.1,5\n")
     assert sq.load(two, period=2e-3).period == 2e-3
+    # exactly one period is enough (a mutation survivor refused it)
+    short = tmp_path / "short.csv"
+    short.write_text("time_s,position_mm\n0,0\n0.001,5\n")
+    assert sq.load(short).period == 1e-3
 
 
 def test_a_bad_number_names_its_column_and_a_bad_ramp_its_positions(tmp_path):
