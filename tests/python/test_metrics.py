@@ -425,3 +425,29 @@ def test_dwells_are_the_constant_pieces_of_the_reference():
     ref = np.r_[np.zeros(100), np.full(200, 5 * MM), np.full(50, 3 * MM)]
     assert [(int(a), int(b)) for a, b in m.dwells(ref)] == [(0, 100), (100, 300), (300, 350)]
     assert [(int(a), int(b)) for a, b in m.dwells(np.zeros(7))] == [(0, 7)]
+
+
+def test_a_missed_step_and_a_time_never_reached_read_as_such_in_the_table():
+    """The requirement cell of a missed step says MISSED in capitals, and a time never reached
+    reads "never", right-aligned under its heading like the numbers (CI-draw survivors)."""
+    run = engage_step()
+    steps = m.step_metrics(run)
+    steps[1] = dataclasses.replace(steps[1], t_02=float("nan"), meets_requirement=False)
+    head, _, row = m.format_table(steps, m.run_metrics(run)).splitlines()[:3]
+    end = head.index("t<0.2mm[s]") + len("t<0.2mm[s]")
+    assert row[end - len("never"):end] == "never" and row[end - len("never") - 1] == " ", (head, row)
+    assert row[head.index("requirement"):] == "MISSED", (head, row)
+
+
+def test_the_air_of_a_span_and_of_the_run_counts_its_first_and_last_samples():
+    """_air_between(cum, a, b) is the air of samples a..b-1 from the cumulative trace, also for a
+    span starting at sample 1; the run's air is the trace's last value (an exhaust on the last
+    sample counts)."""
+    cum = np.array([1.0, 3.0, 6.0, 10.0])
+    assert m._air_between(cum, 0, 2) == 3.0
+    assert m._air_between(cum, 1, 3) == 5.0
+    assert m._air_between(cum, 2, 4) == 7.0
+    exh = np.zeros(500)
+    exh[-1] = 1
+    run = FakeRun(np.full(500, 5 * MM), np.full(500, 5 * MM), exhaust=exh)
+    assert m.run_metrics(run)["air_exhausted_g"] == pytest.approx(0.2)   # 2e-4 kg on the last sample
