@@ -21,8 +21,8 @@ quantisation give), and the truth minus the solution.
 
     python benchmarks/bench_calibrate_spread.py --seed 3007 --basin 4 [--spread 10]
 
-instead asks whether stage C ended in the cost's lowest basin: it calibrates one run of the plan,
-then evaluates stage C's own cost (its segments, its soft-L1 loss) at the solution and at the
+instead asks whether stage C ended in the cost's lowest basin: it calibrates one run of the plan
+(without calibrate's restarts, which exist for this), then evaluates stage C's own cost (its segments, its soft-L1 loss) at the solution and at the
 truth, refits from the truth, and from N starts drawn around the solution (N(solution,
 (spread x the Jacobian's sd)^2)). Prints each one's cost, its largest error in the Jacobian's
 standard deviations, and how many of the reported intervals hold it. A truth cheaper than the
@@ -81,9 +81,10 @@ def main() -> int:
     return 0
 
 
-def stage_c(args, truth, bootstrap: int):
-    """One run of the plan on `truth`, calibrated; and what stage C handed the bootstrap (its
-    data, segments, base, names, noise, dead time, solution and the starts' covariance)."""
+def stage_c(args, truth, bootstrap: int, **kw):
+    """One run of the plan on `truth`, calibrated (kw: calibrate's); and what stage C handed the
+    bootstrap (its data, segments, base, names, noise, dead time, solution and the starts'
+    covariance)."""
     cap = {}
     real_bootstrap = fit.bootstrap
 
@@ -97,7 +98,7 @@ def stage_c(args, truth, bootstrap: int):
         B.can_log(cc.simulate(plan.plan_reference(args.valveset, 120.0), "IV", args.valveset, plant=truth), log)
         fit.bootstrap = spy
         try:
-            cal = calibrate(log, args.valveset, bootstrap=bootstrap)
+            cal = calibrate(log, args.valveset, bootstrap=bootstrap, **kw)
         finally:
             fit.bootstrap = real_bootstrap
     return cal, cap
@@ -108,7 +109,9 @@ def basin(args) -> int:
     if pipeline.LOSS != "soft_l1":
         raise SystemExit(f"--basin evaluates the soft-L1 cost; the pipeline's loss is {pipeline.LOSS}")
     truth = B.draw_clutch(args.seed, args.valveset)
-    cal, cap = stage_c(args, truth, bootstrap=2)  # 2: the least that hands stage C on
+    # Stage C as it ends by itself (no restarts: what they are for), with calibrate's own
+    # bootstrap of 10, so that the intervals compared are the ones it reports.
+    cal, cap = stage_c(args, truth, bootstrap=10, restarts=0)
     names, sol = cap["names"], cap["start"]
     prob = fit.Problem(cap["recs"], cap["segs"], cap["base"], names, cap["noise"], cap["dead_time"])
     f_scale, nfev = 3.0, 25  # fit_stage's f_scale; calibrate's max_iterations

@@ -20,8 +20,9 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from functools import partial
 
+from clutchctl import _core
 from clutchctl.evaluate import matrix
-from clutchctl.evaluate.false_alarms import MONITORS, node_config, run_cell
+from clutchctl.evaluate.false_alarms import MONITORS, run_cell
 
 PARTS = {"all": matrix.FULL, "constant": matrix.FULL_CONSTANT, "changing": matrix.CHANGING}
 
@@ -42,7 +43,7 @@ def main() -> int:
         try:
             with open(a.config, encoding="utf-8") as f:
                 config_text = f.read()
-            node_config({"controller": "III", "valveset": 1, "plant": "paper"}, config_text, a.config)
+            _core.node.parse_config(config_text, a.config)  # its errors before any cell runs
         except (OSError, ValueError) as e:
             print(f"false_alarms.py: {e}", file=sys.stderr)
             return 2

@@ -66,7 +66,8 @@ SETS = {
 }
 
 
-def worker(case):
+def simulate(case):
+    """(controller params, run) of one cell: II, or IV with the cell's variant ("IV:<variant>")."""
     vs, plant, name = int(case["valveset"]), str(case["plant"]), str(case["controller"])
     cp = evaluate.controller_for("II" if name == "II" else "IV", vs, plant)
     if name != "II":
@@ -74,7 +75,12 @@ def worker(case):
             setattr(cp.robust, k, v)
     pp = evaluate.plant_for(plant, vs, str(case["load"]), int(case["seed"]))
     seq = str(case["sequence"])
-    run = cc.simulate(evaluate.reference(seq), cp, plant=pp, changes=evaluate.changes(seq))
+    return cp, cc.simulate(evaluate.reference(seq), cp, plant=pp, changes=evaluate.changes(seq))
+
+
+def worker(case):
+    name = str(case["controller"])
+    cp, run = simulate(case)
     out = evaluate.cell_metrics(run)
     out.update(evaluate.feasibility(case, run))
     at_bound = 0.0
@@ -98,13 +104,8 @@ END_FINE_MM = 0.1  # issue 21's "within 0.1 mm on 99 % of the steps"
 def cycle_steps(case):
     """IV's engage-area steps of one cell whose limit cycle exceeds CYCLE_MM, each with what
     happened inside its measurement window."""
-    vs, plant = int(case["valveset"]), str(case["plant"])
-    cp = evaluate.controller_for("IV", vs, plant)
-    for k, v in VARIANTS[str(case["controller"]).partition(":")[2]].items():
-        setattr(cp.robust, k, v)
-    seq = str(case["sequence"])
-    run = cc.simulate(evaluate.reference(seq), cp, changes=evaluate.changes(seq),
-                      plant=evaluate.plant_for(plant, vs, str(case["load"]), int(case["seed"])))
+    plant = str(case["plant"])
+    _, run = simulate(case)
     x1, w = np.asarray(run.x1), np.asarray(run.w)
     n_win = int(round(metrics.CYCLE_WINDOW / metrics.PERIOD))
     out = []
@@ -134,12 +135,7 @@ FIRST_BANDS_MM = (0.1, 0.12, 0.15, 0.2)
 def first_pulses(case):
     """(error at the first fine pulse [mm] or nan, end error [mm], limit cycle [mm]) of each
     engage-area step of one constant-plant cell."""
-    vs, plant = int(case["valveset"]), str(case["plant"])
-    cp = evaluate.controller_for("IV", vs, plant)
-    for k, v in VARIANTS[str(case["controller"]).partition(":")[2]].items():
-        setattr(cp.robust, k, v)
-    run = cc.simulate(evaluate.reference(str(case["sequence"])), cp,
-                      plant=evaluate.plant_for(plant, vs, str(case["load"]), int(case["seed"])))
+    _, run = simulate(case)  # a constant-plant cell: no changes
     x1, w, mode = np.asarray(run.x1), np.asarray(run.w), np.asarray(run.iv_mode)
     pulse = int(_core.RobustMode.PULSE)
     out = []
