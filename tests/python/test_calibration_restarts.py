@@ -53,8 +53,11 @@ def test_the_starts_are_drawn_around_the_solution_and_clipped_to_the_range(stuck
     _, prob, best = stuck
     seen = []
 
+    kw = []
+
     def fake_fit(problem, start, max_nfev, loss):
         seen.append(dict(start))
+        kw.append((max_nfev, loss))
         return fit.StageResult(best.names, dict(start), best.cov, best.dof, best.cost + 1.0, 0, 0.0)
 
     monkeypatch.setattr(fit, "fit_stage", fake_fit)
@@ -64,7 +67,7 @@ def test_the_starts_are_drawn_around_the_solution_and_clipped_to_the_range(stuck
     tight = fit.StageResult(best.names, dict(best.values), cov, best.dof, best.cost, 0, 0.0)
     out = fit.restart_stage(prob, tight, 400, 3.0, 5, seed=7, workers=1)
     assert out is tight                               # every refit dearer: the solution stays
-    assert len(seen) == 400
+    assert len(seen) == 400 and set(kw) == {(5, "soft_l1")}
     sd = np.sqrt(np.diag(cov))
     for i, n in enumerate(best.names):
         v = np.array([s[n] for s in seen])
@@ -76,3 +79,25 @@ def test_the_starts_are_drawn_around_the_solution_and_clipped_to_the_range(stuck
         inside = (v > lo) & (v < hi)
         z = (v[inside] - best.values[n]) / (3.0 * sd[i])
         assert abs(z.mean()) < 0.2 and 0.85 < z.std() < 1.15, (n, z.mean(), z.std())
+    seen.clear()
+    assert fit.restart_stage(prob, tight, 1, 3.0, 5, seed=7, workers=1) is tight and len(seen) == 1
+
+
+def test_a_tie_keeps_the_solution_the_default_seed_is_0_and_a_wide_draw_is_clipped(stuck, monkeypatch):
+    _, prob, best = stuck
+    a = fit.restart_stage(prob, best, 2, 3.0, 8, workers=1)
+    assert a.values == fit.restart_stage(prob, best, 2, 3.0, 8, seed=0, workers=1).values
+    seen = []
+
+    def same_cost(problem, start, max_nfev, loss):
+        seen.append(dict(start))
+        return fit.StageResult(best.names, dict(start), best.cov, best.dof, best.cost, 0, 0.0)
+
+    monkeypatch.setattr(fit, "fit_stage", same_cost)
+    assert fit.restart_stage(prob, best, 3, 3.0, 5, workers=1) is best   # equal cost: the solution
+    # an sd far beyond the search range: starts clipped to both of its ends
+    wide = fit.StageResult(best.names, dict(best.values), np.diag([1.0, 1.0, 1e12]), best.dof, best.cost, 0, 0.0)
+    fit.restart_stage(prob, wide, 60, 1.0, 5, workers=1)
+    for n in best.names:
+        v = {s[n] for s in seen[3:]}
+        assert min(v) == fit.PARAMS[n].lo and max(v) == fit.PARAMS[n].hi, n

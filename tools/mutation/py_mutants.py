@@ -55,7 +55,7 @@ MODULES = {
 TESTS = {"metrics": ["tests/python/test_metrics.py"], "sequences": ["tests/python/test_sequences.py"],
          "batch": ["tests/python/test_batch.py"], "evaluate.targets": ["tests/python/test_evaluate.py"],
          "calibration": ["tests/python/test_calibration.py", "tests/python/test_calibration_bootstrap_mutants.py",
-                         "tests/python/test_calibration_parts.py"]}
+                         "tests/python/test_calibration_parts.py", "tests/python/test_calibration_restarts.py"]}
 DESELECT = "not dask and not linear_time and not runs_quickly"
 STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests", 34: "skipped",
           36: "timeout", 24: "timeout", -24: "timeout", 152: "timeout", 255: "timeout", -11: "killed",
