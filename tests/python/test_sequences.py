@@ -49,6 +49,10 @@ def test_steps_and_points_from_python_lists():
             sq.from_steps(bad)
     with pytest.raises(SequenceError, match="outside"):
         sq.from_points([(0.0, 0.0), (1.0, -1e-3)])
+    # the value as a plain number, not numpy's repr (np.float64(0.03))
+    with pytest.raises(SequenceError) as info:
+        sq.from_steps([(0.5, 0.0), (1.0, 0.03)])
+    assert str(info.value) == "step 1: position 0.03 m is outside [0, 0.025] m (positions are in metres)"
 
 
 # --- files -------------------------------------------------------------------------------------

@@ -102,7 +102,7 @@ def _check_positions(values: np.ndarray, what: str) -> None:
     bad = ~np.isfinite(values) | (values < 0) | (values > X1_MAX)
     if bad.any():
         i = int(np.argmax(bad))
-        raise SequenceError(f"{what} {i}: position {values[i]!r} m is outside [0, {X1_MAX}] m "
+        raise SequenceError(f"{what} {i}: position {float(values[i])!r} m is outside [0, {X1_MAX}] m "
                             "(positions are in metres)")
 
 
