@@ -451,3 +451,24 @@ def test_the_air_of_a_span_and_of_the_run_counts_its_first_and_last_samples():
     exh[-1] = 1
     run = FakeRun(np.full(500, 5 * MM), np.full(500, 5 * MM), exhaust=exh)
     assert m.run_metrics(run)["air_exhausted_g"] == pytest.approx(0.2)   # 2e-4 kg on the last sample
+
+
+def test_a_reference_that_changes_at_its_second_sample_starts_a_step_there():
+    """The first sample counts as a constant stretch: a reference that moves at sample 1 has a
+    one-sample first step, then its own (the old first-sample rule kept them one step)."""
+    assert m.steps_of(np.array([0.0, 1.0, 1.0, 1.0])) == [(0, 1), (1, 4)]
+    assert m.steps_of(np.array([0.0, 0.0, 1.0, 1.0])) == [(0, 2), (2, 4)]
+
+
+def test_a_steps_air_is_taken_in_double_precision_from_a_float32_trace():
+    """A run read back from a file may carry float32 traces: a step's air is the difference of
+    the cumulative trace in float64, not rounded to float32 first."""
+    ref = np.r_[np.zeros(100), np.full(100, 5 * MM)]
+    run = FakeRun(ref, ref)
+    cum = np.zeros(200, np.float32)
+    cum[:100] = np.float32(1e-3)
+    cum[100:] = np.float32(1.0)
+    run.air_in = cum
+    exact = (float(cum[199]) - float(cum[99])) * 1e3
+    assert exact != float(np.float32(cum[199] - cum[99])) * 1e3   # float32 rounding would show
+    assert m.step_metrics(run)[1].air_supplied_g == exact

@@ -518,3 +518,22 @@ def test_a_ramp_that_fills_its_whole_dwell_fits():
     assert out[149] == 5e-3 and out[148] < 5e-3 and out[150] < 5e-3
     with pytest.raises(ValueError, match="does not fit in its 0.050 s dwell"):
         sq.smooth(ref, 0.051)
+
+
+def test_a_profiles_duration_is_its_last_points_time():
+    """The 600 s limit applies to the last point, not to an earlier one."""
+    with pytest.raises(SequenceError, match="the profile lasts 700 s"):
+        sq.from_points([(0.0, 0.0), (1.0, 1e-3), (700.0, 1e-3)])
+
+
+def test_toml_errors_about_the_tables_and_the_name_name_the_file(tmp_path):
+    f = tmp_path / "flat.toml"
+    f.write_text("step = 5\n", encoding="utf-8")
+    with pytest.raises(SequenceError) as info:
+        sq.load(f)
+    assert str(info.value) == f"{f}: step must be an array of tables: write [[step]]"
+    g = tmp_path / "named.toml"
+    g.write_text("name = 3\n[[step]]\nuntil_s = 1.0\nref_mm = 2.0\n", encoding="utf-8")
+    with pytest.raises(SequenceError) as info:
+        sq.load(g)
+    assert str(info.value) == f"{g}: name must be a string"
