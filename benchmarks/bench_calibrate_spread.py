@@ -19,14 +19,17 @@ parameter, in units of the reported 95 % half-width: the replicates' half-width 
 their standard deviation), their mean minus the solution (the estimator's bias this design and
 quantisation give), and the truth minus the solution.
 
-    python benchmarks/bench_calibrate_spread.py --seed 3007 --basin 4 [--spread 10]
+    python benchmarks/bench_calibrate_spread.py --seed 3007 --basin 4 [--spread 10] [--quantiser] [--no-adc]
 
 instead asks whether stage C ended in the cost's lowest basin: it calibrates one run of the plan
 (without calibrate's restarts, which exist for this), then evaluates stage C's own cost (its segments, its soft-L1 loss) at the solution and at the
 truth, refits from the truth, and from N starts drawn around the solution (N(solution,
 (spread x the Jacobian's sd)^2)). Prints each one's cost, its largest error in the Jacobian's
 standard deviations, and how many of the reported intervals hold it. A truth cheaper than the
-solution: the fit stopped in another basin (an error the intervals cannot show)."""
+solution: the fit stopped in another basin (an error the intervals cannot show). It also prints how
+far the refit from the truth stopped from the solution, in the reported half-widths. --quantiser
+calibrates with the sensors' quantiser modelled; --no-adc simulates the clutch's sensors without
+the ECU's quantisation."""
 import argparse
 import os
 import sys
@@ -48,14 +51,18 @@ def main() -> int:
     ap.add_argument("--valveset", type=int, default=2)
     ap.add_argument("--parametric", type=int, default=0, metavar="N",
                     help="a parametric bootstrap of N replicates of one run instead of fresh runs")
-    ap.add_argument("--basin", type=int, default=0, metavar="N",
+    ap.add_argument("--basin", type=int, default=None, metavar="N",
                     help="stage C's cost at the solution, the truth and N restarts around the solution")
+    ap.add_argument("--quantiser", action="store_true",
+                    help="--basin: calibrate with the ADC quantiser modelled (calibrate(quantiser=True))")
+    ap.add_argument("--no-adc", action="store_true",
+                    help="--basin: the clutch's sensors without the ECU's quantisation (noise only)")
     ap.add_argument("--spread", type=float, default=10.0,
                     help="--basin: the restarts' spread, in the Jacobian's standard deviations")
     args = ap.parse_args()
     if args.parametric:
         return parametric(args)
-    if args.basin:
+    if args.basin is not None:
         return basin(args)
     truth0 = fit.clone(B.draw_clutch(args.seed, args.valveset))
     ref = plan.plan_reference(args.valveset, 120.0)
@@ -109,9 +116,11 @@ def basin(args) -> int:
     if pipeline.LOSS != "soft_l1":
         raise SystemExit(f"--basin evaluates the soft-L1 cost; the pipeline's loss is {pipeline.LOSS}")
     truth = B.draw_clutch(args.seed, args.valveset)
+    if args.no_adc:
+        truth.x1_quant = truth.p_quant = 0.0
     # Stage C as it ends by itself (no restarts: what they are for), with calibrate's own
     # bootstrap of 10, so that the intervals compared are the ones it reports.
-    cal, cap = stage_c(args, truth, bootstrap=10, restarts=0)
+    cal, cap = stage_c(args, truth, bootstrap=10, restarts=0, quantiser=args.quantiser)
     names, sol = cap["names"], cap["start"]
     prob = fit.Problem(cap["recs"], cap["segs"], cap["base"], names, cap["noise"], cap["dead_time"])
     f_scale, nfev = 3.0, 25  # fit_stage's f_scale; calibrate's max_iterations
@@ -137,6 +146,13 @@ def basin(args) -> int:
     line("truth", tv, cost(tv))
     R = fit.fit_stage(prob, tv, max_nfev=nfev, loss=pipeline.LOSS)
     line("refit from the truth", R.values, R.cost)
+    # Where the refit from the truth stops against where the fit stopped, in reported half-widths:
+    # at about the same cost but far apart, the optimiser's stopping point (on the rough cost of
+    # stick-slip) varies more than the intervals say.
+    d = {n: (R.values[n] - sol[n]) / hw[n] for n in held}
+    print(f"{'':26s} refit from the truth minus the solution: {sum(abs(v) > 1 for v in d.values())} of "
+          f"{len(held)} beyond the reported half-width, largest {max(abs(v) for v in d.values()):.2f} of it "
+          f"({max(d, key=lambda n: abs(d[n]))})", flush=True)
     rng = np.random.default_rng(args.seed)
     for k in range(args.basin):
         start = {n: float(np.clip(sol[n] + args.spread * sd[n] * rng.standard_normal(), fit.PARAMS[n].lo,

@@ -50,12 +50,13 @@ MODULES = {
     "evaluate.targets": ["src/clutchctl/evaluate/targets.py"],
     "calibration": ["src/clutchctl/calibration/fit.py", "src/clutchctl/calibration/pipeline.py",
                     "src/clutchctl/calibration/plan.py", "src/clutchctl/calibration/record.py",
-                    "src/clutchctl/calibration/result.py"],
+                    "src/clutchctl/calibration/result.py", "src/clutchctl/calibration/sensor.py"],
 }
 TESTS = {"metrics": ["tests/python/test_metrics.py"], "sequences": ["tests/python/test_sequences.py"],
          "batch": ["tests/python/test_batch.py"], "evaluate.targets": ["tests/python/test_evaluate.py"],
          "calibration": ["tests/python/test_calibration.py", "tests/python/test_calibration_bootstrap_mutants.py",
-                         "tests/python/test_calibration_parts.py", "tests/python/test_calibration_restarts.py"]}
+                         "tests/python/test_calibration_parts.py", "tests/python/test_calibration_restarts.py",
+                         "tests/python/test_calibration_sensor.py"]}
 DESELECT = "not dask and not linear_time and not runs_quickly"
 STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests", 34: "skipped",
           36: "timeout", 24: "timeout", -24: "timeout", 152: "timeout", 255: "timeout", -11: "killed",

@@ -15,6 +15,10 @@ orifice valves and latencies) to the records; nothing here is a black box.
   shooting: one stick-slip event the model gets wrong spoils one segment, not the fit) fits all
   parameters together, from the values of A and B.
 
+Readings: with ``calibrate(quantiser=True)``, where a channel is quantised coarsely against its
+noise (the truck's pressure), each simulated reading is compared with its expectation under the
+quantiser and each rest's value is taken under it (sensor.py, :func:`model_quantisers`).
+
 Uncertainty: 95 % intervals from the Jacobian at the solution with a cluster-robust
 (segment-wise sandwich) covariance, so that errors correlated within a segment are not counted
 as independent samples, t quantiles on (segments - 1) degrees of freedom; and from a bootstrap
@@ -35,6 +39,7 @@ import numpy as np
 from .. import _core
 from ..fitting import fl  # the load characteristic of eq (1), written once
 from .record import CalibrationInputError, Record
+from .sensor import MAX_RATIO, Quantiser, detect_step, estimate_sigma, expected_reading, rest_value
 
 # Thresholds of the verdicts: the 95 % half-width relative to the value (latencies: absolute).
 IDENTIFIED_REL, WEAK_REL = 0.10, 0.50
@@ -73,6 +78,9 @@ class Segment:
 class Noise:
     x1: float  # [m] std of one position sample
     p: float   # [Pa]
+    # The ADC's quantiser of each channel, where it biases the readings (sensor.py), else None.
+    x1_q: Optional[Quantiser] = None
+    p_q: Optional[Quantiser] = None
 
 
 def estimate_noise(records: Sequence[Record]) -> Noise:
@@ -97,6 +105,32 @@ def estimate_noise(records: Sequence[Record]) -> Noise:
         return max(float(mad), step / math.sqrt(12.0), floor)
 
     return Noise(x1=sigma(dx_all, 0.5e-6), p=sigma(dp_all, 1.0))
+
+
+def model_quantisers(records: Sequence[Record], rests: Sequence[Rest], noise: Noise) -> Tuple[Noise, List[Rest]]:
+    """The quantiser of each channel, where the readings show one whose bias matters (its step
+    from the quiet readings' differences, the noise before it from the rests; sensor.py), and
+    the rests' values taken under it. Channels without one are left as they are."""
+    qs: Dict[str, Optional[Quantiser]] = {}
+    for ch in ("x1", "p"):
+        diffs = []
+        for r in records:
+            quiet = (r.cmd == 0) & r.cmd_known
+            q = quiet[1:] & quiet[:-1]
+            diffs.append(np.diff(getattr(r, ch))[q])
+        step = detect_step(np.concatenate(diffs)) if diffs else None
+        qs[ch] = None
+        if step is not None:
+            sigma = estimate_sigma([getattr(records[r.record], ch)[r.begin:r.end] for r in rests], step)
+            quant = Quantiser(step, sigma)
+            qs[ch] = quant if quant.ratio < MAX_RATIO else None
+    out = []
+    for r in rests:
+        rec = records[r.record]
+        x1 = rest_value(rec.x1[r.begin:r.end], qs["x1"]) if qs["x1"] else r.x1
+        p = rest_value(rec.p[r.begin:r.end], qs["p"]) if qs["p"] else r.p
+        out.append(Rest(r.record, r.begin, r.end, x1, p, r.direction))
+    return Noise(noise.x1, noise.p, qs["x1"], qs["p"]), out
 
 
 def find_rests(rec: Record, index: int, noise: Noise, quiet_ticks: int, min_ticks: int = REST_MIN_TICKS) -> List[Rest]:
@@ -379,8 +413,12 @@ class Problem:
         except (ValueError, RuntimeError):
             return np.full(self.n_residuals, 1e3)
         m = self.mask
-        rp = (ps[m] - self.p[m]) / self.noise.p
-        r = np.concatenate([(xs[m] - self.x1[m]) / self.noise.x1, rp]) if self.use_x1 else rp
+        # Each reading against its expectation under the channel's quantiser (sensor.py).
+        rp = (expected_reading(ps[m], self.noise.p_q) - self.p[m]) / self.noise.p
+        if self.use_x1:
+            r = np.concatenate([(expected_reading(xs[m], self.noise.x1_q) - self.x1[m]) / self.noise.x1, rp])
+        else:
+            r = rp
         return np.where(np.isfinite(r), r, 1e3)
 
     @property

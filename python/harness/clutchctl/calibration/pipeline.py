@@ -86,7 +86,8 @@ def _check_valveset_traffic(values: Dict[str, float], valveset: int, base: str) 
 
 def calibrate(sources: Union[Any, Sequence[Any]], valveset: int = 2, *, base: str = "truck",
               supply_bar: Optional[float] = None, bootstrap: int = 10, workers: int = 2,
-              max_iterations: int = 25, progress: bool = False, restarts: int = RESTARTS) -> Calibration:
+              max_iterations: int = 25, progress: bool = False, restarts: int = RESTARTS,
+              quantiser: bool = False) -> Calibration:
     """Calibrates the plant model to recorded data (see :mod:`clutchctl.calibration`).
 
     sources: one or more CAN logs (any python-can format, candump -L), run files
@@ -96,7 +97,9 @@ def calibrate(sources: Union[Any, Sequence[Any]], valveset: int = 2, *, base: st
     [bar, absolute] of the bench, else the preset's. bootstrap: refits on resampled segments
     for the intervals (0: the Jacobian's alone, faster), on ``workers`` processes. restarts:
     stage C refitted from this many starts around its solution, the cheapest kept (0: none,
-    faster). Raises CalibrationInputError (a
+    faster). quantiser: model the sensors' ADC quantisation where the readings show a coarse one
+    (sensor.py; off by default: docs/CALIBRATION.md, "The sensor's quantiser", says what it
+    changes). Raises CalibrationInputError (a
     ValueError) with one line for input it cannot use."""
     from .. import __version__
     vs = check_valveset(valveset)
@@ -115,11 +118,13 @@ def calibrate(sources: Union[Any, Sequence[Any]], valveset: int = 2, *, base: st
         raise CalibrationInputError("no logs given")
     from ..progress import Progress
     with Progress(7, "clutchctl calibrate", enabled=None if progress else False) as bar:
-        return _calibrate(srcs, vs, base, preset, supply_bar, bootstrap, workers, max_iterations, bar, restarts)
+        return _calibrate(srcs, vs, base, preset, supply_bar, bootstrap, workers, max_iterations, bar, restarts,
+                          quantiser)
 
 
 def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Optional[float], bootstrap: int,
-               workers: int, max_iterations: int, bar: Any, restarts: int = RESTARTS) -> Calibration:
+               workers: int, max_iterations: int, bar: Any, restarts: int = RESTARTS,
+               quantiser: bool = False) -> Calibration:
     from .. import __version__
     t_start = time.perf_counter()
     recs: List[Record] = [load_record(s) for s in srcs]
@@ -141,6 +146,8 @@ def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Opt
     rests: List[F.Rest] = []
     for i, r in enumerate(recs):
         rests += F.find_rests(r, i, noise, quiet)
+    if quantiser:
+        noise, rests = F.model_quantisers(recs, rests, noise)
     x1_max = preset.model.x1_max
     bar.advance(note="rests")
     A = F.fit_rests([r for r in rests if r.end - r.begin >= F.LOAD_REST_TICKS], preset.model, x1_max)
@@ -244,6 +251,11 @@ def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Opt
                                 # above it: a model that does not fit, or a fit that did not converge.
                                 "cost_per_residual": C.cost / max(stage_c.n_residuals, 1),
                                 }
+    # The ADC quantisers modelled (calibrate(quantiser=True); only the channels whose bias matters).
+    for ch, q, unit in (("x1", noise.x1_q, "m"), ("p", noise.p_q, "pa")):
+        if q is not None:
+            fitstats[f"quantiser_{ch}_step_{unit}"] = q.step
+            fitstats[f"quantiser_{ch}_sigma_{unit}"] = q.sigma
     validation = None
     if val is not None:
         xs, ps = val.simulate(calibrated)

@@ -1,0 +1,155 @@
+"""The ADC quantiser in calibration's measurement model (clutchctl/calibration/sensor.py), on
+synthetic readings whose truth is known."""
+import numpy as np
+import pytest
+
+from clutchctl.calibration import fit as F
+from clutchctl.calibration import sensor as S
+from clutchctl.calibration.record import Record
+from test_calibration_bootstrap_mutants import make_problem
+
+STEP, SIGMA = 1000.0, 200.0   # the truck's pressure: 10 mbar steps, 200 Pa of noise before them
+
+
+def quantised(values, sigma, step, rng):
+    return step * np.round((np.asarray(values, float) + sigma * rng.standard_normal(np.shape(values))) / step)
+
+
+def rests_of(rng, n_rests=150, n=60, step=STEP, sigma=SIGMA):
+    trues = 1e5 + rng.uniform(0, 5 * step, n_rests)
+    return trues, [quantised(np.full(n, t), sigma, step, rng) for t in trues]
+
+
+def test_the_expected_reading_is_the_mean_of_many_quantised_readings():
+    rng = np.random.default_rng(1)
+    q = S.Quantiser(STEP, SIGMA)
+    y = np.linspace(1e5, 1e5 + 2 * STEP, 41)
+    mc = np.array([quantised(np.full(200_000, v), SIGMA, STEP, rng).mean() for v in y])
+    # Monte Carlo's own error is about 1000 * 0.5 / sqrt(200000) ~ 1 Pa; the bias it removes, 145 Pa.
+    assert np.max(np.abs(S.expected_reading(y, q) - mc)) < 6.0
+    assert np.max(np.abs(y - mc)) > 100.0
+    # at a level and half-way between two, the mean reading is the value itself (symmetry)
+    np.testing.assert_allclose(S.expected_reading(np.array([1e5, 1e5 + 500.0]), q), [1e5, 1e5 + 500.0], atol=1e-6)
+
+
+def test_no_quantiser_or_noise_of_a_step_leaves_the_values_as_they_are():
+    y = np.linspace(0.0, 0.02, 11)
+    assert S.expected_reading(y, None) is y
+    np.testing.assert_array_equal(S.expected_reading(y, S.Quantiser(6.1e-6, 6.1e-6)), y)
+    # a noiseless quantiser is modelled at the floor ratio, never as the staircase itself
+    assert S.Quantiser(STEP, 0.0).ratio == S.MIN_RATIO
+
+
+@pytest.mark.parametrize("sigma", [100.0, 200.0, 400.0])
+def test_the_noise_before_the_quantiser_is_found_from_rests(sigma):
+    rng = np.random.default_rng(int(sigma))
+    _, rests = rests_of(rng, sigma=sigma)
+    assert S.estimate_sigma(rests, STEP) == pytest.approx(sigma, rel=0.1)
+
+
+def test_a_rests_value_under_the_quantiser_beats_the_mean_of_its_readings():
+    rng = np.random.default_rng(7)
+    trues, rests = rests_of(rng)
+    q = S.Quantiser(STEP, S.estimate_sigma(rests, STEP))
+    ml = np.array([S.rest_value(r, q) for r in rests])
+    mean = np.array([r.mean() for r in rests])
+    rms_ml, rms_mean = (float(np.sqrt(np.mean((e - trues) ** 2))) for e in (ml, mean))
+    assert rms_ml < 0.7 * rms_mean        # measured: 52 against 109 Pa
+    assert rms_ml < 0.08 * STEP
+
+
+def test_the_step_is_found_only_where_the_readings_are_whole_steps_apart():
+    rng = np.random.default_rng(3)
+    _, rests = rests_of(rng)
+    assert S.detect_step(np.diff(np.concatenate(rests))) == STEP
+    assert S.detect_step(rng.normal(0.0, 5.0, 1000)) is None       # unquantised readings
+    assert S.detect_step(np.full(10, STEP)) is None                 # too few differences
+    d = np.r_[np.full(95, STEP), np.full(5, 1.5 * STEP)]            # 5 % off the grid
+    assert S.detect_step(d) is None
+
+
+def _record(step_p, rng, n_rests=40, n=80):
+    """Rests at random pressures, valves closed, with one supply tick between them."""
+    ps, xs, cmd = [], [], []
+    for t in 1e5 + rng.uniform(0, 5 * STEP, n_rests):
+        p = np.full(n, t) + SIGMA * rng.standard_normal(n)
+        ps.append(step_p * np.round(p / step_p) if step_p else p)
+        xs.append(np.full(n, 5e-3) + 5e-6 * rng.standard_normal(n))
+        c = np.zeros(n, np.uint8)
+        c[0] = 1
+        cmd.append(c)
+    cmd = np.concatenate(cmd)
+    return Record("r", np.concatenate(xs), np.concatenate(ps), cmd, np.ones(cmd.size, bool), kind="run")
+
+
+def test_the_pipelines_quantiser_is_found_on_quantised_pressure_and_only_there():
+    rng = np.random.default_rng(11)
+    rests = [F.Rest(0, 80 * k + 5, 80 * k + 80, 5e-3, 0.0, 0) for k in range(40)]
+    rec = _record(STEP, rng)
+    noise, out = F.model_quantisers([rec], rests, F.Noise(5e-6, 300.0))
+    assert noise.x1_q is None                                     # x1 is not quantised here
+    assert noise.p_q is not None and noise.p_q.step == STEP
+    assert noise.p_q.sigma == pytest.approx(SIGMA, rel=0.2)
+    assert [r.x1 for r in out] == [r.x1 for r in rests]           # untouched channel
+    assert all(abs(r.p - rec.p[r.begin:r.end].mean()) < STEP for r in out)
+    plain = _record(0.0, np.random.default_rng(11))
+    noise2, out2 = F.model_quantisers([plain], rests, F.Noise(5e-6, 300.0))
+    assert noise2.x1_q is None and noise2.p_q is None
+    assert out2 == list(rests)
+
+
+def test_the_residuals_compare_readings_with_their_expectation():
+    """Problem.residuals on the real plant: with a pressure quantiser each simulated pressure
+    enters as its expected reading; without one, as itself."""
+    pr = make_problem()
+    names = ["umax_supply"]
+    plain = F.Problem(pr["recs"], pr["segs"], pr["base"], names, pr["noise"], pr["dead_time"])
+    q = S.Quantiser(STEP, SIGMA)
+    noise_q = F.Noise(pr["noise"].x1, pr["noise"].p, None, q)
+    quant = F.Problem(pr["recs"], pr["segs"], pr["base"], names, noise_q, pr["dead_time"])
+    th = plain.theta0(pr["truth"])
+    xs, ps = plain.simulate(plain.params(th))
+    m = plain.mask
+    n = int(m.sum())
+    r0, rq = plain.residuals(th), quant.residuals(th)
+    np.testing.assert_allclose(r0[n:], (ps[m] - plain.p[m]) / pr["noise"].p)
+    np.testing.assert_allclose(rq[n:], (S.expected_reading(ps[m], q) - plain.p[m]) / pr["noise"].p)
+    np.testing.assert_array_equal(rq[:n], r0[:n])          # position: no quantiser, the same
+    assert np.max(np.abs(rq[n:] - r0[n:])) > 0.3            # the pressure's bias, in noise units
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_calibrate_models_the_quantiser_only_when_asked(monkeypatch):
+    """calibrate(quantiser=True) finds the truck ECU's 1000 Pa pressure steps and the 200 Pa of
+    noise before them in a simulated run, and leaves the position (6.1 um steps under 5 um of
+    noise) alone; by default it does not model them at all. (Stopped after the rests: the fit
+    itself is the calibration tests'.)"""
+    import clutchctl as cc
+    from clutchctl.calibration import calibrate, plan
+    from test_calibration import clutch
+    _, truth = clutch(40)
+    run = cc.simulate(plan.plan_reference(2, 30.0), "IV", 2, plant=truth)
+    seen = {}
+    real = F.model_quantisers
+
+    def spy(recs, rests, noise):
+        out = real(recs, rests, noise)
+        seen["noise"] = out[0]
+        return out
+
+    def stop(*args, **kw):
+        raise _Stop
+
+    monkeypatch.setattr(F, "model_quantisers", spy)
+    monkeypatch.setattr(F, "fit_rests", stop)
+    with pytest.raises(_Stop):
+        calibrate(run, 2)
+    assert seen == {}
+    with pytest.raises(_Stop):
+        calibrate(run, 2, quantiser=True)
+    assert seen["noise"].x1_q is None
+    assert seen["noise"].p_q.step == pytest.approx(1000.0)
+    assert seen["noise"].p_q.sigma == pytest.approx(200.0, rel=0.25)
