@@ -519,3 +519,33 @@ TEST_CASE("hold_wake: Hold re-plans only once its rest really moved, after hold_
   rp.hold_wake = -1e-6;
   CHECK(!rp.validate().empty());
 }
+
+TEST_CASE("a new target near a holding piston is a new rest test: the still window after it is a rest again") {
+  // Hold learns nothing from its still windows (the rest it was decided at is already in the
+  // estimate); a new target small enough for no move leaves Hold for Settle, whose first still
+  // window is a rest: one more estimate update (eq (IV.3)), then Hold again (1.5 fine_tol off:
+  // the planner sends no pulse that short). Under the same target Hold stays without updates.
+  const ControllerParams cp = iv(1);
+  const double x0 = 5e-3, tol = cp.robust.fine_tol;
+  const double p = p_eq(cp.model, cp.model.Kl, cp.model.Ml, cp.model.Ll, x0);
+  auto holding = [&](RobustCore& core) {
+    for (int k = 0; k < 2000 && core.mode() != RobustMode::Hold; ++k) core.commit(core.want(x0, p, x0));
+    for (int k = 0; k < 50; ++k) core.commit(core.want(x0, p, x0));
+    return core.mode() == RobustMode::Hold;
+  };
+  for (const double sign : {1.0, -1.0}) {
+    RobustCore moved(cp.model, cp.robust, cp.period, cp.near_zero);
+    CHECK(holding(moved));
+    const int before = moved.load(x0).updates;
+    CHECK(before == 1);  // the first rest
+    const int w = moved.want(x0, p, x0 + sign * 1.5 * tol);
+    CHECK(w == 0);
+    CHECK(moved.load(x0).updates == before + 1);
+    CHECK(moved.mode() == RobustMode::Hold);
+    RobustCore kept(cp.model, cp.robust, cp.period, cp.near_zero);
+    CHECK(holding(kept));
+    for (int k = 0; k < 200; ++k) kept.commit(kept.want(x0, p, x0));
+    CHECK(kept.load(x0).updates == before);
+    CHECK(kept.mode() == RobustMode::Hold);
+  }
+}

@@ -10,6 +10,7 @@
 #include "check.hpp"
 #include "node/node_loop.hpp"
 #include "node_helpers.hpp"
+#include "plant/truck.hpp"
 
 using namespace helpers;
 namespace fault = can::fault;
@@ -1024,5 +1025,61 @@ TEST_CASE("run_node_loop: the TCU acknowledges a latched trip, so the next fault
     CHECK((r.trip_log.front().faults & can::fault::kPositionRate) != 0);
     CHECK(r.trip_log.back().tick >= 3000 && r.trip_log.back().tick <= 3020);
     CHECK((r.trip_log.back().faults & can::fault::kPositionRate) != 0);
+  }
+}
+
+TEST_CASE("enable = 0 closes through the valve limits: enabled again, no minimum on time holds open what it closed") {
+  // The disable closes the valves at once, whatever min_on says (the fail-safe close), and the
+  // limits record that close: enabled again at the target, the supply it closed stays closed. A
+  // limiter that missed the close would still count the supply open since 10 ticks, and hold it
+  // open for the rest of its 15 ms minimum on time.
+  ControllerNodeConfig c = default_config();
+  c.controller.timing.min_on = 15e-3;
+  Warm w(c);
+  w.warm_up();
+  for (int i = 0; i < 30; ++i) w.tick(10e-3, 10e-3);
+  CHECK(!w.tick(10e-3, 10e-3).cmd.supply);  // at the target: closed
+  while (((w.now / kMs) % 10) != 0) w.tick(10e-3, 10e-3);
+  CHECK(w.tick(5e-3, 10e-3).cmd.supply);  // a new reference 10 mm, the position 5 mm: opened
+  ControllerTick t;
+  for (int i = 1; i < 10; ++i) t = w.tick(5e-3, 10e-3);
+  CHECK(t.cmd.supply && t.enabled);  // open for 10 ticks, less than min_on
+  t = w.tick(5e-3, 10e-3, true, /*enable=*/false);
+  CHECK(!t.enabled && !t.safe && closed(t));  // closed at once
+  for (int i = 1; i < 10; ++i) CHECK(closed(w.tick(5e-3, 10e-3, true, false)));
+  for (int i = 0; i < 10; ++i) {
+    t = w.tick(5e-3, 5e-3);  // enabled again, at the target
+    CHECK(t.enabled && !t.safe);
+    CHECK(!t.cmd.supply && !valves_of(t.valve).supply);
+  }
+}
+
+TEST_CASE("run_node_loop counts each trip by the monitor that set it, as its trip log marks them") {
+  // The truck with its pressure reading ramping +0.3 bar/s from a step 3 -> 12 mm on (the fault
+  // matrix's row: the tracking monitor's creep rule trips), and the paper plant at rest at 5 mm
+  // with its position reading drifting +1 mm/s (the slow-drift monitor). Each latched trip is
+  // acknowledged by the loop's TCU, so the fault trips again; every trip is in the log (< 64).
+  for (int which = 0; which < 2; ++which) {
+    const bool truck = which == 0;
+    PlantNodeConfig pc;
+    pc.plant = valveset_plant(1, truck ? PlantPreset::Truck : PlantPreset::Paper);
+    pc.plant.x1_noise = 5e-6;
+    pc.plant.p_noise = 200.0;
+    pc.plant.seed = 7;
+    PlantFault f;
+    f.kind = truck ? PlantFaultKind::PressureDrift : PlantFaultKind::PositionDrift;
+    f.start = 0.8 - 1e-3;
+    f.duration = 10.0;
+    f.value = truck ? 0.3e5 : 1e-3;
+    pc.faults.push_back(f);
+    std::vector<double> ref(6000, truck ? 12e-3 : 5e-3);
+    for (std::size_t k = 0; k < 800; ++k) ref[k] = truck ? 3e-3 : 5e-3;
+    const NodeLoopResult r = run_node_loop(default_config(1), pc, ChangeSchedule{}, ref.data(), ref.size());
+    std::uint64_t tracking = 0, drift = 0;
+    for (const NodeLoopTrip& t : r.trip_log) tracking += t.tracking, drift += t.drift;
+    CHECK(r.trips >= 1 && r.trip_log.size() == r.trips);
+    CHECK(truck ? tracking >= 1 : drift >= 1);
+    CHECK(r.tracking_trips == tracking);
+    CHECK(r.drift_trips == drift);
   }
 }
