@@ -459,3 +459,33 @@ TEST_CASE("truck plant period and loop body allocate nothing") {
 }
 
 TEST_MAIN()
+
+TEST_CASE("Karnopp band: a piston that slows into |v| < v_stick by the end of a step is at rest there") {
+  // On balance at 8 mm (no net force: friction alone slows it), released upwards at v0. A v0
+  // that stops inside the step stops at its zero crossing; a larger one is still moving at the
+  // step's end, and the slowest such is in the band and sticks. So, bisecting v0 for the
+  // smallest that still moves after one step: it leaves the step at v_stick or faster, never
+  // creeping on inside the band towards a zero crossing in the next step.
+  const PlantParams pp = friction_plant(8e-3, 0.0);
+  const double vs = pp.friction.v_stick;
+  auto after_step = [&](double v0) {
+    Plant plant(pp);
+    State x = plant.state();
+    x(1) = v0;
+    plant.set_state(x);
+    plant.step(kClosed);
+    return plant.state()(1);
+  };
+  double lo = 0.0, hi = 1.0;  // stops in the step / still moves after it [m/s]
+  CHECK(after_step(lo) == 0.0);
+  CHECK(after_step(hi) > 0.0);
+  for (int i = 0; i < 80; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (after_step(mid) > 0.0 ? hi : lo) = mid;
+  }
+  const double slowest = after_step(hi);
+  std::printf("  slowest still moving after a step: v0 %.9g m/s, then %.3g m/s (v_stick %.3g)\n", hi, slowest, vs);
+  CHECK(slowest >= vs);
+  CHECK(slowest < 1.01 * vs);  // and the band's edge decides it: just outside the band
+  CHECK(after_step(lo) == 0.0);
+}
