@@ -549,3 +549,34 @@ TEST_CASE("a new target near a holding piston is a new rest test: the still wind
     CHECK(kept.mode() == RobustMode::Hold);
   }
 }
+
+TEST_CASE("learning while moving: one dynamic balance sample per dyn_every periods") {
+  // RobustCore on a synthetic piston sliding up at 60 mm/s (above dyn_v_min) (valves kept closed, so no valve
+  // event hides a sample). Each sample moves the path correction, which x3_target reads in the
+  // direction of motion; with dyn_every 1000 only the first sample falls in these few periods.
+  // Its period found, dyn_every N takes the second exactly N periods later.
+  const ControllerParams cp = iv(1);
+  const double x0 = 3e-3, v = 60e-3, T = cp.period;
+  const double p = p_eq(cp.model, cp.model.Kl, cp.model.Ml, cp.model.Ll, x0);
+  auto after = [&](int every, int ticks) {  // x3_target after `ticks` periods of the slide
+    RobustParams rp = cp.robust;
+    rp.dyn_every = every;
+    RobustCore core(cp.model, rp, T, cp.near_zero);
+    for (int k = 0; k < ticks; ++k) {
+      core.want(x0 + v * T * k, p, 10e-3);
+      core.commit(0);
+    }
+    return core.x3_target(6e-3, 1);
+  };
+  const double none = after(1000, 0);
+  int first = 0;  // periods until the first sample is in
+  while (first < 200 && after(1000, first) == none) ++first;
+  std::printf("  the first dynamic sample after %d periods of the slide\n", first);
+  CHECK(first > 1 && first < 200);
+  CHECK(after(1000, first + 10) == after(1000, first));  // no second one with dyn_every 1000
+  for (const int n : {1, 2, 3, 5}) {
+    CHECK(after(n, first) == after(1000, first));  // the same first sample
+    CHECK(after(n, first + n - 1) == after(1000, first + n - 1));  // nothing more before n periods
+    CHECK(after(n, first + n) != after(1000, first + n));  // the second, n periods after the first
+  }
+}
