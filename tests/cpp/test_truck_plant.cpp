@@ -489,3 +489,26 @@ TEST_CASE("Karnopp band: a piston that slows into |v| < v_stick by the end of a 
   CHECK(slowest < 1.01 * vs);  // and the band's edge decides it: just outside the band
   CHECK(after_step(lo) == 0.0);
 }
+
+TEST_CASE("Karnopp band: a piston slowing downwards inside it does not stick while the net force exceeds Fs") {
+  // At 8 mm, the net force 5 mN below -Fs, released downwards at half v_stick: the seal's
+  // damping (D |v| = 10 mN) slows it, so it is inside the band and decelerating, yet no static
+  // friction can hold a force past Fs. It slides on (the band's force test at its position).
+  const PlantParams pp = friction_plant(8e-3, -(FrictionParams{}.Fs + 5e-3));
+  const double vs = pp.friction.v_stick;
+  Plant plant(pp);
+  State x = plant.state();
+  x(1) = -0.5 * vs;
+  plant.set_state(x);
+  plant.step(kClosed);
+  const double v = plant.state()(1);
+  const double F = rest_force(pp.model, plant.state()(0), plant.pressure());
+  std::printf("  after one step: v %.6g m/s (v_stick %.3g), the net force %.6f N (-Fs %.1f N)\n", v, vs, F,
+              -pp.friction.Fs);
+  CHECK(F < -pp.friction.Fs);  // still more than static friction holds
+  CHECK(v > -vs);              // inside the band: it was slowing
+  // Slowed only by the 5 mN it has to spare (and its 10 mN of damping) over the step's substeps:
+  // most of its speed is left; stuck at a substep's end it would start again from rest.
+  CHECK(v <= -0.4 * vs);
+  CHECK(!plant.stuck());
+}
