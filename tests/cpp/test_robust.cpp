@@ -519,3 +519,64 @@ TEST_CASE("hold_wake: Hold re-plans only once its rest really moved, after hold_
   rp.hold_wake = -1e-6;
   CHECK(!rp.validate().empty());
 }
+
+TEST_CASE("a new target near a holding piston is a new rest test: the still window after it is a rest again") {
+  // Hold learns nothing from its still windows (the rest it was decided at is already in the
+  // estimate); a new target small enough for no move leaves Hold for Settle, whose first still
+  // window is a rest: one more estimate update (eq (IV.3)), then Hold again (1.5 fine_tol off:
+  // the planner sends no pulse that short). Under the same target Hold stays without updates.
+  const ControllerParams cp = iv(1);
+  const double x0 = 5e-3, tol = cp.robust.fine_tol;
+  const double p = p_eq(cp.model, cp.model.Kl, cp.model.Ml, cp.model.Ll, x0);
+  auto holding = [&](RobustCore& core) {
+    for (int k = 0; k < 2000 && core.mode() != RobustMode::Hold; ++k) core.commit(core.want(x0, p, x0));
+    for (int k = 0; k < 50; ++k) core.commit(core.want(x0, p, x0));
+    return core.mode() == RobustMode::Hold;
+  };
+  for (const double sign : {1.0, -1.0}) {
+    RobustCore moved(cp.model, cp.robust, cp.period, cp.near_zero);
+    CHECK(holding(moved));
+    const int before = moved.load(x0).updates;
+    CHECK(before == 1);  // the first rest
+    const int w = moved.want(x0, p, x0 + sign * 1.5 * tol);
+    CHECK(w == 0);
+    CHECK(moved.load(x0).updates == before + 1);
+    CHECK(moved.mode() == RobustMode::Hold);
+    RobustCore kept(cp.model, cp.robust, cp.period, cp.near_zero);
+    CHECK(holding(kept));
+    for (int k = 0; k < 200; ++k) kept.commit(kept.want(x0, p, x0));
+    CHECK(kept.load(x0).updates == before);
+    CHECK(kept.mode() == RobustMode::Hold);
+  }
+}
+
+TEST_CASE("learning while moving: one dynamic balance sample per dyn_every periods") {
+  // RobustCore on a synthetic piston sliding up at 60 mm/s (above dyn_v_min) (valves kept closed, so no valve
+  // event hides a sample). Each sample moves the path correction, which x3_target reads in the
+  // direction of motion; with dyn_every 1000 only the first sample falls in these few periods.
+  // Its period found, dyn_every N takes the second exactly N periods later.
+  const ControllerParams cp = iv(1);
+  const double x0 = 3e-3, v = 60e-3, T = cp.period;
+  const double p = p_eq(cp.model, cp.model.Kl, cp.model.Ml, cp.model.Ll, x0);
+  auto after = [&](int every, int ticks) {  // x3_target after `ticks` periods of the slide
+    RobustParams rp = cp.robust;
+    rp.dyn_every = every;
+    RobustCore core(cp.model, rp, T, cp.near_zero);
+    for (int k = 0; k < ticks; ++k) {
+      core.want(x0 + v * T * k, p, 10e-3);
+      core.commit(0);
+    }
+    return core.x3_target(6e-3, 1);
+  };
+  const double none = after(1000, 0);
+  int first = 0;  // periods until the first sample is in
+  while (first < 200 && after(1000, first) == none) ++first;
+  std::printf("  the first dynamic sample after %d periods of the slide\n", first);
+  CHECK(first > 1 && first < 200);
+  CHECK(after(1000, first + 10) == after(1000, first));  // no second one with dyn_every 1000
+  for (const int n : {1, 2, 3, 5}) {
+    CHECK(after(n, first) == after(1000, first));  // the same first sample
+    CHECK(after(n, first + n - 1) == after(1000, first + n - 1));  // nothing more before n periods
+    CHECK(after(n, first + n) != after(1000, first + n));  // the second, n periods after the first
+  }
+}
