@@ -153,3 +153,43 @@ def test_calibrate_models_the_quantiser_only_when_asked(monkeypatch):
     assert seen["noise"].x1_q is None
     assert seen["noise"].p_q.step == pytest.approx(1000.0)
     assert seen["noise"].p_q.sigma == pytest.approx(200.0, rel=0.25)
+
+
+def test_the_step_is_found_at_any_scale_and_at_the_edges_of_its_rules():
+    """A micrometre step (the position's) as well as a kilopascal one; 20 differences are enough;
+    exactly 99 % of them on the grid still is."""
+    um = 6.1e-6
+    assert S.detect_step(np.r_[np.full(10, um), np.full(10, 2 * um)]) == pytest.approx(um)
+    assert S.detect_step(np.full(20, STEP)) == STEP
+    assert S.detect_step(np.full(19, STEP)) is None
+    assert S.detect_step(np.r_[np.full(99, STEP), [1.5 * STEP]]) == STEP      # 99 % exactly
+
+
+def test_a_rests_readings_are_counted_on_nine_levels_around_its_mode():
+    mode, c = S._rest_counts(np.array([0.0, 0.0, 0.0, -4 * STEP, 4 * STEP, 7 * STEP, -9 * STEP]), STEP)
+    assert mode == 0.0
+    # levels -4 .. +4; readings beyond them count at the outermost
+    np.testing.assert_array_equal(c, [2, 0, 0, 0, 3, 0, 0, 0, 2])
+    q = S.Quantiser(STEP, SIGMA)
+    assert abs(S.rest_value(np.array([1e5] * 30 + [1e5 + 6 * STEP]), q) - 1e5) < STEP
+
+
+def test_the_noise_estimate_uses_rests_of_five_readings_and_stays_on_its_grid():
+    rng = np.random.default_rng(5)
+    _, rests = rests_of(rng, n_rests=400, n=5)
+    est = S.estimate_sigma(rests, STEP)
+    grid = np.geomspace(S.MIN_RATIO, S.MAX_RATIO, 46) * STEP      # 5 % apart
+    assert np.min(np.abs(grid - est)) < 1e-9 * STEP
+    assert est == pytest.approx(SIGMA, rel=0.15)
+    assert est < S.MAX_RATIO * STEP
+    # no rest long enough: the largest ratio, where the model is the identity
+    assert S.estimate_sigma([np.full(4, 1e5)], STEP) == S.MAX_RATIO * STEP
+    # noise of several steps: never above the grid
+    _, noisy = rests_of(rng, sigma=5 * STEP)
+    assert S.estimate_sigma(noisy, STEP) == pytest.approx(S.MAX_RATIO * STEP)
+
+
+def test_the_expected_reading_of_integer_values():
+    q = S.Quantiser(STEP, SIGMA)
+    y = np.array([100_250, 100_500], dtype=np.int64)
+    np.testing.assert_allclose(S.expected_reading(y, q), S.expected_reading(y.astype(float), q))
