@@ -60,10 +60,14 @@ browser-setup:
 	else apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
 	    -o DPkg::Lock::Timeout=600 chromium >/dev/null && echo "installed chromium"; fi
 
-# The Python suite drives the deploy binaries (clutchd, clutch-plant) too.
+# The Python suite drives the deploy binaries (clutchd, clutch-plant) too. It runs on
+# PYTEST_WORKERS pytest-xdist workers (a test extra; 0: in this process, serially), whole files to
+# a worker (--dist loadfile: a module's fixtures run once) in collection order, which puts the
+# longest modules first (tests/python/conftest.py; docs/TESTING.md, "CI time").
+PYTEST_WORKERS ?= 2
 py-test: cpp vm-setup browser-setup
 	tools/ensure_test_tools.sh
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(PYTEST_WORKERS) --dist loadfile --no-loadscope-reorder
 
 test: cpp-test py-test
 

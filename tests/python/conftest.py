@@ -36,6 +36,23 @@ def pytest_configure(config):
                     "(in the source tree: pip install '.[test]')", returncode=2)
 
 
+# The longest modules first, in this order: test_calibration.py (whole calibrations of long logs,
+# 300 s of the 744 s of a serial run at load 5-8), then the two that boot a QEMU guest in a
+# module-scoped fixture and run their scenarios there (170 s and 110 s; docs/TESTING.md, "CI
+# time"). `make py-test` runs pytest-xdist with --dist loadfile --no-loadscope-reorder, which
+# hands out whole files in collection order: one to each worker, the next to a worker whenever
+# it is down to its last two tests. So the calibrations start on one worker and the SocketCAN
+# guest on the other, the XCP guest goes to whichever is done first, and the short files fill
+# in behind. In a serial run the order changes nothing else (a stable sort: every other test
+# keeps its place).
+FIRST_MODULES = ("test_calibration.py", "test_socketcan_vm.py", "test_xcp_vm.py")
+
+
+def pytest_collection_modifyitems(session, config, items):
+    first = {name: i for i, name in enumerate(FIRST_MODULES)}
+    items.sort(key=lambda item: first.get(item.path.name, len(first)))
+
+
 @pytest.fixture
 def bench1():
     return sequences.benchmark(1)
