@@ -63,11 +63,13 @@ browser-setup:
 # The Python suite drives the deploy binaries (clutchd, clutch-plant) too. It runs on
 # PYTEST_WORKERS pytest-xdist workers (a test extra; 0: in this process, serially), whole files to
 # a worker (--dist loadfile: a module's fixtures run once) in collection order, which puts the
-# longest modules first (tests/python/conftest.py; docs/TESTING.md, "CI time").
+# longest module first (tests/python/conftest.py; docs/TESTING.md, "CI time"); then the modules
+# marked serial (the QEMU guests) alone.
 PYTEST_WORKERS ?= 2
 py-test: cpp vm-setup browser-setup
 	tools/ensure_test_tools.sh
-	$(PY) -m pytest -n $(PYTEST_WORKERS) --dist loadfile --no-loadscope-reorder
+	$(PY) -m pytest -n $(PYTEST_WORKERS) --dist loadfile --no-loadscope-reorder -m "not serial"
+	$(PY) -m pytest -m serial
 
 test: cpp-test py-test
 

@@ -30,22 +30,25 @@ TEST_EXTRA = {"cantools": "cantools", "can": "python-can", "distributed": "dask[
 
 
 def pytest_configure(config):
+    # `serial`: a module that must not run beside other tests (make py-test runs it in a second,
+    # serial pytest after the parallel one): the QEMU guests, whose timing checks failed once
+    # beside the calibrations on the shared 2 cores (docs/TESTING.md, "CI time").
+    if config is not None:
+        config.addinivalue_line("markers", "serial: runs alone, after the parallel tests (make py-test)")
     missing = [dist for module, dist in TEST_EXTRA.items() if importlib.util.find_spec(module) is None]
     if missing:
         pytest.exit(f"the tests need {', '.join(missing)}: pip install 'clutchctl[test]' "
                     "(in the source tree: pip install '.[test]')", returncode=2)
 
 
-# The longest modules first, in this order: test_calibration.py (whole calibrations of long logs,
-# 300 s of the 744 s of a serial run at load 5-8), then the two that boot a QEMU guest in a
-# module-scoped fixture and run their scenarios there (170 s and 110 s; docs/TESTING.md, "CI
-# time"). `make py-test` runs pytest-xdist with --dist loadfile --no-loadscope-reorder, which
-# hands out whole files in collection order: one to each worker, the next to a worker whenever
-# it is down to its last two tests. So the calibrations start on one worker and the SocketCAN
-# guest on the other, the XCP guest goes to whichever is done first, and the short files fill
-# in behind. In a serial run the order changes nothing else (a stable sort: every other test
-# keeps its place).
-FIRST_MODULES = ("test_calibration.py", "test_socketcan_vm.py", "test_xcp_vm.py")
+# The longest module first: test_calibration.py (whole calibrations of long logs, 300 s of the
+# 744 s of a serial run at load 5-8; docs/TESTING.md, "CI time"). `make py-test` runs
+# pytest-xdist with --dist loadfile --no-loadscope-reorder, which hands out whole files in
+# collection order: one to each worker, the next to a worker whenever it is down to its last two
+# tests. So the calibrations start at once on one worker and the short files fill in on the
+# other. In a serial run the order changes nothing else (a stable sort: every other test keeps
+# its place).
+FIRST_MODULES = ("test_calibration.py",)
 
 
 def pytest_collection_modifyitems(session, config, items):

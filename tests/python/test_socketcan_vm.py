@@ -35,6 +35,10 @@ import can  # noqa: F401 (python-can>=4 is a test dependency: missing, these tes
 import clutchctl  # noqa: E402
 from clutchctl import _core, metrics, replay, sequences  # noqa: E402
 
+# Alone, after the parallel tests (make py-test): the guest's timing checks are not for sharing
+# the cores with other tests (tests/python/conftest.py).
+pytestmark = pytest.mark.serial
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools" / "vm"))
 import can_available  # noqa: E402

@@ -22,6 +22,10 @@ import can  # noqa: F401
 from clutchctl import _core, canbridge, replay
 from test_socketcan_vm import ROOT, VM_CONFIG, _bin_dir, skip_unless_vcan_or_vm, time_scale_arg, vcan_run
 
+# Alone, after the parallel tests (make py-test): the guest's timing checks are not for sharing
+# the cores with other tests (tests/python/conftest.py).
+pytestmark = pytest.mark.serial
+
 SCENARIO = ROOT / "tests" / "vm" / "xcp_scenario.py"
 DAQ_S = 2.0  # [s of node time]
 
