@@ -30,10 +30,30 @@ TEST_EXTRA = {"cantools": "cantools", "can": "python-can", "distributed": "dask[
 
 
 def pytest_configure(config):
+    # `serial`: a module that must not run beside other tests (make py-test runs it in a second,
+    # serial pytest after the parallel one): the QEMU guests, whose timing checks failed once
+    # beside the calibrations on the shared 2 cores (docs/TESTING.md, "CI time").
+    if config is not None:
+        config.addinivalue_line("markers", "serial: runs alone, after the parallel tests (make py-test)")
     missing = [dist for module, dist in TEST_EXTRA.items() if importlib.util.find_spec(module) is None]
     if missing:
         pytest.exit(f"the tests need {', '.join(missing)}: pip install 'clutchctl[test]' "
                     "(in the source tree: pip install '.[test]')", returncode=2)
+
+
+# The longest module first: test_calibration.py (whole calibrations of long logs, 300 s of the
+# 744 s of a serial run at load 5-8; docs/TESTING.md, "CI time"). `make py-test` runs
+# pytest-xdist with --dist loadfile --no-loadscope-reorder, which hands out whole files in
+# collection order: one to each worker, the next to a worker whenever it is down to its last two
+# tests. So the calibrations start at once on one worker and the short files fill in on the
+# other. In a serial run the order changes nothing else (a stable sort: every other test keeps
+# its place).
+FIRST_MODULES = ("test_calibration.py",)
+
+
+def pytest_collection_modifyitems(session, config, items):
+    first = {name: i for i, name in enumerate(FIRST_MODULES)}
+    items.sort(key=lambda item: first.get(item.path.name, len(first)))
 
 
 @pytest.fixture
