@@ -52,7 +52,7 @@ def main() -> int:
     ap.add_argument("--parametric", type=int, default=0, metavar="N",
                     help="a parametric bootstrap of N replicates of one run instead of fresh runs")
     ap.add_argument("--basin", type=int, default=None, metavar="N",
-                    help="stage C's cost at the solution, the truth and N restarts around the solution")
+                    help="stage C's cost at the solution, the truth and N restarts around the solution (0: none)")
     ap.add_argument("--quantiser", action="store_true",
                     help="--basin: calibrate with the ADC quantiser modelled (calibrate(quantiser=True))")
     ap.add_argument("--no-adc", action="store_true",
@@ -60,6 +60,8 @@ def main() -> int:
     ap.add_argument("--spread", type=float, default=10.0,
                     help="--basin: the restarts' spread, in the Jacobian's standard deviations")
     args = ap.parse_args()
+    if (args.quantiser or args.no_adc) and args.basin is None:
+        ap.error("--quantiser and --no-adc go with --basin N (0: no restarts around the solution)")
     if args.parametric:
         return parametric(args)
     if args.basin is not None:

@@ -124,8 +124,8 @@ class _Stop(Exception):
 
 def test_calibrate_models_the_quantiser_only_when_asked(monkeypatch):
     """calibrate(quantiser=True) finds the truck ECU's 1000 Pa pressure steps and the 200 Pa of
-    noise before them in a simulated run, and leaves the position (6.1 um steps under 5 um of
-    noise) alone; by default it does not model them at all. (Stopped after the rests: the fit
+    noise before them in a simulated run, and gives the position (6.1 um steps under 5 um of
+    noise) no model with a bias; by default it does not model them at all. (Stopped after the rests: the fit
     itself is the calibration tests'.)"""
     import clutchctl as cc
     from clutchctl.calibration import calibrate, plan
@@ -150,7 +150,9 @@ def test_calibrate_models_the_quantiser_only_when_asked(monkeypatch):
     assert seen == {}
     with pytest.raises(_Stop):
         calibrate(run, 2, quantiser=True)
-    assert seen["noise"].x1_q is None
+    xq = seen["noise"].x1_q           # 5 um under 6.1 um steps, 0.82 of a step: none, or one without bias
+    y = np.linspace(0.0, 0.025, 1001)
+    assert xq is None or np.max(np.abs(S.expected_reading(y, xq) - y)) < 1e-6 * xq.step
     assert seen["noise"].p_q.step == pytest.approx(1000.0)
     assert seen["noise"].p_q.sigma == pytest.approx(200.0, rel=0.25)
 
@@ -172,6 +174,21 @@ def test_a_rests_readings_are_counted_on_nine_levels_around_its_mode():
     np.testing.assert_array_equal(c, [2, 0, 0, 0, 3, 0, 0, 0, 2])
     q = S.Quantiser(STEP, SIGMA)
     assert abs(S.rest_value(np.array([1e5] * 30 + [1e5 + 6 * STEP]), q) - 1e5) < STEP
+
+
+def test_a_level_above_is_as_probable_as_the_level_below():
+    """The level probabilities are symmetric about the true value also far out, where a
+    difference of two CDFs near 1 would cancel to 0; so an outlier above moves a rest's value as
+    far as one below."""
+    for ratio in (S.MIN_RATIO, 0.2, 0.5):
+        P = S._level_probabilities(np.array([0.0]), ratio, S._LEVELS)[0]
+        np.testing.assert_allclose(np.log(P), np.log(P[::-1]), rtol=1e-9)
+    q = S.Quantiser(STEP, SIGMA)
+    base = [1e5] * 30
+    for k in (2, 3, 4):
+        up = S.rest_value(np.array(base + [1e5 + k * STEP]), q) - 1e5
+        down = S.rest_value(np.array(base + [1e5 - k * STEP]), q) - 1e5
+        assert up > 0 and up == pytest.approx(-down, abs=0.01 * STEP)
 
 
 def test_the_noise_estimate_uses_rests_of_five_readings_and_stays_on_its_grid():

@@ -6,8 +6,9 @@ stroke, pressure in 10 mbar steps). When the noise is small against the step (th
 pressure: 200 Pa against 1000 Pa), the reading's mean is not y: at rest a pressure between two
 levels reads as the nearer one for seconds. Compared with y itself, such a rest leaves a
 residual of up to half a step that is the same on every sample, which a least-squares fit
-absorbs into the parameters (on tuning clutch 3009 the truth's cost exceeded the solution's by
-1541, where the noise alone explains about 7; with the quantiser off, by 5).
+absorbs into the parameters (tuning clutch 3009, stage C without restarts: the truth's cost
+exceeded the solution's by 1474, where the noise alone explains about 7; with the ECU's
+quantisation taken out of the simulated sensors, by 5).
 
 The model here compares a reading with its expectation instead:
 
@@ -16,7 +17,9 @@ The model here compares a reading with its expectation instead:
 (the sawtooth y - Q(y) as a Fourier series, each term damped by the noise's characteristic
 function), and takes a rest's value as the maximum-likelihood level under it instead of the
 samples' mean. A reading with no step, or noise above 0.84 of a step (the bias is then below a
-millionth of a step; the truck's position: 5 um under 6.1 um steps), is left as it is.
+millionth of a step), is left as it is. (The truck's position, 5 um of noise under 6.1 um steps,
+is 0.82 of a step: a bias below 6e-7 of a step if modelled; from a CAN log no step is found at
+all, its levels re-encoded at 0.5 um being 6.0 or 6.5 um apart.)
 """
 from __future__ import annotations
 
@@ -51,8 +54,9 @@ class Quantiser:
 def detect_step(diffs: np.ndarray) -> Optional[float]:
     """The quantisation step of a channel from differences of consecutive quiet readings, or
     None: the smallest nonzero difference, when (almost) every nonzero difference is a whole
-    multiple of it. (The log's own resolution passes this test too; its noise is then many steps
-    and the model below is the identity.)"""
+    multiple of it. (A continuous reading re-encoded at the log's resolution passes this test
+    too; its noise is then many steps and the model below is the identity. One stray difference
+    smaller than the step makes it the step, which also turns the model off.)"""
     d = np.abs(np.asarray(diffs, float))
     d = d[np.isfinite(d) & (d > 0)]
     if d.size < 20:
@@ -68,8 +72,11 @@ def _level_probabilities(offset: np.ndarray, ratio: float, levels: np.ndarray) -
     """P(reading = level c | true value offset) in steps, for each offset (rows) and c (columns)."""
     from scipy.special import ndtr
     o = offset[:, None]
-    return np.clip(ndtr((levels[None, :] + 0.5 - o) / ratio) - ndtr((levels[None, :] - 0.5 - o) / ratio),
-                   1e-300, 1.0)
+    hi, lo = (levels[None, :] + 0.5 - o) / ratio, (levels[None, :] - 0.5 - o) / ratio
+    # Above the offset both CDFs are near 1 and their difference cancels to 0: take the upper
+    # tails there instead, so that a level k above is as probable as the level k below.
+    p = np.where(lo > 0.0, ndtr(-lo) - ndtr(-hi), ndtr(hi) - ndtr(lo))
+    return np.clip(p, 1e-300, 1.0)
 
 
 _LEVELS = np.arange(-4, 5, dtype=float)
@@ -79,7 +86,8 @@ _OFFSETS = np.linspace(-1.0, 1.0, 401)
 def _rest_counts(samples: np.ndarray, step: float):
     k = np.round(np.asarray(samples, float) / step)
     k = k[np.isfinite(k)]
-    mode = float(np.bincount((k - k.min()).astype(int)).argmax() + k.min())
+    vals, n = np.unique(k, return_counts=True)   # not a bincount over the whole span
+    mode = float(vals[int(np.argmax(n))])
     c = np.clip(k - mode, _LEVELS[0], _LEVELS[-1]).astype(int) - int(_LEVELS[0])
     return mode, np.bincount(c, minlength=len(_LEVELS)).astype(float)
 
@@ -88,8 +96,9 @@ def estimate_sigma(rests: Sequence[np.ndarray], step: float) -> float:
     """The noise before the quantiser (SI) by maximum likelihood over rests (each an array of the
     readings of one constant true value), on a grid of sigma / step from MIN_RATIO to MAX_RATIO.
     Each rest's offset from its level is integrated out over a uniform prior, not profiled: the
-    likeliest offset of each of many short rests would make the noise look smaller than it is
-    (0.58 of it on a simulated set of 150 rests of 60 readings at sigma / step 0.2)."""
+    likeliest offset of each of many short rests makes the noise look smaller than it is (on
+    simulated sets of 150 rests of 60 readings at sigma / step 0.2, seeds 0-3: 0.92-0.97 of it
+    profiled, 1.02 integrated out)."""
     from scipy.special import logsumexp
     counts = [_rest_counts(r, step)[1] for r in rests if np.sum(np.isfinite(r)) >= 5]
     if not counts:
