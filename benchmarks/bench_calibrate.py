@@ -12,7 +12,7 @@ errors, whether each 95 % interval holds the truth, the fidelity (IV on the cali
 against IV on the true clutch on a held-out sequence, MATLAB compare's fit %), an ordinary log's
 load curve (30 s of benchmark and random steps under IV, no plan) and the time.
 
-    python benchmarks/bench_calibrate.py [--clutches 20] [--json out.json] [--restarts N]
+    python benchmarks/bench_calibrate.py [--clutches 20] [--json out.json] [--restarts N] [--quantiser]
 """
 from __future__ import annotations
 
@@ -86,7 +86,7 @@ def held_out_reference(seed: int) -> np.ndarray:
     return np.concatenate([sequences.benchmark(), random_ref(seed + 5000, 10.0)])
 
 
-def one(seed: int, valveset: int, tmp: str, restarts=None) -> dict:
+def one(seed: int, valveset: int, tmp: str, restarts=None, quantiser: bool = False) -> dict:
     truth = fit.clone(draw_clutch(seed, valveset))
     ref = plan.plan_reference(valveset, 120.0)
     run = cc.simulate(ref, "IV", valveset, plant=truth)
@@ -94,7 +94,8 @@ def one(seed: int, valveset: int, tmp: str, restarts=None) -> dict:
     can_log(run, log)
     t = time.perf_counter()
     own0, kids0 = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
-    cal = calibrate(log, valveset) if restarts is None else calibrate(log, valveset, restarts=restarts)
+    kw = {} if restarts is None else {"restarts": restarts}
+    cal = calibrate(log, valveset, quantiser=quantiser, **kw)
     seconds = time.perf_counter() - t
     own1, kids1 = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
     # CPU seconds (user + system) of this process and of the bootstrap's workers: on a loaded
@@ -153,7 +154,7 @@ def one(seed: int, valveset: int, tmp: str, restarts=None) -> dict:
                            random_ref(seed + 6000, 21.0)])
     orun = cc.simulate(oref, "IV", valveset, plant=truth)
     try:
-        ocal = calibrate(orun, valveset, bootstrap=0)  # only its load curve is scored
+        ocal = calibrate(orun, valveset, bootstrap=0, quantiser=quantiser)  # only its load curve is scored
         out["ordinary_fl_error"] = fl_error(ocal.plant_params, truth)
     except ValueError as e:
         out["ordinary_fl_error"] = None
@@ -207,6 +208,8 @@ def main() -> int:
     ap.add_argument("--valveset", type=int, default=2)
     ap.add_argument("--json", default=None)
     ap.add_argument("--restarts", type=int, default=None, help="stage C's restarts (default: calibrate's)")
+    ap.add_argument("--quantiser", action="store_true",
+                    help="calibrate with the sensors' ADC quantiser modelled (calibrate(quantiser=True))")
     ap.add_argument("--summarise", metavar="JSON", help="only the summary of a run's JSON (also of a stopped run)")
     args = ap.parse_args()
     if args.summarise:
@@ -216,7 +219,7 @@ def main() -> int:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for s in range(args.first_seed, args.first_seed + args.clutches):
-            r = one(s, args.valveset, tmp, args.restarts)
+            r = one(s, args.valveset, tmp, args.restarts, args.quantiser)
             rows.append(r)
             if args.json:  # after every clutch, so that a stopped run keeps what it measured
                 with open(args.json, "w") as f:
