@@ -472,3 +472,12 @@ def test_a_steps_air_is_taken_in_double_precision_from_a_float32_trace():
     exact = (float(cum[199]) - float(cum[99])) * 1e3
     assert exact != float(np.float32(cum[199] - cum[99])) * 1e3   # float32 rounding would show
     assert m.step_metrics(run)[1].air_supplied_g == exact
+
+
+def test_a_run_without_engage_steps_shows_a_dash_under_req_met():
+    """No engage-area step: the requirement is not judged, and the comparison says '-' there."""
+    tot = m.run_metrics(FakeRun(np.full(500, 10 * MM), np.full(500, 10 * MM)))
+    assert tot["requirement_met"] is None
+    head, row = m.format_comparison([("cfg", tot)]).splitlines()
+    end = head.index("req met") + len("req met")
+    assert row[end - len("req met"):end] == "      -"
