@@ -167,6 +167,22 @@ TEST_CASE("E2E loss monitor: a frame with no counter gap to the last accepted on
   CHECK(m.lost() == 0);
 }
 
+TEST_CASE("E2E loss monitor: a forward jump too long for the counter check is accepted and its gap counted") {
+  // One sender that lost more frames than the counter check allows (WrongSequence, a jump forward
+  // of under kBackDelta: no two-sender evidence): its frame becomes the last accepted one and the
+  // frames it skipped count as lost, so that a stream losing frames reaches the loss limit.
+  E2EMonitor m{E2EWindowParams{}};
+  std::uint8_t d[8] = {0, 3, 0, 0, 0, 0, 0, 0};
+  m.on_frame(true, can::CounterStatus::Initial, d);
+  d[1] = 9;  // 4 .. 8 lost: a jump of 6
+  m.on_frame(true, can::CounterStatus::WrongSequence, d);
+  CHECK(m.conflicts() == 0);
+  CHECK(m.lost() == 5);
+  d[1] = 10;  // in sequence after the accepted jump: nothing more lost
+  m.on_frame(true, can::CounterStatus::Ok, d);
+  CHECK(m.lost() == 5);
+}
+
 TEST_CASE("E2E status mapping: decode failures are errors, accepted counters OK") {
   using CS = can::CounterStatus;
   CHECK(e2e_status(false, CS::Ok) == E2EStatus::Error);
