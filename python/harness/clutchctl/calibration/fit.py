@@ -83,17 +83,21 @@ class Noise:
     p_q: Optional[Quantiser] = None
 
 
+def _quiet_diffs(records: Sequence[Record], channel: str) -> np.ndarray:
+    """The finite first differences of one channel ("x1" or "p") between consecutive quiet
+    ticks (valves closed, the command known), over all records."""
+    out = []
+    for r in records:
+        quiet = (r.cmd == 0) & r.cmd_known
+        d = np.diff(getattr(r, channel))[quiet[1:] & quiet[:-1]]
+        out.append(d[np.isfinite(d)])
+    return np.concatenate(out) if out else np.zeros(0)
+
+
 def estimate_noise(records: Sequence[Record]) -> Noise:
     """Measurement noise from the data: the median absolute first difference of quiet ticks
     (valves closed) / (0.6745 sqrt 2), floored at a quarter of the quantisation seen."""
-    dx, dp = [], []
-    for r in records:
-        quiet = (r.cmd == 0) & r.cmd_known
-        q = quiet[1:] & quiet[:-1]
-        a, b = np.diff(r.x1)[q], np.diff(r.p)[q]
-        dx.append(a[np.isfinite(a)])
-        dp.append(b[np.isfinite(b)])
-    dx_all, dp_all = np.concatenate(dx), np.concatenate(dp)
+    dx_all, dp_all = _quiet_diffs(records, "x1"), _quiet_diffs(records, "p")
 
     def sigma(d: np.ndarray, floor: float) -> float:
         if d.size < 10:
@@ -113,12 +117,7 @@ def model_quantisers(records: Sequence[Record], rests: Sequence[Rest], noise: No
     the rests' values taken under it. Channels without one are left as they are."""
     qs: Dict[str, Optional[Quantiser]] = {}
     for ch in ("x1", "p"):
-        diffs = []
-        for r in records:
-            quiet = (r.cmd == 0) & r.cmd_known
-            q = quiet[1:] & quiet[:-1]
-            diffs.append(np.diff(getattr(r, ch))[q])
-        step = detect_step(np.concatenate(diffs)) if diffs else None
+        step = detect_step(_quiet_diffs(records, ch))
         qs[ch] = None
         if step is not None:
             sigma = estimate_sigma([getattr(records[r.record], ch)[r.begin:r.end] for r in rests], step)
