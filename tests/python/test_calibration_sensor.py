@@ -210,3 +210,43 @@ def test_the_expected_reading_of_integer_values():
     q = S.Quantiser(STEP, SIGMA)
     y = np.array([100_250, 100_500], dtype=np.int64)
     np.testing.assert_allclose(S.expected_reading(y, q), S.expected_reading(y.astype(float), q))
+
+
+def test_the_quiet_differences_are_those_between_consecutive_closed_known_ticks():
+    p = np.array([0.0, 1.0, 3.0, 6.0, 10.0, 15.0, np.nan, 28.0])
+    cmd = np.array([0, 0, 1, 0, 0, 0, 0, 0], np.uint8)
+    known = np.array([True, True, True, True, False, True, True, True])
+    rec = Record("q", np.zeros(8), p, cmd, known, kind="run")
+    # pairs (0,1) quiet; (1,2), (2,3) touch a command; (3,4), (4,5) an unknown one; (5,6), (6,7) a NaN
+    np.testing.assert_array_equal(F._quiet_diffs([rec], "p"), [1.0])
+    np.testing.assert_array_equal(F._quiet_diffs([rec, rec], "p"), [1.0, 1.0])
+    assert F._quiet_diffs([], "p").shape == (0,)
+
+
+def test_both_channels_quantised_each_gets_its_model_and_the_noise_levels_stay():
+    """A position quantised as coarsely as the pressure (10 um steps under 2 um of noise) is
+    modelled too, its rests taken at their likeliest level; the noise levels handed in stay."""
+    rng = np.random.default_rng(13)
+    n, k = 80, 40
+    xs, ps, cmd = [], [], []
+    for _ in range(k):
+        x, p = 5e-3 + rng.uniform(0, 5e-5), 1e5 + rng.uniform(0, 5 * STEP)
+        xs.append(quantised(np.full(n, x), 2e-6, 1e-5, rng))
+        ps.append(quantised(np.full(n, p), SIGMA, STEP, rng))
+        c = np.zeros(n, np.uint8)
+        c[0] = 1
+        cmd.append(c)
+    cmd = np.concatenate(cmd)
+    rec = Record("r", np.concatenate(xs), np.concatenate(ps), cmd, np.ones(cmd.size, bool), kind="run")
+    rests = [F.Rest(0, n * j + 5, n * j + n, 0.0, 0.0, 0) for j in range(k)]
+    noise, out = F.model_quantisers([rec], rests, F.Noise(5e-6, 300.0))
+    assert (noise.x1, noise.p) == (5e-6, 300.0)
+    assert noise.x1_q.step == pytest.approx(1e-5) and noise.x1_q.sigma == pytest.approx(2e-6, rel=0.3)
+    for r in out:
+        assert r.x1 == S.rest_value(rec.x1[r.begin:r.end], noise.x1_q)
+        assert r.p == S.rest_value(rec.p[r.begin:r.end], noise.p_q)
+    # pressure noise of two steps: its quantiser has no bias to model (the estimate tops the grid)
+    noisy = Record("n", rec.x1, quantised(np.repeat(1e5 + rng.uniform(0, 5 * STEP, k), n), 2 * STEP, STEP, rng),
+                   cmd, np.ones(cmd.size, bool), kind="run")
+    noise2, _ = F.model_quantisers([noisy], rests, F.Noise(5e-6, 300.0))
+    assert noise2.p_q is None and noise2.x1_q is not None
