@@ -30,6 +30,7 @@ void RobustCore::reset() noexcept {
   pair_pending_ = false;
   pulse_pred_ = 0.0;
   have_rest_ = false;
+  quiet_since_rest_ = false;
   rest_x3_ = rest_x_ = 0.0;
   hold_x_ = 0.0;
   hold_ticks_ = 0;
@@ -125,7 +126,13 @@ void RobustCore::on_rest(double xa, double pa) noexcept {
   // Off the rest stop only: there the stop carries the load. A rest after a pulse that did not
   // move the piston lies inside the stick band: the weaker measurement.
   const bool stuck = after_pulse && !moved;
-  if (p_.adapt_load && xa > 2.0 * near_zero_) est_.rest(xa, pa, dir_, stuck ? p_.stuck_noise : p_.force_noise);
+  // No valve since the last rest and the piston where it was: the same balance measured again
+  // (a new target from Hold re-settles on the rest it already learnt from, once per target, or
+  // per period while a ramp moves the target). It adds no information: not learnt twice.
+  const bool repeat = have_rest_ && quiet_since_rest_ && std::fabs(dx) <= kMoved;
+  if (p_.adapt_load && xa > 2.0 * near_zero_ && !repeat)
+    est_.rest(xa, pa, dir_, stuck ? p_.stuck_noise : p_.force_noise);
+  quiet_since_rest_ = true;
   rest_x3_ = x3a;
   rest_x_ = xa;
   have_rest_ = true;
@@ -239,6 +246,7 @@ void RobustCore::commit(int w) noexcept {
   if (mode_ == RobustMode::Pulse && w == pulse_dir_ && w != 0) {
     if (--pulse_left_ <= 0) mode_ = RobustMode::Settle;  // closes next period
   }
+  if (w != 0) quiet_since_rest_ = false;
   air_.commit(w);
 }
 

@@ -520,33 +520,53 @@ TEST_CASE("hold_wake: Hold re-plans only once its rest really moved, after hold_
   CHECK(!rp.validate().empty());
 }
 
-TEST_CASE("a new target near a holding piston is a new rest test: the still window after it is a rest again") {
+TEST_CASE("a new target near a holding piston re-tests the rest, but the same rest is not learnt twice") {
   // Hold learns nothing from its still windows (the rest it was decided at is already in the
-  // estimate); a new target small enough for no move leaves Hold for Settle, whose first still
-  // window is a rest: one more estimate update (eq (IV.3)), then Hold again (1.5 fine_tol off:
-  // the planner sends no pulse that short). Under the same target Hold stays without updates.
+  // estimate). A new target small enough for no move leaves Hold for Settle, whose first still
+  // window passes the rest test; with no valve since the rest learnt and the piston where it
+  // was, it is the same balance measured again: no estimate update, the estimate unchanged
+  // (issue 21: a rest that adds no information does not move the estimate). A target ramp (a
+  // new target every period, the 'smooth' sequence) does the same each period. The piston
+  // moved (the load changed under it, valves closed): a new rest, learnt.
   const ControllerParams cp = iv(1);
   const double x0 = 5e-3, tol = cp.robust.fine_tol;
-  const double p = p_eq(cp.model, cp.model.Kl, cp.model.Ml, cp.model.Ll, x0);
+  const double p = p_eq(cp.model, cp.model.Kl, cp.model.Ml, cp.model.Ll, x0) + 400.0;
   auto holding = [&](RobustCore& core) {
     for (int k = 0; k < 2000 && core.mode() != RobustMode::Hold; ++k) core.commit(core.want(x0, p, x0));
     for (int k = 0; k < 50; ++k) core.commit(core.want(x0, p, x0));
     return core.mode() == RobustMode::Hold;
   };
+  auto same = [](const LoadEstimate& a, const LoadEstimate& b) {
+    return a.Kl == b.Kl && a.Ml == b.Ml && a.Ll == b.Ll && a.Fc == b.Fc && a.updates == b.updates;
+  };
   for (const double sign : {1.0, -1.0}) {
-    RobustCore moved(cp.model, cp.robust, cp.period, cp.near_zero);
-    CHECK(holding(moved));
-    const int before = moved.load(x0).updates;
-    CHECK(before == 1);  // the first rest
-    const int w = moved.want(x0, p, x0 + sign * 1.5 * tol);
+    RobustCore core(cp.model, cp.robust, cp.period, cp.near_zero);
+    CHECK(holding(core));
+    const LoadEstimate before = core.load(x0);
+    CHECK(before.updates == 1);  // the first rest
+    CHECK(before.Kl != cp.model.Kl);  // and it moved the estimate (the rest is 400 Pa off the preset)
+    const int w = core.want(x0, p, x0 + sign * 1.5 * tol);
     CHECK(w == 0);
-    CHECK(moved.load(x0).updates == before + 1);
-    CHECK(moved.mode() == RobustMode::Hold);
-    RobustCore kept(cp.model, cp.robust, cp.period, cp.near_zero);
-    CHECK(holding(kept));
-    for (int k = 0; k < 200; ++k) kept.commit(kept.want(x0, p, x0));
-    CHECK(kept.load(x0).updates == before);
-    CHECK(kept.mode() == RobustMode::Hold);
+    core.commit(w);
+    CHECK(core.mode() == RobustMode::Hold);
+    CHECK(same(core.load(x0), before));
+    // A ramp of targets within the band, one per period.
+    for (int k = 1; k <= 200; ++k) {
+      const int wk = core.want(x0, p, x0 + sign * (1.5 - 0.005 * k) * tol);
+      CHECK(wk == 0);
+      core.commit(wk);
+    }
+    CHECK(same(core.load(x0), before));
+    // The piston sank 50 um with the valves closed: a new rest, learnt once.
+    const double x1 = x0 - 50e-6;
+    for (int k = 0; k < 200; ++k) core.commit(core.want(x1, p, x1));
+    CHECK(core.load(x0).updates == before.updates + 1);
+    CHECK(core.load(x0).Kl != before.Kl);
+    // Under the same target Hold stays without updates.
+    const LoadEstimate moved = core.load(x0);
+    for (int k = 0; k < 200; ++k) core.commit(core.want(x1, p, x1));
+    CHECK(same(core.load(x0), moved));
+    CHECK(core.mode() == RobustMode::Hold);
   }
 }
 
