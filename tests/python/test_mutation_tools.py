@@ -130,3 +130,106 @@ def test_the_ci_sample_names_existing_tests():
         text = (root / path).read_text()
         pattern = rf"^def {re.escape(name)}\(" if path.endswith(".py") else rf'^TEST_CASE\("{re.escape(name)}"\)'
         assert re.search(pattern, text, re.M), e["killed_by"]
+
+
+# --- equivalent.toml names what it argues (tools/mutation/equivalents.py) ---------------------
+eq = _load("equivalents")
+
+
+def test_every_equivalent_entry_still_names_the_change_it_argues():
+    """Each [[python]] entry of equivalent.toml stores its mutant's change and the hash of its
+    function then: an unchanged hash means mutmut still numbers that function's mutants as when
+    the change was checked, so the name still makes it. A function edited since fails here: run
+    `.venv/bin/python tools/mutation/equivalents.py --write` (it regenerates the mutants and
+    compares), then reread the reason. Each [[cpp]] id must be a mutant of the current source
+    with the stored text (an edit above its line moves it: the entry would silently stop
+    applying)."""
+    entries = eq.load()
+    assert entries["python"] and entries["cpp"]
+    edited = [e["name"] for e in entries["python"]
+              if not e.get("change") or e.get("function_hash") != eq.current_hash(e["name"])]
+    assert not edited, ("functions edited since their equivalent.toml entry was checked (run "
+                        "tools/mutation/equivalents.py --write, then reread each reason): " + ", ".join(edited))
+    by_id = eq.cpp_mutants_by_id()   # universalmutator (make install): missing, this fails
+    stale = [f"{e['id']} ({e['reason'][:40]}...): {msg}" for e in entries["cpp"]
+             for status, msg in [eq.judge_cpp(e, by_id)] if status != "ok"]
+    assert not stale, "equivalent.toml's [[cpp]] entries that name no current mutant:\n" + "\n".join(stale)
+
+
+def test_a_renumbered_python_entry_is_stale_and_an_edited_function_needs_a_unique_change():
+    entry = {"name": "clutchctl.sequences.x_f__mutmut_60", "change": ["- a = b < c", "+ a = b <= c"],
+             "function_hash": "h0", "reason": "r"}
+    assert eq.judge_python(entry, ["- a = b < c", "+ a = b <= c"], "h0")[0] == "ok"
+    # mutmut renumbered the function: mutant 60 is another change now.
+    assert eq.judge_python(entry, ["- a = b < c", "+ a = b > c"], "h1")[0] == "stale"
+    assert eq.judge_python(entry, None, "h1")[0] == "stale"             # no mutant 60 any more
+    # Edited, the same change at the same number: counted, unless another mutant makes it too.
+    assert eq.judge_python(entry, entry["change"], "h1", makers=[entry["name"]])[0] == "edited"
+    assert eq.judge_python(entry, entry["change"], "h1",
+                           makers=[entry["name"], "clutchctl.sequences.x_f__mutmut_9"])[0] == "ambiguous"
+    assert eq.judge_python(dict(entry, change=[]), entry["change"], "h0")[0] == "unchecked"
+    assert set(eq.COUNTED) == {"ok", "edited"}
+
+
+def test_the_stored_change_is_the_diffs_changed_lines_and_the_hash_sees_only_code(tmp_path):
+    diff = ("--- src/clutchctl/m.py\n+++ src/clutchctl/m.py\n@@ -3,7 +3,7 @@\n"
+            "     x = 1\n-    return a - 1\n+    return a + 1\n ")
+    assert eq.change_of(diff) == ["- return a - 1", "+ return a + 1"]
+    assert eq.split_name("clutchctl.calibration.result.xǁCalibrationǁtext__mutmut_41") == (
+        "clutchctl.calibration.result", "xǁCalibrationǁtext", 41)
+    src = tmp_path / "m.py"
+    src.write_text("def f(a):\n    x = 1\n    return a - 1\n\n\nclass C:\n    def g(self):\n        return 2\n")
+    h = eq.function_hash(eq.function_source(src, "x_f"))
+    assert eq.function_source(src, "xǁCǁg").strip() == "def g(self):\n        return 2"
+    assert eq.function_source(src, "x_g") is None
+    src.write_text("def f(a):\n\n        x = 1\n        return a - 1\n")        # blank lines, indentation
+    assert eq.function_hash(eq.function_source(src, "x_f")) == h
+    src.write_text("def f(a):\n    x = 1\n    y = a\n    return a - 1\n")      # a line added
+    assert eq.function_hash(eq.function_source(src, "x_f")) != h
+
+
+def test_the_campaign_counts_a_stale_python_entry_as_survived(monkeypatch):
+    """py_mutants counts an equivalent.toml entry only while the named mutant makes the stored
+    change (here the real function's hash; mutmut's diffs stand in for a staged tree)."""
+    name = "clutchctl.sequences.x_from_points__mutmut_60"
+    entry = {"name": name, "change": ["- i = 1", "+ i = 2"], "function_hash": eq.current_hash(name), "reason": "r"}
+    diffs = {name: "--- a\n+++ a\n@@ -1 +1 @@\n-i = 1\n+i = 2"}
+    monkeypatch.setattr(eq, "mutant_diffs", lambda stage, names: {n: diffs.get(n) for n in names})
+    good, stale = py.checked_equivalents(pathlib.Path("."), {name: entry}, [name], [name])
+    assert good == {name: "r"} and stale == {}
+    diffs[name] = "--- a\n+++ a\n@@ -1 +1 @@\n-i = 1\n+i = 3"          # renumbered: another change
+    good, stale = py.checked_equivalents(pathlib.Path("."), {name: entry}, [name], [name])
+    assert good == {} and stale[name].startswith("stale")
+
+
+def test_a_cpp_entry_counts_only_while_its_id_is_a_mutant_of_the_source():
+    m = {"id": "abc", "file": "cpp/plant/plant.cpp", "line": 156, "original": "a < b;", "mutant": "a <= b;"}
+    text = {k: m[k] for k in ("file", "line", "original", "mutant")}
+    assert eq.judge_cpp(dict(text, id="abc", reason="r"), {"abc": m})[0] == "ok"
+    assert eq.judge_cpp(dict(text, id="abc", reason="r"), {})[0] == "stale"          # the line moved
+    assert eq.judge_cpp(dict(text, id="abc", line=127, reason="r"), {"abc": m})[0] == "stale"
+    moved = dict(m, id="def", line=160)
+    assert eq.cpp_candidates(dict(text, id="abc"), {"def": moved}) == [moved]
+    good, stale = cpp.checked_equivalents({"abc": dict(text, id="abc", reason="r"),
+                                           "old": dict(text, id="old", reason="s")}, [m], ["plant"])
+    assert good == {"abc": "r"} and list(stale) == ["old"]
+    # An entry of a room the run did not generate is not reported by it.
+    assert cpp.checked_equivalents({"old": dict(text, id="old", reason="s")}, [], ["node"])[1] == {}
+
+
+def test_the_fields_are_written_after_the_name_and_the_rest_is_kept():
+    text = ('# head\n\n[[python]]\nname = "clutchctl.m.x_f__mutmut_1"\nreason = "r \\"q\\""\n\n'
+            '[[cpp]]\nid = "abc"\nfile = "old"\nreason = "s"\n')
+    out = eq.rewrite(text, {"clutchctl.m.x_f__mutmut_1": {"change": ["- a", '+ "b"'], "function_hash": "h"},
+                            "abc": {"file": "cpp/x.cpp", "line": 3, "original": "a;", "mutant": "b;"}})
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python < 3.11
+        import tomli as tomllib
+    data = tomllib.loads(out)
+    assert out.startswith("# head\n") and data["python"][0] == {
+        "name": "clutchctl.m.x_f__mutmut_1", "change": ["- a", '+ "b"'], "function_hash": "h", "reason": 'r "q"'}
+    assert data["cpp"][0] == {"id": "abc", "file": "cpp/x.cpp", "line": 3, "original": "a;", "mutant": "b;", "reason": "s"}
+    again = eq.rewrite(out, {"clutchctl.m.x_f__mutmut_1": {"function_hash": "h2"}})
+    assert tomllib.loads(again)["python"][0]["change"] == ["- a", '+ "b"']
+    assert tomllib.loads(again)["python"][0]["function_hash"] == "h2"

@@ -164,7 +164,24 @@ def load_equivalent() -> dict:
     path = HERE / "equivalent.toml"
     if not path.exists():
         return {}
-    return {e["id"]: e["reason"] for e in tomllib.loads(path.read_text()).get("cpp", [])}
+    return {e["id"]: e for e in tomllib.loads(path.read_text()).get("cpp", [])}
+
+
+def checked_equivalents(entries: dict, mutants: list, rooms) -> tuple:
+    """Of the equivalent.toml entries (id -> entry), the reasons of those that name a mutant of
+    the current source with their stored text (equivalents.py), and the entries of the rooms
+    generated (``mutants``: every mutant of ``rooms``) that name none: stale, never counted."""
+    sys.path.insert(0, str(HERE))
+    import equivalents
+    by_id = {m["id"]: m for m in mutants}
+    good, stale = {}, {}
+    for i, e in entries.items():
+        status, message = equivalents.judge_cpp(e, by_id)
+        if status != "stale":
+            good[i] = e["reason"]
+        elif e["file"].split("/")[1] in rooms if "file" in e else set(rooms) == set(ROOMS):
+            stale[i] = message  # an entry without its file only by a run of every room
+    return good, stale
 
 
 def reseed(mutants: list, seed: str) -> None:
@@ -237,6 +254,10 @@ def main(argv=None) -> int:
                 m["room"] = room
                 mutants.append(m)
     total = len(mutants)
+    equivalent, stale_equivalent = checked_equivalents(load_equivalent(), mutants, args.rooms)
+    for i, why in sorted(stale_equivalent.items()):
+        print(f"cpp mutation: STALE equivalent.toml entry {i}: {why}; it counts for nothing: review it "
+              "(tools/mutation/equivalents.py)", file=sys.stderr)
     fixed, stale = match_fixed(mutants, load_fixed(args.fixed)) if args.fixed else ([], [])
     if stale:
         for e in stale:
@@ -269,7 +290,6 @@ def main(argv=None) -> int:
         done = {json.loads(line)["id"] for line in args.out.read_text().splitlines() if line.strip()}
     elif args.out.exists():
         args.out.unlink()
-    equivalent = load_equivalent()
     programs = ctest_programs(args.build)
     if not build_tests(args.build, programs, 3600):
         sys.exit("cpp mutation: the unmutated tree does not build")

@@ -69,7 +69,9 @@ def installed_package() -> Path:
     return Path(out)
 
 
-def stage(dest: Path, rooms: list) -> None:
+def stage(dest: Path, rooms: list, only: list | None = None) -> None:
+    """The staged tree in ``dest`` for the rooms' modules and tests (``only``: mutate only these
+    of their files, as ``src/clutchctl/...`` paths)."""
     if dest.exists():
         shutil.rmtree(dest)
     pkg = dest / "src" / "clutchctl"
@@ -86,7 +88,7 @@ def stage(dest: Path, rooms: list) -> None:
     (dest / "benchmarks").mkdir()
     shutil.copy2(ROOT / "benchmarks/bench_calibrate.py", dest / "benchmarks")
     pytest_opts = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]
-    only = [p for room in rooms for p in MODULES[room]]
+    only = only if only is not None else [p for room in rooms for p in MODULES[room]]
     tests = [t for room in rooms for t in TESTS[room]]
     (dest / "pyproject.toml").write_text(
         "[tool.mutmut]\n"
@@ -159,7 +161,23 @@ def load_equivalent() -> dict:
     path = HERE / "equivalent.toml"
     if not path.exists():
         return {}
-    return {e["name"]: e["reason"] for e in tomllib.loads(path.read_text()).get("python", [])}
+    return {e["name"]: e for e in tomllib.loads(path.read_text()).get("python", [])}
+
+
+def checked_equivalents(dest: Path, entries: dict, names: list, generated: list) -> tuple:
+    """Of the equivalent.toml entries for ``names`` (survivors), the reasons of those whose
+    mutant still makes the stored change (equivalents.py: name -> reason), and the others
+    (name -> why not), which count as survived."""
+    sys.path.insert(0, str(HERE))
+    import equivalents
+    asked = [entries[n] for n in names if n in entries]
+    good, stale = {}, {}
+    for e, status, message, _ in equivalents.check_python(asked, dest, generated):
+        if status in equivalents.COUNTED:
+            good[e["name"]] = e["reason"]
+        else:
+            stale[e["name"]] = f"{status}: {message}"
+    return good, stale
 
 
 def tally(results: list) -> dict:
@@ -242,15 +260,25 @@ def main(argv=None) -> int:
         print(f"py mutation: mutmut exited {r.returncode}", file=sys.stderr)
         return r.returncode
     import fnmatch
-    equivalent = load_equivalent()
-    results = [x for x in read_results(args.stage) if x["room"] in args.rooms
+    generated = read_results(args.stage)
+    results = [x for x in generated if x["room"] in args.rooms
                and any(fnmatch.fnmatch(x["name"], p) for p in patterns)]
+    # An entry of equivalent.toml counts only while its mutant makes the change it argues
+    # (mutmut renumbers an edited function's mutants): equivalents.py.
+    equivalent, stale = checked_equivalents(args.stage, load_equivalent(),
+                                            [x["name"] for x in results if x["status"] == "survived"],
+                                            [x["name"] for x in generated])
     for x in results:
         if x["status"] == "survived" and x["name"] in equivalent:
             x["status"], x["reason"] = "equivalent", equivalent[x["name"]]
+        elif x["name"] in stale:
+            x["stale_equivalent"] = stale[x["name"]]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=1))
     print(summary(results))
+    for name, why in sorted(stale.items()):
+        print(f"py mutation: STALE equivalent.toml entry {name} ({why}): counted as survived; "
+              "review it (tools/mutation/equivalents.py)", file=sys.stderr)
     print(f"py mutation: {len(results)} mutants in {time.time() - t0:.0f} s")
     missed = [x["name"] for x in results if x["name"] in fixed and x["status"] not in ("killed", "timeout")]
     for n in missed:
