@@ -293,6 +293,20 @@ def test_a_name_saved_in_toml_is_loaded_back(tmp_path):
     assert sq.load(path).label == "sequence named.toml"   # no name: the file's label
 
 
+def test_a_points_profile_from_a_file_keeps_its_label(tmp_path):
+    """A points profile is labelled as a step sequence is: the file's name, or the TOML's name
+    (a mutation survivor, _rows_to_sequence_125, dropped the label of a points profile only)."""
+    ramp = tmp_path / "ramp.csv"
+    ramp.write_text("time_s,position_mm\n0,0\n0.5,5\n")
+    seq = sq.load(ramp)
+    assert seq.steps is None and seq.label == "sequence ramp.csv"
+    named = tmp_path / "ramp.toml"
+    named.write_text('name = "slow ramp"\n[[point]]\ntime_s = 0\nposition_mm = 0\n'
+                     "[[point]]\ntime_s = 0.5\nposition_mm = 5\n")
+    seq = sq.load(named)
+    assert seq.steps is None and seq.label == "slow ramp"
+
+
 def test_saving_to_another_suffix_names_the_file(tmp_path):
     path = tmp_path / "steps.txt"
     with pytest.raises(SequenceError, match=r"steps\.txt: sequence files must end in \.csv or \.toml") as e:
