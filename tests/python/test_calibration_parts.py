@@ -1,7 +1,8 @@
 """The calibration's parts on hand-made inputs, without a calibration run: the result
 (calibration/result.py: a Calibration written to clutch.toml and read back, its provenance,
 estimates and plant tables as written; TOML strings and keys escaped; the text table's display
-units), the plan's staircase (plan.py) and a run's columns as a record (record.py). Quick and in
+units), the plan's staircase (plan.py), a run's columns as a record (record.py) and the
+measurement noise of quiet readings (fit.estimate_noise). Quick and in
 this process, so that mutmut's campaign sees them (test_calibration.py needs whole calibrations)."""
 import math
 import sys
@@ -270,3 +271,85 @@ def test_clutch_toml_is_utf8_whatever_the_locale(tmp_path):
     subprocess.run([sys.executable, "-c", code, str(path)], env=env, check=True, cwd=tmp_path)
     with open(path, "rb") as f:
         assert tomllib.load(f)["calibration"]["logs"] == [{"name": ODD_NAME, "sha256": "", "kind": ""}]
+
+
+# --- The measurement noise (fit.estimate_noise) on hand-made records -------------------------
+
+def _quiet_record(x1, p):
+    """A record with the valves closed and every command known throughout."""
+    from clutchctl.calibration.record import Record
+    n = len(x1)
+    return Record("quiet", np.asarray(x1, float), np.asarray(p, float), np.zeros(n, np.uint8),
+                  np.ones(n, bool), kind="run")
+
+
+def test_the_noise_of_white_readings_is_their_standard_deviation_channel_by_channel():
+    """Independent Gaussian readings: their first differences have sd sigma sqrt 2, and the
+    median absolute deviation of a normal is 0.6745 sd, so the estimate is sigma, each channel its
+    own (2 um and 300 Pa here; 20,000 readings: the estimator's error is about 1 %)."""
+    from clutchctl.calibration import fit as F
+    rng = np.random.default_rng(5)
+    n = 20000
+    noise = F.estimate_noise([_quiet_record(5e-3 + 2e-6 * rng.standard_normal(n),
+                                            1.5e5 + 300.0 * rng.standard_normal(n))])
+    assert noise.x1 == pytest.approx(2e-6, rel=0.04)
+    assert noise.p == pytest.approx(300.0, rel=0.04)
+    assert noise.x1_q is None and noise.p_q is None
+
+
+def test_a_steady_drift_with_the_valves_closed_is_no_noise():
+    """The differences are taken about their median: a piston creeping at a steady 2 mm/s and a
+    pressure leaking at a steady 2 bar/s (valves closed) give the same estimate as the same
+    noise without the drift."""
+    from clutchctl.calibration import fit as F
+    rng = np.random.default_rng(6)
+    n = 2000
+    ex, ep = 1e-6 * rng.standard_normal(n), 200.0 * rng.standard_normal(n)
+    k = np.arange(n)
+    still = F.estimate_noise([_quiet_record(5e-3 + ex, 6e5 + ep)])
+    drift = F.estimate_noise([_quiet_record(5e-3 + 2e-6 * k + ex, 6e5 - 200.0 * k + ep)])
+    assert drift.x1 == pytest.approx(still.x1, rel=1e-6) and drift.p == pytest.approx(still.p, rel=1e-6)
+    assert still.x1 == pytest.approx(1e-6, rel=0.15) and still.p == pytest.approx(200.0, rel=0.15)
+
+
+def test_ten_quiet_differences_are_enough_and_fewer_give_the_floors():
+    """Below 10 quiet differences the estimate is its floor, 0.5 um and 1 Pa; from 10 on it is
+    the data's (here noise of 20 um and 500 Pa)."""
+    from clutchctl.calibration import fit as F
+    rng = np.random.default_rng(7)
+    x, p = 5e-3 + 20e-6 * rng.standard_normal(11), 1.5e5 + 500.0 * rng.standard_normal(11)
+    ten = F.estimate_noise([_quiet_record(x, p)])            # 11 readings: 10 differences
+    assert 10e-6 < ten.x1 < 40e-6 and 250.0 < ten.p < 1000.0
+    nine = F.estimate_noise([_quiet_record(x[:10], p[:10])])
+    assert (nine.x1, nine.p) == (0.5e-6, 1.0)
+
+
+def test_readings_quieter_than_the_floor_or_constant_give_the_floor():
+    """A sensor quieter than 0.5 um and 1 Pa, or one whose readings never change, is taken at
+    those floors."""
+    from clutchctl.calibration import fit as F
+    rng = np.random.default_rng(8)
+    n = 500
+    quiet = F.estimate_noise([_quiet_record(5e-3 + 1e-8 * rng.standard_normal(n), 1.5e5 + 0.01 * rng.standard_normal(n))])
+    constant = F.estimate_noise([_quiet_record(np.full(n, 5e-3), np.full(n, 1.5e5))])
+    assert (quiet.x1, quiet.p) == (0.5e-6, 1.0)
+    assert (constant.x1, constant.p) == (0.5e-6, 1.0)
+
+
+def test_readings_on_a_coarse_grid_that_mostly_repeat_have_the_steps_noise():
+    """Readings quantised coarsely (10 um, 100 Pa) against their noise mostly repeat: the median
+    difference is 0, and the noise is then that of the rounding, step / sqrt 12, from the
+    smallest change seen."""
+    from clutchctl.calibration import fit as F
+    rng = np.random.default_rng(9)
+    n = 5000
+
+    def grid(base, step):   # 0.4 step above a level, noise 0.1 step: a change on ~27 % of ticks
+        return step * np.round((base + 0.4 * step + 0.1 * step * rng.standard_normal(n)) / step)
+
+    x, p = grid(5e-3, 10e-6), grid(1.5e5, 100.0)
+    d = np.diff(p)
+    assert 0.1 < np.mean(d != 0) < 0.45 and np.min(np.abs(d[d != 0])) == pytest.approx(100.0)
+    noise = F.estimate_noise([_quiet_record(x, p)])
+    assert noise.x1 == pytest.approx(10e-6 / math.sqrt(12.0), rel=1e-9)
+    assert noise.p == pytest.approx(100.0 / math.sqrt(12.0), rel=1e-9)
