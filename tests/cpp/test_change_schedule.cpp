@@ -265,3 +265,32 @@ TEST_CASE("a load change is the plant with that load: Kl, Ml and Ll each scaled,
     CHECK(a.state()(0) > 1e-3);  // it moved through the load curve
   }
 }
+
+TEST_CASE("a close made earlier by a falling closing delay supersedes the slow close still pending") {
+  // Table II's valve timing (0.17 ms dead time, 0.5 ms opening, 2.5 ms closing), its closing
+  // delay x10 (25 ms) up to 11.5 ms and x1 from 12 ms. The supply opens at tick 10 (open at
+  // 10.67 ms), is closed at tick 11 under the slow delay (due at 36.17 ms), opened at tick 12
+  // (due at 12.67 ms: it supersedes that close, and the valve is open already) and closed at
+  // tick 13 under the fast delay (due at 15.67 ms). Each command takes effect at its own time:
+  // the valve is open from 10.67 to 15.67 ms, and the slow close still pending from tick 11
+  // neither holds it open nor opens it again.
+  PlantParams pp;
+  pp.dead_time = 0.17e-3;
+  pp.supply_open_delay = 0.5e-3;
+  pp.supply_close_delay = 2.5e-3;
+  ChangeSchedule s;
+  PlantChange slow, fast;
+  slow.close_delay = 10.0;
+  s.add(0.0, slow);
+  s.add(11.5e-3, slow);
+  s.add(12e-3, fast);
+  Plant plant(pp);
+  plant.set_changes(s);
+  std::vector<int> open;
+  for (int k = 0; k < 40; ++k) {
+    plant.step(k == 10 || k == 12 ? kSupply : kClosed);
+    open.push_back(plant.supply_open());  // at the end of period k, t = (k + 1) ms
+  }
+  for (int k = 0; k < 40; ++k) CHECK(open[k] == (k >= 10 && k <= 14));
+  CHECK_CLOSE(plant.air_in(), pp.umax_supply * (15.67e-3 - 10.67e-3), 1e-9, 0.0);
+}
