@@ -408,6 +408,19 @@ def test_a_valve_open_on_the_first_sample_is_an_opening():
     assert (tot["openings_supply"], tot["openings_exhaust"]) == (2, 1)
 
 
+def test_a_valve_closed_just_before_a_step_and_open_on_its_first_sample_is_an_opening_of_it():
+    """Each step counts an opening on its first sample from the valve's state one sample before
+    the step (a mutation survivor, step_metrics_184, looked two samples back for the exhaust)."""
+    ref = np.r_[np.zeros(100), np.full(200, 5 * MM)]
+    sup, exh = np.zeros(300), np.zeros(300)
+    for v in (sup, exh):
+        v[97:99] = 1     # open two samples before the step, closed on the sample before it
+        v[100:104] = 1   # open again on the step's first sample
+    first, step = m.step_metrics(FakeRun(ref, ref, sup, exh))
+    assert (first.openings_supply, first.openings_exhaust) == (1, 1)
+    assert (step.openings_supply, step.openings_exhaust) == (1, 1)
+
+
 def test_the_run_totals_measure_their_steps_at_the_runs_period():
     """run_metrics(run, period) without steps measures the steps at that period, as summary does:
     at 2 ms a sample the engage step reaches 0.2 mm in 40 ms, not 20 ms (a mutation survivor

@@ -551,3 +551,23 @@ def test_toml_errors_about_the_tables_and_the_name_name_the_file(tmp_path):
     with pytest.raises(SequenceError) as info:
         sq.load(g)
     assert str(info.value) == f"{g}: name must be a string"
+
+
+def test_an_empty_profile_and_an_unknown_shape_say_what_is_needed():
+    """The messages in full (mutation survivors of a CI draw: from_points_6, the empty profile's
+    message gone; smooth_7, the shapes joined with filler text)."""
+    with pytest.raises(SequenceError, match=r"^a profile needs at least one point$"):
+        sq.from_points([])
+    with pytest.raises(ValueError, match=r"^smoothing shape must be one of cosine, quintic, got 'linear'$"):
+        sq.smooth(sq.benchmark(1), 0.1, "linear")
+
+
+def test_a_ramp_of_two_periods_passes_its_midpoint_and_one_period_is_the_step():
+    """A ramp lasting n periods puts its samples at g(1/n), ..., g(1): two periods give the
+    shape's midpoint (0.5 for both shapes) and then the new value; a ramp of one period or less
+    is the step itself (a mutation survivor, smooth_93, left two-period ramps as steps)."""
+    ref = np.r_[np.zeros(5), np.full(5, 4e-3)]
+    for shape in sq.SHAPES:
+        two = sq.smooth(ref, 2e-3, shape)
+        np.testing.assert_allclose(two[4:7], [0.0, 2e-3, 4e-3], rtol=0, atol=1e-15)
+        np.testing.assert_array_equal(sq.smooth(ref, 1e-3, shape), ref)
