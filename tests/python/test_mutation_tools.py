@@ -141,12 +141,15 @@ def test_every_equivalent_entry_still_names_the_change_it_argues():
     function then: an unchanged hash means mutmut still numbers that function's mutants as when
     the change was checked, so the name still makes it. A function edited since fails here: run
     `.venv/bin/python tools/mutation/equivalents.py --write` (it regenerates the mutants and
-    compares), then reread the reason. Each [[cpp]] id must be a mutant of the current source
+    compares), then reread the reason. The same for ci_sample.toml's [[python]] entries (a fixed
+    name that came to mean another mutant would guard another test). Each [[cpp]] id must be a mutant of the current source
     with the stored text (an edit above its line moves it: the entry would silently stop
     applying)."""
     entries = eq.load()
     assert entries["python"] and entries["cpp"]
-    edited = [e["name"] for e in entries["python"]
+    fixed = eq.load(eq.CI_SAMPLE)["python"]   # the CI sample's reviewed names: the same renumbering
+    assert fixed
+    edited = [e["name"] for e in entries["python"] + fixed
               if not e.get("change") or e.get("function_hash") != eq.current_hash(e["name"])]
     assert not edited, ("functions edited since their equivalent.toml entry was checked (run "
                         "tools/mutation/equivalents.py --write, then reread each reason): " + ", ".join(edited))

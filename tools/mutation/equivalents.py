@@ -59,6 +59,7 @@ except ModuleNotFoundError:  # Python < 3.11
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 EQUIVALENT = HERE / "equivalent.toml"
+CI_SAMPLE = HERE / "ci_sample.toml"   # its [[python]] entries are checked alike
 PACKAGE = ROOT / "python" / "harness"
 COUNTED = ("ok", "edited")   # the python statuses an entry counts as equivalent with
 
@@ -302,33 +303,36 @@ def main(argv=None) -> int:
                     help="fill unchecked entries' stored change and the hash of edited ones")
     ap.add_argument("--all", action="store_true", help="regenerate and compare every python entry, not only the doubtful")
     ap.add_argument("--stage", type=Path, default=ROOT / "build/mutation/py-equivalent")
-    ap.add_argument("--file", type=Path, default=EQUIVALENT)
+    ap.add_argument("--file", type=Path, nargs="+", default=[EQUIVALENT, CI_SAMPLE],
+                    help="the files whose entries are checked (default: equivalent.toml and ci_sample.toml)")
     args = ap.parse_args(argv)
-    data = load(args.file)
-    updates: dict = {}
+    data = {f: load(f) for f in args.file}
+    updates: dict = {f: {} for f in args.file}
     bad = 0
 
     # Python: the entries the hash alone cannot settle, checked against mutmut's mutants.
-    doubtful = [e for e in data["python"] if args.all or not e.get("change")
+    entries = [(f, e) for f in args.file for e in data[f]["python"]]
+    doubtful = [(f, e) for f, e in entries if args.all or not e.get("change")
                 or e.get("function_hash") != current_hash(e["name"])]
-    print(f"equivalents: {len(data['python'])} python entries, {len(data['python']) - len(doubtful)} "
+    print(f"equivalents: {len(entries)} python entries, {len(entries) - len(doubtful)} "
           f"with their function unedited; {len(doubtful)} to check with mutmut", flush=True)
     if doubtful:
         sys.path.insert(0, str(HERE))
         import py_mutants
-        files = sorted({f"src/{split_name(e['name'])[0].replace('.', '/')}.py" for e in doubtful})
-        rooms = sorted({py_mutants.module_of(e["name"]) for e in doubtful})
+        files = sorted({f"src/{split_name(e['name'])[0].replace('.', '/')}.py" for _, e in doubtful})
+        rooms = sorted({py_mutants.module_of(e["name"]) for _, e in doubtful})
         py_mutants.stage(args.stage, rooms, only=files)
         generated = py_mutants.generate(args.stage)
-        for e, status, message, now in check_python(doubtful, args.stage, generated):
-            print(f"  {status:9s} {e['name']}" + (f": {message}" if message else ""))
+        checked = check_python([e for _, e in doubtful], args.stage, generated)
+        for (f, _), (e, status, message, now) in zip(doubtful, checked):
+            print(f"  {status:9s} {e['name']} ({f.name})" + (f": {message}" if message else ""))
             if status == "unchecked" and now is not None:
                 print("            " + "\n            ".join(now))
                 if args.write:
-                    updates[e["name"]] = {"change": now, "function_hash": current_hash(e["name"])}
+                    updates[f][e["name"]] = {"change": now, "function_hash": current_hash(e["name"])}
                     continue
             elif status == "edited" and args.write:
-                updates[e["name"]] = {"function_hash": current_hash(e["name"])}
+                updates[f][e["name"]] = {"function_hash": current_hash(e["name"])}
                 print("            hash updated: reread its reason")
                 continue
             elif status == "stale" and e.get("change"):
@@ -338,32 +342,35 @@ def main(argv=None) -> int:
             if status != "ok":
                 bad += 1
 
-    # C++: each id against the mutants of the current source.
-    if data["cpp"]:
+    # C++: each id against the mutants of the current source (ci_sample.toml's entries have no
+    # id: cpp_mutants.py finds them by their text, and names a stale one itself).
+    cpp_entries = [(f, e) for f in args.file for e in data[f]["cpp"] if "id" in e]
+    if cpp_entries:
         by_id = cpp_mutants_by_id()
-        print(f"equivalents: {len(data['cpp'])} cpp entries, against {len(by_id)} mutants of the current source")
-        for e in data["cpp"]:
+        print(f"equivalents: {len(cpp_entries)} cpp entries, against {len(by_id)} mutants of the current source")
+        for f, e in cpp_entries:
             status, message = judge_cpp(e, by_id)
             if status == "ok":
                 continue
-            print(f"  {status:9s} {e['id']}: {message}")
+            print(f"  {status:9s} {e['id']} ({f.name}): {message}")
             if status == "unchecked" and args.write:
                 m = by_id[e["id"]]
-                updates[e["id"]] = {k: m[k] for k in ("file", "line", "original", "mutant")}
+                updates[f][e["id"]] = {k: m[k] for k in ("file", "line", "original", "mutant")}
                 print(f"            {m['file']}:{m['line']}: {m['original']}  ->  {m['mutant']}")
                 continue
             for m in cpp_candidates(e, by_id):
                 print(f"            the same text is now {m['id']} ({m['file']}:{m['line']})")
             bad += 1
 
-    if updates:
-        text = rewrite(args.file.read_text(encoding="utf-8"), updates)
-        args.file.write_text(text, encoding="utf-8")
-        again = load(args.file)  # what was written reads back as given
+    for f, ups in updates.items():
+        if not ups:
+            continue
+        f.write_text(rewrite(f.read_text(encoding="utf-8"), ups), encoding="utf-8")
+        again = load(f)  # what was written reads back as given
         got = {e.get("name", e.get("id")): e for e in again["python"] + again["cpp"]}
-        for k, fields in updates.items():
-            assert all(got[k].get(f) == v for f, v in fields.items()), k
-        print(f"equivalents: {len(updates)} entries written to {args.file}")
+        for k, fields in ups.items():
+            assert all(got[k].get(fld) == v for fld, v in fields.items()), k
+        print(f"equivalents: {len(ups)} entries written to {f}")
     print("equivalents: " + ("every entry names the change it argues" if not bad else f"{bad} entries to review"))
     return 1 if bad else 0
 

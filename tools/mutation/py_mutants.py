@@ -248,6 +248,18 @@ def main(argv=None) -> int:
             print("py mutation: the fixed sample names mutants that no longer exist (review it): "
                   + ", ".join(stale), file=sys.stderr)
             return 2
+        # A fixed name must still make the change it was reviewed for (mutmut renumbers an edited
+        # function's mutants): equivalents.py, as for equivalent.toml.
+        sys.path.insert(0, str(HERE))
+        import equivalents
+        entries = tomllib.loads(args.fixed.read_text()).get("python", [])
+        moved = [(e["name"], status, message) for e, status, message, _ in
+                 equivalents.check_python(entries, args.stage, names) if status not in equivalents.COUNTED]
+        for n, status, message in moved:
+            print(f"py mutation: the fixed sample's {n} is {status} ({message}): review it "
+                  "(tools/mutation/equivalents.py)", file=sys.stderr)
+        if moved:
+            return 2
         patterns = sorted(set(chosen) | set(fixed))
         print(f"py mutation: {len(chosen)} drawn (seed {seed[:12]}), {len(fixed)} fixed, of {len(names)}",
               flush=True)
