@@ -1083,3 +1083,43 @@ TEST_CASE("run_node_loop counts each trip by the monitor that set it, as its tri
     CHECK(r.drift_trips == drift);
   }
 }
+
+TEST_CASE("the tracking monitor judges only an enabled node: a piston moving away from a target it was told to leave trips nothing") {
+  // With enable = 0 the node closes the valves and the TCU has the clutch: the target in the
+  // disabled frames is no target the node pursues, so the tracking monitor does not judge (it
+  // restarts on every such tick). Readings of a piston that, disabled, rises from the 10 mm
+  // target at 2 mm/s for 1.5 s (four times the creep rule's 0.5 mm/s, over three of its 0.4 s
+  // windows), its pressure falling so that p V(x1) stays (no air moves with the valves closed:
+  // the rationality monitors see nothing; the slow-drift monitor, which judges a closed-valve
+  // drift of the air whatever the target, is off here). The monitor itself, given the same
+  // readings, target and closed valves, trips on them (the check at the end): it is the gate on
+  // an enabled node that keeps them from being judged.
+  ControllerNodeConfig c = default_config();
+  c.drift.enabled = false;
+  const ActuatorModel& m = c.controller.model;
+  const double x3 = kP * m.V(10e-3);  // the air [Pa m^3], constant
+  auto x1_at = [](int k) { return k >= 1000 ? 10e-3 + 2e-3 * (k - 1000) * 1e-3 : 10e-3; };
+  // A little noise on both readings (deterministic), so that no reading is a stuck one.
+  auto wobble = [](int k) { return ((k * 7919) % 13 - 6) / 6.0; };
+  auto p_at = [&](int k) { return x3 / m.V(x1_at(k)) + 100.0 * wobble(k); };
+  ControllerNode n(c);
+  Sender sns, tcu;
+  std::int64_t now = 0;
+  bool safe_while_rising = false, enabled_while_rising = false;
+  for (int k = 0; k < 2500; ++k) {
+    feed(n, sns.sensor(x1_at(k) + 2e-6 * wobble(k), p_at(k)), now);
+    if (k % 10 == 0) feed(n, tcu.reference(10e-3, k < 1000), now);
+    const ControllerTick t = n.tick(now);
+    now += kMs;
+    if (k > 100 && k < 1000) CHECK(!t.safe && t.enabled);   // warm, at the target: acting
+    if (k >= 1010) safe_while_rising |= t.safe, enabled_while_rising |= t.enabled;
+  }
+  CHECK(!enabled_while_rising);
+  CHECK(!safe_while_rising);
+  CHECK(n.stats().tracking_trips == 0u);
+  TrackingMonitor mon(c.tracking, c.rationality, c.controller);
+  int first = -1;
+  for (int k = 0; k < 2500 && first < 0; ++k)
+    if (mon.tick(x1_at(k) + 2e-6 * wobble(k), p_at(k), 10e-3, false, false)) first = k;
+  CHECK(first >= 1500 && first < 1600);  // five quarters (0.5 s) into the rise, then its confirmation
+}
