@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""Checks that tools/mutation/equivalent.toml still names what it argues: docs/TESTING.md,
-"Mutation testing", "Equivalent entries that go stale".
+"""Checks that tools/mutation/equivalent.toml (and ci_sample.toml's Python names) still name what
+they argue: docs/TESTING.md, "Mutation testing", "Equivalent entries and their check".
 
 mutmut numbers a function's mutants in the order it finds them, so an edited function renumbers
 its mutants: a ``[[python]]`` entry such as ``clutchctl.sequences.x_from_points__mutmut_60`` can
@@ -26,6 +26,8 @@ An entry counts as equivalent in a campaign (py_mutants.py, cpp_mutants.py) only
   cpp     its id is a mutant of the current source (and the stored text, if any, is its text).
 
 Anything else is *stale*: the campaigns report it loudly and count the mutant as survived.
+ci_sample.toml's ``[[python]]`` entries (the reviewed names CI must detect) store the same two
+fields, and ``py_mutants.py --fixed`` refuses a run whose fixed name no longer makes its change.
 
   equivalents.py              check every entry: exit 1 if one is stale, unchecked (no stored
                               change) or its function edited since
