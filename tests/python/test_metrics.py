@@ -421,6 +421,14 @@ def test_a_valve_closed_just_before_a_step_and_open_on_its_first_sample_is_an_op
     assert (step.openings_supply, step.openings_exhaust) == (1, 1)
 
 
+def test_run_totals_over_no_steps_have_no_overshoot_and_no_requirement():
+    """run_metrics given an empty list of steps: the largest overshoot of none is 0 mm and there
+    is no requirement verdict (a mutation survivor, run_metrics_86, had max() of none fail)."""
+    tot = m.run_metrics(engage_step(), steps=[])
+    assert tot["max_overshoot_mm"] == 0.0
+    assert tot["engage_steps"] == 0 and tot["requirement_met"] is None
+
+
 def test_the_run_totals_measure_their_steps_at_the_runs_period():
     """run_metrics(run, period) without steps measures the steps at that period, as summary does:
     at 2 ms a sample the engage step reaches 0.2 mm in 40 ms, not 20 ms (a mutation survivor

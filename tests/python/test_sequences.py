@@ -571,3 +571,26 @@ def test_a_ramp_of_two_periods_passes_its_midpoint_and_one_period_is_the_step():
         two = sq.smooth(ref, 2e-3, shape)
         np.testing.assert_allclose(two[4:7], [0.0, 2e-3, 4e-3], rtol=0, atol=1e-15)
         np.testing.assert_array_equal(sq.smooth(ref, 1e-3, shape), ref)
+
+
+def test_step_and_header_errors_say_what_came_before_and_what_was_given(tmp_path):
+    """The messages in full (mutation survivors of a CI draw: _rows_to_sequence_78, the previous
+    end time swapped for 0 and None; load_csv_65, the header joined with filler text)."""
+    twice = tmp_path / "twice.csv"
+    twice.write_text("t_end_s,ref_mm\n0.5,0\n0.5,2\n")
+    with pytest.raises(SequenceError) as info:
+        sq.load(twice)
+    assert str(info.value) == (f"{twice}:3: end time 0.5 s must be at least one period (1 ms) after the "
+                               "previous one (0.5 s)")
+    first = tmp_path / "first.csv"
+    first.write_text("t_end_s,ref_mm\n0,0\n")
+    with pytest.raises(SequenceError) as info:
+        sq.load(first)
+    assert str(info.value) == (f"{first}:2: end time 0 s must be at least one period (1 ms) after the "
+                               "previous one (0 s)")
+    header = tmp_path / "header.csv"
+    header.write_text("time,pos\n0,0\n")
+    with pytest.raises(SequenceError) as info:
+        sq.load(header)
+    assert str(info.value).startswith(f"{header}:1: header 'time,pos' needs exactly one time and one position "
+                                      "column (time column one of t_end_s, ")
