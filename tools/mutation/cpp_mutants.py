@@ -171,7 +171,8 @@ def checked_equivalents(entries: dict, mutants: list, rooms) -> tuple:
     """Of the equivalent.toml entries (id -> entry), the reasons of those that name a mutant of
     the current source with their stored text (equivalents.py), and the entries of the rooms
     generated (``mutants``: every mutant of ``rooms``) that name none: stale, never counted."""
-    sys.path.insert(0, str(HERE))
+    if str(HERE) not in sys.path:
+        sys.path.insert(0, str(HERE))
     import equivalents
     by_id = {m["id"]: m for m in mutants}
     good, stale = {}, {}

@@ -123,7 +123,7 @@ def change_of(diff: str | None) -> list | None:
         return None
     out = []
     for line in diff.splitlines():
-        if line.startswith(("---", "+++", "@@")) or not line[:1] in "-+":
+        if line.startswith(("---", "+++", "@@")) or not line or line[0] not in "-+":
             continue
         out.append(f"{line[0]} {line[1:].strip()}")
     return out
@@ -233,7 +233,8 @@ def judge_cpp(entry: dict, by_id: dict) -> tuple:
 
 
 def cpp_mutants_by_id(src: Path = ROOT) -> dict:
-    sys.path.insert(0, str(HERE))
+    if str(HERE) not in sys.path:
+        sys.path.insert(0, str(HERE))
     import cpp_mutants
     return {m["id"]: m for room in cpp_mutants.ROOMS for rel in cpp_mutants.room_files(src, room)
             for m in cpp_mutants.generate(src, rel)}
@@ -319,7 +320,8 @@ def main(argv=None) -> int:
     print(f"equivalents: {len(entries)} python entries, {len(entries) - len(doubtful)} "
           f"with their function unedited; {len(doubtful)} to check with mutmut", flush=True)
     if doubtful:
-        sys.path.insert(0, str(HERE))
+        if str(HERE) not in sys.path:
+            sys.path.insert(0, str(HERE))
         import py_mutants
         files = sorted({f"src/{split_name(e['name'])[0].replace('.', '/')}.py" for _, e in doubtful})
         rooms = sorted({py_mutants.module_of(e["name"]) for _, e in doubtful})

@@ -168,7 +168,8 @@ def checked_equivalents(dest: Path, entries: dict, names: list, generated: list)
     """Of the equivalent.toml entries for ``names`` (survivors), the reasons of those whose
     mutant still makes the stored change (equivalents.py: name -> reason), and the others
     (name -> why not), which count as survived."""
-    sys.path.insert(0, str(HERE))
+    if str(HERE) not in sys.path:
+        sys.path.insert(0, str(HERE))
     import equivalents
     asked = [entries[n] for n in names if n in entries]
     good, stale = {}, {}
@@ -250,7 +251,8 @@ def main(argv=None) -> int:
             return 2
         # A fixed name must still make the change it was reviewed for (mutmut renumbers an edited
         # function's mutants): equivalents.py, as for equivalent.toml.
-        sys.path.insert(0, str(HERE))
+        if str(HERE) not in sys.path:
+            sys.path.insert(0, str(HERE))
         import equivalents
         entries = tomllib.loads(args.fixed.read_text()).get("python", [])
         moved = [(e["name"], status, message) for e, status, message, _ in
