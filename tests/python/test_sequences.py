@@ -465,6 +465,20 @@ def test_a_saved_csv_has_the_lowercase_header_the_docs_name(tmp_path):
     path = tmp_path / "seq.csv"
     sq.save(path, [(0.5, 0.0), (1.0, 0.004)], name="two")
     assert path.read_text(encoding="utf-8").splitlines()[:2] == ["# two", "t_end_s,ref_mm"]
+    # without a name, no comment line: the header comes first (a mutation survivor, save_22,
+    # wrote "# None")
+    sq.save(path, [(0.5, 0.0), (1.0, 0.004)])
+    assert path.read_text(encoding="utf-8").splitlines()[:2] == ["t_end_s,ref_mm", "0.5,0.0"]
+
+
+def test_a_first_step_of_exactly_one_period_loads(tmp_path):
+    """A step file's first end time needs only to be one period in (a mutation survivor,
+    _rows_to_sequence_16, wanted two periods)."""
+    path = tmp_path / "short_first.csv"
+    path.write_text("t_end_s,ref_mm\n0.001,2\n0.005,4\n")
+    seq = sq.load(path)
+    np.testing.assert_array_equal(seq.ref, [2e-3, 4e-3, 4e-3, 4e-3, 4e-3])
+    assert seq.steps == ((0.001, 2e-3), (0.005, 4e-3))
 
 
 def test_a_sequence_of_exactly_the_longest_duration_is_allowed():
