@@ -26,7 +26,8 @@ files; --fixed FILE adds a reviewed list of mutants (``[[cpp]]`` file, original,
 line's text, not its number, so edits elsewhere leave it valid) that must all be detected.
 --baseline after checks the unmutated tree only on the programs that detected a mutant (after
 the run; valid, since only a detection needs the unmutated program to pass), instead of the
-whole suite first.
+whole suite first. An entry of equivalent.toml whose id names no mutant of the current source
+(its line moved) is reported as stale and counts for nothing (tools/mutation/equivalents.py).
 """
 from __future__ import annotations
 

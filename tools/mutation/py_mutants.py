@@ -22,6 +22,10 @@ seed defaults to the commit, ``git rev-parse HEAD``): the same mutants for the s
 ones for the next. --fixed FILE adds a reviewed list of mutants (``[[python]] name = ...``) that
 must all be detected: one survivor among them fails the run, whatever the score (`make
 mutation-ci`, docs/TESTING.md, "The CI sample").
+
+An entry of equivalent.toml counts a survivor as equivalent only while the mutant of its name
+still makes the change the entry stores, and a fixed name must still make its stored change
+(mutmut renumbers an edited function's mutants): tools/mutation/equivalents.py.
 """
 from __future__ import annotations
 
