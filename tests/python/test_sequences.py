@@ -293,6 +293,20 @@ def test_a_name_saved_in_toml_is_loaded_back(tmp_path):
     assert sq.load(path).label == "sequence named.toml"   # no name: the file's label
 
 
+def test_a_points_profile_from_a_file_keeps_its_label(tmp_path):
+    """A points profile is labelled as a step sequence is: the file's name, or the TOML's name
+    (a mutation survivor, _rows_to_sequence_125, dropped the label of a points profile only)."""
+    ramp = tmp_path / "ramp.csv"
+    ramp.write_text("time_s,position_mm\n0,0\n0.5,5\n")
+    seq = sq.load(ramp)
+    assert seq.steps is None and seq.label == "sequence ramp.csv"
+    named = tmp_path / "ramp.toml"
+    named.write_text('name = "slow ramp"\n[[point]]\ntime_s = 0\nposition_mm = 0\n'
+                     "[[point]]\ntime_s = 0.5\nposition_mm = 5\n")
+    seq = sq.load(named)
+    assert seq.steps is None and seq.label == "slow ramp"
+
+
 def test_saving_to_another_suffix_names_the_file(tmp_path):
     path = tmp_path / "steps.txt"
     with pytest.raises(SequenceError, match=r"steps\.txt: sequence files must end in \.csv or \.toml") as e:
@@ -451,6 +465,20 @@ def test_a_saved_csv_has_the_lowercase_header_the_docs_name(tmp_path):
     path = tmp_path / "seq.csv"
     sq.save(path, [(0.5, 0.0), (1.0, 0.004)], name="two")
     assert path.read_text(encoding="utf-8").splitlines()[:2] == ["# two", "t_end_s,ref_mm"]
+    # without a name, no comment line: the header comes first (a mutation survivor, save_22,
+    # wrote "# None")
+    sq.save(path, [(0.5, 0.0), (1.0, 0.004)])
+    assert path.read_text(encoding="utf-8").splitlines()[:2] == ["t_end_s,ref_mm", "0.5,0.0"]
+
+
+def test_a_first_step_of_exactly_one_period_loads(tmp_path):
+    """A step file's first end time needs only to be one period in (a mutation survivor,
+    _rows_to_sequence_16, wanted two periods)."""
+    path = tmp_path / "short_first.csv"
+    path.write_text("t_end_s,ref_mm\n0.001,2\n0.005,4\n")
+    seq = sq.load(path)
+    np.testing.assert_array_equal(seq.ref, [2e-3, 4e-3, 4e-3, 4e-3, 4e-3])
+    assert seq.steps == ((0.001, 2e-3), (0.005, 4e-3))
 
 
 def test_a_sequence_of_exactly_the_longest_duration_is_allowed():
@@ -537,3 +565,46 @@ def test_toml_errors_about_the_tables_and_the_name_name_the_file(tmp_path):
     with pytest.raises(SequenceError) as info:
         sq.load(g)
     assert str(info.value) == f"{g}: name must be a string"
+
+
+def test_an_empty_profile_and_an_unknown_shape_say_what_is_needed():
+    """The messages in full (mutation survivors of a CI draw: from_points_6, the empty profile's
+    message gone; smooth_7, the shapes joined with filler text)."""
+    with pytest.raises(SequenceError, match=r"^a profile needs at least one point$"):
+        sq.from_points([])
+    with pytest.raises(ValueError, match=r"^smoothing shape must be one of cosine, quintic, got 'linear'$"):
+        sq.smooth(sq.benchmark(1), 0.1, "linear")
+
+
+def test_a_ramp_of_two_periods_passes_its_midpoint_and_one_period_is_the_step():
+    """A ramp lasting n periods puts its samples at g(1/n), ..., g(1): two periods give the
+    shape's midpoint (0.5 for both shapes) and then the new value; a ramp of one period or less
+    is the step itself (a mutation survivor, smooth_93, left two-period ramps as steps)."""
+    ref = np.r_[np.zeros(5), np.full(5, 4e-3)]
+    for shape in sq.SHAPES:
+        two = sq.smooth(ref, 2e-3, shape)
+        np.testing.assert_allclose(two[4:7], [0.0, 2e-3, 4e-3], rtol=0, atol=1e-15)
+        np.testing.assert_array_equal(sq.smooth(ref, 1e-3, shape), ref)
+
+
+def test_step_and_header_errors_say_what_came_before_and_what_was_given(tmp_path):
+    """The messages in full (mutation survivors of a CI draw: _rows_to_sequence_78, the previous
+    end time swapped for 0 and None; load_csv_65, the header joined with filler text)."""
+    twice = tmp_path / "twice.csv"
+    twice.write_text("t_end_s,ref_mm\n0.5,0\n0.5,2\n")
+    with pytest.raises(SequenceError) as info:
+        sq.load(twice)
+    assert str(info.value) == (f"{twice}:3: end time 0.5 s must be at least one period (1 ms) after the "
+                               "previous one (0.5 s)")
+    first = tmp_path / "first.csv"
+    first.write_text("t_end_s,ref_mm\n0,0\n")
+    with pytest.raises(SequenceError) as info:
+        sq.load(first)
+    assert str(info.value) == (f"{first}:2: end time 0 s must be at least one period (1 ms) after the "
+                               "previous one (0 s)")
+    header = tmp_path / "header.csv"
+    header.write_text("time,pos\n0,0\n")
+    with pytest.raises(SequenceError) as info:
+        sq.load(header)
+    assert str(info.value).startswith(f"{header}:1: header 'time,pos' needs exactly one time and one position "
+                                      "column (time column one of t_end_s, ")

@@ -26,7 +26,8 @@ files; --fixed FILE adds a reviewed list of mutants (``[[cpp]]`` file, original,
 line's text, not its number, so edits elsewhere leave it valid) that must all be detected.
 --baseline after checks the unmutated tree only on the programs that detected a mutant (after
 the run; valid, since only a detection needs the unmutated program to pass), instead of the
-whole suite first.
+whole suite first. An entry of equivalent.toml whose id names no mutant of the current source
+(its line moved) is reported as stale and counts for nothing (tools/mutation/equivalents.py).
 """
 from __future__ import annotations
 
@@ -164,7 +165,25 @@ def load_equivalent() -> dict:
     path = HERE / "equivalent.toml"
     if not path.exists():
         return {}
-    return {e["id"]: e["reason"] for e in tomllib.loads(path.read_text()).get("cpp", [])}
+    return {e["id"]: e for e in tomllib.loads(path.read_text()).get("cpp", [])}
+
+
+def checked_equivalents(entries: dict, mutants: list, rooms) -> tuple:
+    """Of the equivalent.toml entries (id -> entry), the reasons of those that name a mutant of
+    the current source with their stored text (equivalents.py), and the entries of the rooms
+    generated (``mutants``: every mutant of ``rooms``) that name none: stale, never counted."""
+    if str(HERE) not in sys.path:
+        sys.path.insert(0, str(HERE))
+    import equivalents
+    by_id = {m["id"]: m for m in mutants}
+    good, stale = {}, {}
+    for i, e in entries.items():
+        status, message = equivalents.judge_cpp(e, by_id)
+        if status != "stale":
+            good[i] = e["reason"]
+        elif e["file"].split("/")[1] in rooms if "file" in e else set(rooms) == set(ROOMS):
+            stale[i] = message  # an entry without its file only by a run of every room
+    return good, stale
 
 
 def reseed(mutants: list, seed: str) -> None:
@@ -237,6 +256,10 @@ def main(argv=None) -> int:
                 m["room"] = room
                 mutants.append(m)
     total = len(mutants)
+    equivalent, stale_equivalent = checked_equivalents(load_equivalent(), mutants, args.rooms)
+    for i, why in sorted(stale_equivalent.items()):
+        print(f"cpp mutation: STALE equivalent.toml entry {i}: {why}; it counts for nothing: review it "
+              "(tools/mutation/equivalents.py)", file=sys.stderr)
     fixed, stale = match_fixed(mutants, load_fixed(args.fixed)) if args.fixed else ([], [])
     if stale:
         for e in stale:
@@ -269,7 +292,6 @@ def main(argv=None) -> int:
         done = {json.loads(line)["id"] for line in args.out.read_text().splitlines() if line.strip()}
     elif args.out.exists():
         args.out.unlink()
-    equivalent = load_equivalent()
     programs = ctest_programs(args.build)
     if not build_tests(args.build, programs, 3600):
         sys.exit("cpp mutation: the unmutated tree does not build")
