@@ -29,8 +29,7 @@ void RobustCore::reset() noexcept {
   dyn_wait_ = 0;
   pair_pending_ = false;
   pulse_pred_ = 0.0;
-  have_rest_ = false;
-  quiet_since_rest_ = false;
+  have_rest_ = false;  // and with it quiet_since_rest_, read only once there is a rest
   rest_x3_ = rest_x_ = 0.0;
   hold_x_ = 0.0;
   hold_ticks_ = 0;
@@ -129,7 +128,7 @@ void RobustCore::on_rest(double xa, double pa) noexcept {
   // No valve since the last rest and the piston where it was: the same balance measured again
   // (a new target from Hold re-settles on the rest it already learnt from, once per target, or
   // per period while a ramp moves the target). It adds no information: not learnt twice.
-  const bool repeat = have_rest_ && quiet_since_rest_ && std::fabs(dx) <= kMoved;
+  const bool repeat = have_rest_ && quiet_since_rest_ && !moved;
   if (p_.adapt_load && xa > 2.0 * near_zero_ && !repeat)
     est_.rest(xa, pa, dir_, stuck ? p_.stuck_noise : p_.force_noise);
   quiet_since_rest_ = true;

@@ -109,7 +109,7 @@ class RobustCore {
   double hold_x_ = 0.0;               // the rest Hold was decided at [m] (hold_wake)
   int hold_ticks_ = 0;                // periods since then (hold_grace)
   bool have_rest_ = false;
-  bool quiet_since_rest_ = false;    // no valve commanded since the last rest
+  bool quiet_since_rest_ = false;    // no valve commanded since the last rest (with have_rest_)
 };
 
 }  // namespace clutchctl
