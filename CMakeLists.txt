@@ -36,6 +36,9 @@ set(CLUTCHCTL_WARNINGS -Wall -Wextra -Wconversion -Wshadow -Wno-sign-conversion)
 
 # One ctest program from tests/cpp/<dir>/<name>.cpp, linked to the given libraries; tests/cpp
 # is on its include path (check.hpp, node_helpers.hpp) and CLUTCHCTL_SOURCE_DIR names the tree.
+# With CLUTCHCTL_TEST_SHARDS_<name> set to N, the program is N ctest tests, <name>.1 .. <name>.N
+# (`<name> --shard K/N`, check.hpp: each case in exactly one), so that `ctest -j` runs its cases
+# side by side; CLUTCHCTL_TEST_COST_<name> (a list, one per shard) orders them first.
 function(clutchctl_cpp_tests dir libs)
   foreach(t ${ARGN})
     add_executable(${t} ${PROJECT_SOURCE_DIR}/tests/cpp/${dir}/${t}.cpp)
@@ -43,7 +46,19 @@ function(clutchctl_cpp_tests dir libs)
     target_link_libraries(${t} PRIVATE ${libs})
     target_compile_definitions(${t} PRIVATE CLUTCHCTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     target_compile_options(${t} PRIVATE ${CLUTCHCTL_WARNINGS})
-    add_test(NAME ${t} COMMAND ${t})
+    if(CLUTCHCTL_TEST_SHARDS_${t})
+      set(_n ${CLUTCHCTL_TEST_SHARDS_${t}})
+      foreach(k RANGE 1 ${_n})
+        add_test(NAME ${t}.${k} COMMAND ${t} --shard ${k}/${_n})
+        if(CLUTCHCTL_TEST_COST_${t})
+          math(EXPR _i "${k} - 1")
+          list(GET CLUTCHCTL_TEST_COST_${t} ${_i} _cost)
+          set_tests_properties(${t}.${k} PROPERTIES COST ${_cost})
+        endif()
+      endforeach()
+    else()
+      add_test(NAME ${t} COMMAND ${t})
+    endif()
   endforeach()
 endfunction()
 
