@@ -42,8 +42,12 @@ cpp: install
 	cmake -S . -B $(BUILD) -DPython_EXECUTABLE=$(abspath $(PY)) -DCMAKE_BUILD_TYPE=Release >/dev/null
 	cmake --build $(BUILD) -j 2
 
+# ctest on both cores but for the two programs whose cases assert tick counts on the real clock
+# (test_loop, test_sim_port: a loaded machine would fail them), which then run alone.
+REAL_CLOCK_TESTS := ^(test_loop|test_sim_port)$$
 cpp-test: cpp
-	ctest --test-dir $(BUILD) --output-on-failure
+	ctest --test-dir $(BUILD) --output-on-failure -j 2 -E '$(REAL_CLOCK_TESTS)'
+	ctest --test-dir $(BUILD) --output-on-failure --no-tests=error -R '$(REAL_CLOCK_TESTS)'
 
 # The real SocketCAN tests need vcan: native where the kernel has it, else a QEMU guest
 # (tools/vm: apt-installs QEMU, a stock kernel and can-utils once; needs root).
@@ -143,9 +147,8 @@ ecu: install
 # `make test`). The real-clock loop on arm64 is the `clutchd --can sim` run after them: it must
 # exit 0 with the shutdown frame sent, leave the start-up safe state, never trip, and tick at
 # least half of its periods (overruns are counted and printed, not judged: emulation).
-ECU_REAL_CLOCK_TESTS := ^(test_loop|test_sim_port)$$
 ecu-test: ecu
-	ctest --test-dir $(ECU_BUILD) --output-on-failure -j 2 -E '$(ECU_REAL_CLOCK_TESTS)'
+	ctest --test-dir $(ECU_BUILD) --output-on-failure -j 2 -E '$(REAL_CLOCK_TESTS)'
 	$(QEMU_ARM64) $(ECU_BUILD)/stage/bin/clutchd --can sim --config tests/ecu/clutch-qemu.toml \
 	    --duration 2 --quiet --stats-json $(ECU_BUILD)/sim.json
 	$(PYTHON) -c "import json, sys; s = json.load(open('$(ECU_BUILD)/sim.json')); \
@@ -172,9 +175,9 @@ params-doc: install
 	$(PY) tools/gen_param_table.py docs/PARAMETERS.md
 
 # The C++ tree under AddressSanitizer and UndefinedBehaviorSanitizer (clang, any report fatal)
-# in its own build dir: ctest (serially: test_sim_port runs on the real clock), then the closed
-# loop in C++ (both valvesets, the realistic plant) and controller IV's tick stream. Installs
-# clang when missing (docs/SAFETY.md).
+# in its own build dir: ctest (on both cores, then test_loop and test_sim_port alone: they run on
+# the real clock), then the closed loop in C++ (both valvesets, the realistic plant) and
+# controller IV's tick stream. Installs clang when missing (docs/SAFETY.md).
 SAN_BUILD := build/asan
 SAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g -O1
 sanitize: install
@@ -184,7 +187,9 @@ sanitize: install
 	    -DCMAKE_BUILD_TYPE=Sanitize "-DCMAKE_CXX_FLAGS=$(SAN_FLAGS)" >/dev/null
 	cmake --build $(SAN_BUILD) -j 2
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-	    ctest --test-dir $(SAN_BUILD) --output-on-failure
+	    ctest --test-dir $(SAN_BUILD) --output-on-failure -j 2 -E '$(REAL_CLOCK_TESTS)'
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	    ctest --test-dir $(SAN_BUILD) --output-on-failure --no-tests=error -R '$(REAL_CLOCK_TESTS)'
 	$(SAN_BUILD)/benchmarks/bench_sim 1 4 1 1
 	$(SAN_BUILD)/benchmarks/bench_sim 1 4 2 0
 	$(SAN_BUILD)/benchmarks/tick_count 9000 4 2

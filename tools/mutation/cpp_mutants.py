@@ -49,7 +49,7 @@ except ModuleNotFoundError:  # Python < 3.11
 ROOMS = ("controller", "plant", "node", "can")
 HERE = Path(__file__).resolve().parent
 # ctest programs that assert tick counts on the real clock: a loaded machine fails them
-# without any mutant (Makefile ECU_REAL_CLOCK_TESTS); they test cpp/runtime, not the rooms.
+# without any mutant (Makefile REAL_CLOCK_TESTS); they test cpp/runtime, not the rooms.
 REAL_CLOCK = {"test_loop", "test_sim_port"}
 
 
