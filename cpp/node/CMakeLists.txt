@@ -11,11 +11,11 @@ if(NOT SKBUILD AND BUILD_TESTING)
   # test_rationality's seven cases as three ctest tests (tests/cpp/check.hpp, --shard K/N):
   # under qemu-user the program ran 414 s alone on one core of `make ecu-test`'s `ctest -j 2`,
   # longer than the other 33 programs together on the other (docs/TESTING.md, "CI time").
-  # Shard 1 has the slow-drift case (the longest), shard 2 the 20-minute rests; the costs (the
-  # seconds measured under qemu-user, rounded) start them first on a tree without ctest's
-  # timing data.
+  # Shard 1 has the slow-drift case (the longest), shard 2 the 20-minute rests, shard 3 the
+  # false-trip run; the costs (their seconds under qemu-user at load 3-4: 281, 98, 94) start
+  # them first on a tree without ctest's timing data.
   set(CLUTCHCTL_TEST_SHARDS_test_rationality 3)
-  set(CLUTCHCTL_TEST_COST_test_rationality 250 115 55)
+  set(CLUTCHCTL_TEST_COST_test_rationality 280 100 95)
   clutchctl_cpp_tests(node clutchctl_nodes test_controller_node test_plant_node test_config test_rationality test_e2e
                       test_fault_matrix test_xcp test_tracking)
 endif()
