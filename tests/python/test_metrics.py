@@ -502,3 +502,28 @@ def test_a_run_without_engage_steps_shows_a_dash_under_req_met():
     head, row = m.format_comparison([("cfg", tot)]).splitlines()
     end = head.index("req met") + len("req met")
     assert row[end - len("req met"):end] == "      -"
+
+
+def test_a_valve_open_on_the_last_sample_is_no_state_before_the_first_step():
+    """The first step counts its openings from closed valves, not from the run's last sample (a
+    mutation survivor, step_metrics_182, read exhaust[-1] for the state before sample 0): a valve
+    open on the first and on the last sample is one opening of the first step."""
+    ref = np.r_[np.zeros(100), np.full(200, 5 * MM)]
+    sup, exh = np.zeros(300), np.zeros(300)
+    for v in (sup, exh):
+        v[0:4] = 1
+        v[290:] = 1
+    first, step = m.step_metrics(FakeRun(ref, ref, sup, exh))
+    assert (first.openings_supply, first.openings_exhaust) == (1, 1)
+    assert (step.openings_supply, step.openings_exhaust) == (1, 1)
+
+
+def test_a_period_longer_than_twice_the_limit_cycle_window_gives_no_limit_cycle():
+    """At a period over 0.4 s the 200 ms window rounds to no sample: the limit cycle is unknown
+    (nan), not an error (a mutation survivor, step_metrics_192, took np.ptp of the empty window)."""
+    ref = np.r_[np.zeros(4), np.full(6, 5 * MM)]
+    x1 = np.r_[np.zeros(4), np.full(6, 4.9 * MM)]
+    steps = m.step_metrics(FakeRun(ref, x1), period=0.5)
+    assert len(steps) == 2
+    assert all(math.isnan(s.limit_cycle_mm) for s in steps)
+    assert steps[1].end_error_mm == pytest.approx(0.1)
