@@ -125,12 +125,16 @@ void RobustCore::on_rest(double xa, double pa) noexcept {
   // Off the rest stop only: there the stop carries the load. A rest after a pulse that did not
   // move the piston lies inside the stick band: the weaker measurement.
   const bool stuck = after_pulse && !moved;
-  // No valve since the last rest and the piston where it was: the same balance measured again
-  // (a new target from Hold re-settles on the rest it already learnt from, once per target, or
-  // per period while a ramp moves the target). It adds no information: not learnt twice.
-  const bool repeat = have_rest_ && quiet_since_rest_ && !moved;
-  if (p_.adapt_load && xa > 2.0 * near_zero_ && !repeat)
-    est_.rest(xa, pa, dir_, stuck ? p_.stuck_noise : p_.force_noise);
+  // No valve since the last rest and the piston where the last rest taken was: the same balance
+  // measured again (a new target from Hold re-settles on the rest it already learnt from, once
+  // per target, or per period while a ramp moves the target). It adds no information: not
+  // learnt twice. Against the rest taken, not the last one seen: a creep in steps under kMoved
+  // is learnt once it has gone kMoved.
+  const bool repeat = have_rest_ && quiet_since_rest_ && std::fabs(xa - taken_x_) <= kMoved;
+  if (!repeat) {
+    taken_x_ = xa;
+    if (p_.adapt_load && xa > 2.0 * near_zero_) est_.rest(xa, pa, dir_, stuck ? p_.stuck_noise : p_.force_noise);
+  }
   quiet_since_rest_ = true;
   rest_x3_ = x3a;
   rest_x_ = xa;
@@ -254,6 +258,7 @@ void RobustCore::refuse() noexcept {
   pulse_pred_ = 0.0;
   window_.restart();
   have_ref_ = false;  // re-plan from the next trusted sample
+  quiet_since_rest_ = false;  // what the valves did meanwhile is not known (the node may vent)
   commit(0);
 }
 

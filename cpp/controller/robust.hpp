@@ -110,6 +110,7 @@ class RobustCore {
   int hold_ticks_ = 0;                // periods since then (hold_grace)
   bool have_rest_ = false;
   bool quiet_since_rest_ = false;    // no valve commanded since the last rest (with have_rest_)
+  double taken_x_ = 0.0;              // the last rest not taken for a repeat [m] (with have_rest_)
 };
 
 }  // namespace clutchctl

@@ -567,6 +567,26 @@ TEST_CASE("a new target near a holding piston re-tests the rest, but the same re
     for (int k = 0; k < 200; ++k) core.commit(core.want(x1, p, x1));
     CHECK(same(core.load(x0), moved));
     CHECK(core.mode() == RobustMode::Hold);
+    // A creep of 0.5 um per period under a target ramp (a rest test every period, each rest
+    // 0.5 um from the one before): learnt each time it has gone 20 um from the rest last taken,
+    // 200 periods: 5 times.
+    const int before_creep = core.load(x0).updates;
+    for (int k = 1; k <= 200; ++k) {
+      const double xk = x1 - 0.5e-6 * k;
+      const int wk = core.want(xk, p, xk + sign * 0.5 * tol);  // a target that follows it
+      CHECK(wk == 0);
+      core.commit(wk);
+    }
+    const int creep_updates = core.load(x0).updates - before_creep;
+    std::printf("creep: %d updates in 200 periods (sign %+.0f)\n", creep_updates, sign);
+    CHECK(creep_updates >= 4);
+    CHECK(creep_updates <= 5);
+    // A refused period: what the valves did meanwhile is unknown, so the next rest is learnt.
+    for (int k = 0; k < 200; ++k) core.commit(core.want(x1 - 100e-6, p, x1 - 100e-6));
+    const int before_refuse = core.load(x0).updates;
+    core.refuse();
+    for (int k = 0; k < 200; ++k) core.commit(core.want(x1 - 100e-6, p, x1 - 100e-6));
+    CHECK(core.load(x0).updates == before_refuse + 1);
   }
 }
 
