@@ -309,6 +309,8 @@ TEST_CASE("invalid controller parameters are rejected with the field's name") {
   CHECK(msg([](ControllerParams& p) { p.eps = kNaN; }).rfind("eps ", 0) == 0);
   CHECK(msg([](ControllerParams& p) { p.model.V0 = 0; }).rfind("model.V0 ", 0) == 0);
   CHECK(msg([](ControllerParams& p) { p.x1_meas_min = 1; }).rfind("x1_meas_min", 0) == 0);
+  CHECK(msg([](ControllerParams& p) { p.x1_meas_min = p.x1_meas_max; }) ==
+        "x1_meas_min must be below x1_meas_max (both finite)");  // an empty range accepts no reading
   CHECK(msg([](ControllerParams& p) { p.timing.min_on = -1; }).rfind("timing.min_on", 0) == 0);
   CHECK(msg([](ControllerParams& p) { p.type = ControllerType(9); }).rfind("type", 0) == 0);
   CHECK(msg([](ControllerParams& p) { p.x1_meas_min = -0.02; }).rfind("x1_meas_min ", 0) == 0);
@@ -378,7 +380,28 @@ TEST_CASE("IV and the baselines report x3 = p V(x1) (eq 21) and z1 = x1 - x1*, a
         const double ref = k < 200 ? 6e-3 : 3e-3 + 10e-3 * r.uniform();
         const ControllerOutput o = c.step(input(x1, p, ref));
         if (!(o.x3 == p * cp.model.V(x1)) || !(o.z1 == x1 - ref)) ++bad;
+        // The baselines' air error is against eq (2)'s x3* (IV's against its own target).
+        if (t != ControllerType::Robust && !(o.x3_err == o.x3 - cp.model.x3_star(ref))) ++bad;
       }
       CHECK(bad == 0);
     }
+}
+
+TEST_CASE("the velocity filter bridges up to kMaxMissed refused positions and restarts at rest after more") {
+  // A piston rising at 20 mm/s; k refused (NaN) positions; then the ramp's position again. Up to
+  // kMaxMissed (2) the filter keeps its state (its estimate goes on, the gap's motion included);
+  // after more it restarts at rest from that position: an estimate of exactly 0.
+  for (int gap = 0; gap <= 5; ++gap) {
+    Controller c(valveset_controller(1));
+    const double v = 20e-3, dt = 1e-3;
+    int k = 0;
+    for (; k < 300; ++k) c.step(input(1e-3 + v * dt * k, 3e5, 10e-3));
+    for (int j = 0; j < gap; ++j, ++k) CHECK(c.step(input(std::nan(""), 3e5, 10e-3)).reason == OffReason::BadPosition);
+    const ControllerOutput o = c.step(input(1e-3 + v * dt * k, 3e5, 10e-3));
+    std::printf("  %d refused: x2_hat %.4f m/s\n", gap, o.x2_hat);
+    if (gap <= 2)
+      CHECK(o.x2_hat > 0.5 * v);
+    else
+      CHECK(o.x2_hat == 0.0);
+  }
 }

@@ -170,6 +170,25 @@ TEST_CASE("valve delays: dead time plus opening time, exact for any substep") {
   }
 }
 
+TEST_CASE("exhaust delays too: exact for any substep, with nothing pending on the supply valve") {
+  // The period's fast path integrates without the event logic when no event falls inside it;
+  // an exhaust event inside a period must keep the slow path even with the supply idle.
+  for (int sub : {1, 3, 8}) {
+    PlantParams pp = at_rest(5e-3, 9e5);
+    pp.substeps = sub;
+    pp.dead_time = 0.17e-3;
+    pp.exhaust_open_delay = 0.5e-3;
+    pp.exhaust_close_delay = 2.5e-3;
+    Plant plant(pp);
+    plant.step(kExhaust);  // opens at 0.67 ms
+    CHECK_CLOSE(plant.air_out(), pp.umax_exhaust * 0.33e-3, 1e-9, 0.0);
+    plant.step(kClosed);  // closes at 1 + 2.67 ms
+    for (int k = 0; k < 5; ++k) plant.step(kClosed);
+    CHECK_CLOSE(plant.air_out(), pp.umax_exhaust * (3.67e-3 - 0.67e-3), 1e-9, 0.0);
+    CHECK(!plant.exhaust_open() && plant.air_in() == 0.0);
+  }
+}
+
 TEST_CASE("a pulse shorter than the opening time never opens the valve") {
   PlantParams pp;
   pp.supply_open_delay = 3e-3;

@@ -155,7 +155,8 @@ def judge(build: Path, names: list, timeout: float) -> tuple:
                         "--stop-on-failure", "-j", "2"], capture_output=True, text=True)
     if r.returncode == 0:
         return "survived", []
-    failed = re.findall(r"Test\s+#\d+: (\S+) \.+\*+(Failed|Exception|Timeout)", r.stdout)
+    # "name .....***Failed", "name .....***Timeout", and an abort's "name ...Subprocess aborted***Exception"
+    failed = re.findall(r"Test\s+#\d+: (\S+) \.+[^*\n]*\*+(Failed|Exception|Timeout)", r.stdout)
     print("    failed: " + ", ".join(f"{n} ({why})" for n, why in failed), flush=True)
     status = "timeout" if failed and all(why == "Timeout" for _, why in failed) else "killed"
     return status, [n for n, _ in failed] or list(names)

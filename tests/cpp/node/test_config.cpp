@@ -1,11 +1,13 @@
 // clutchd's configuration: presets and overrides, and one clear error naming key and line.
 #include <filesystem>
+#include <fstream>
 #include <set>
 #include <string>
 #include <type_traits>
 #include <utility>
 
 #include "check.hpp"
+#include "node/calibration_file.hpp"
 #include "node/config.hpp"
 #include "node/toml_doc.hpp"
 
@@ -381,3 +383,73 @@ TEST_CASE("bad values of IV's and the baselines' keys name the key and its line"
 }
 
 TEST_MAIN()
+
+namespace {
+// `text` as a file in the temporary directory; load_calibrated_plant's result or its error.
+std::string write_clutch(const std::string& name, const std::string& text) {
+  const std::string path = (std::filesystem::temp_directory_path() / name).string();
+  std::ofstream(path) << text;
+  return path;
+}
+std::string calibration_error(const std::string& path) {
+  try {
+    load_calibrated_plant(path);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST_CASE("clutch.toml: [plant] over the base preset, numbers as floats or integers, bad values named") {
+  const std::string head = "[calibration]\nvalveset = 2\nbase = \"truck\"\n";
+  const std::string path = write_clutch("clutchctl_test_config_clutch.toml",
+      head + "[plant]\numax_supply = 0.0125\nsupply_open_delay = 0.006\nflow = 1\n"
+             "[plant.model]\nKl = 6000\nMl = 21000.5\n[plant.friction]\nenabled = true\nFc = 180.0\n");
+  const CalibratedPlant c = load_calibrated_plant(path);
+  const PlantParams base = valveset_plant(2, PlantPreset::Truck);
+  CHECK(c.valveset == 2);
+  CHECK(c.plant.umax_supply == 0.0125 && c.plant.supply_open_delay == 0.006);
+  CHECK(c.plant.model.Kl == 6000.0 && c.plant.model.Ml == 21000.5);  // an integer is a number too
+  CHECK(c.plant.friction.enabled && c.plant.friction.Fc == 180.0);
+  CHECK(c.plant.flow == FlowModel::Orifice);
+  // What the file does not name stays the preset's.
+  CHECK(c.plant.umax_exhaust == base.umax_exhaust && c.plant.model.Ll == base.model.Ll);
+  CHECK(c.plant.exhaust_close_delay == base.exhaust_close_delay && c.plant.model.x1_max == base.model.x1_max);
+
+  // The belief: the controller's model and IV's valve belief from the calibrated plant.
+  ControllerParams cp = valveset_controller(2, ControllerType::Robust);
+  apply_belief(cp, c.plant);
+  CHECK(cp.model.Kl == 6000.0 && cp.model.Ml == 21000.5);
+  CHECK(cp.robust.valves.umax_supply == 0.0125 && cp.robust.valves.umax_exhaust == base.umax_exhaust);
+  CHECK(cp.robust.valves.supply_open_delay == 0.006 && cp.robust.valves.orifice);
+  CHECK(cp.robust.valves.dead_time == base.dead_time);
+  CHECK(cp.robust.friction_init == 180.0);
+  PlantParams frictionless = c.plant;
+  frictionless.friction.enabled = false;
+  apply_belief(cp, frictionless);
+  CHECK(cp.robust.friction_init == 0.0);
+
+  const auto err = [&](const std::string& name, const std::string& text) {
+    return calibration_error(write_clutch(name, text));
+  };
+  CHECK(has(err("clutchctl_test_config_str.toml", head + "[plant.model]\nKl = \"6000\"\n"),
+            "plant.model.Kl: expected a number, got"));
+  CHECK(has(err("clutchctl_test_config_bool.toml", head + "[plant.friction]\nenabled = 1\n"),
+            "plant.friction.enabled: expected true or false"));
+  CHECK(has(err("clutchctl_test_config_int.toml", head + "[plant]\nsubsteps = 2.5\n"),
+            "plant.substeps: expected a whole number"));
+  CHECK(has(err("clutchctl_test_config_unknown.toml", head + "[plant]\numax_suply = 0.01\n"),
+            "plant.umax_suply: not a PlantParams field"));
+  CHECK(has(err("clutchctl_test_config_range.toml", head + "[plant.model]\nKl = -5.0\n"), "plant.model.Kl"));
+  CHECK(has(err("clutchctl_test_config_none.toml", "[plant.model]\nKl = 5000.0\n"),
+            "not a clutchctl calibration (no calibration.valveset"));
+  CHECK(has(err("clutchctl_test_config_vs.toml", "[calibration]\nvalveset = 3\n"), "must be 1 or 2, got 3"));
+  CHECK(has(err("clutchctl_test_config_base.toml", "[calibration]\nvalveset = 1\nbase = \"bus\"\n"),
+            "calibration.base"));
+  // No base: the truck.
+  const CalibratedPlant t = load_calibrated_plant(write_clutch("clutchctl_test_config_nobase.toml",
+                                                               "[calibration]\nvalveset = 1\n"));
+  CHECK(t.valveset == 1 && t.plant.friction.enabled && t.plant.supply_tank.enabled);  // the truck's
+  CHECK(!valveset_plant(1, PlantPreset::Paper).friction.enabled);
+}

@@ -433,4 +433,35 @@ TEST_CASE("the monitors are configured through their fields and validated") {
   CHECK(c.validate().find("rationality.p_band") != std::string::npos);
 }
 
+TEST_CASE("the x3 observer integrates the nominal flow of the command that acted: +Umax supplying below PS, -Umax exhausting above P0, 0 closed") {
+  // Readings made by the nominal model itself (the command sent at one tick acts until the next
+  // sample): the observer predicts each one exactly, so its innovation stays at rounding. A
+  // sign or a condition wrong in the nominal flow leaves a steady innovation of about
+  // q Umax / gain per wrong Umax (28 J for a wrong sign on valveset 1) that its 40 J threshold alone would never show.
+  const ControllerParams cp = clutchctl::valveset_controller(1);
+  const ActuatorModel& m = cp.model;
+  const double q = m.R * m.T0 * cp.period * clutchctl::rated_umax(m);  // [J] per open tick
+  const double x1 = 5e-3, V = m.V(x1);
+  struct Phase { bool s, e; int ticks; double p0; };  // p0 > 0: the chamber starts there
+  const Phase phases[] = {{true, false, 120, 2e5}, {false, false, 60, 0}, {false, true, 120, 0},
+                          {true, false, 40, m.PS}, {false, true, 40, m.P0}};
+  for (const Phase& ph : phases) {
+    clutchctl::node::Rationality r(clutchctl::node::RationalityParams{}, cp);
+    double x3 = (ph.p0 > 0 ? ph.p0 : 3e5) * V;
+    bool acted_s = false, acted_e = false;
+    for (int k = 0; k < ph.ticks; ++k) {
+      const double p = x3 / V;
+      if (acted_s && p < m.PS) x3 += q;
+      if (acted_e && p > m.P0) x3 -= q;
+      r.tick(true, x1, x3 / V);
+      r.on_command(ph.s, ph.e);
+      acted_s = ph.s;
+      acted_e = ph.e;
+    }
+    std::printf("  observer, supply %d exhaust %d from %.2f bar: largest innovation %.2e J (q Umax %.3f J)\n",
+                int(ph.s), int(ph.e), (ph.p0 > 0 ? ph.p0 : 3e5) * 1e-5, r.max_innovation(), q);
+    CHECK(r.max_innovation() < 1e-6 * q);
+  }
+}
+
 TEST_MAIN()

@@ -131,6 +131,9 @@ TEST_CASE("session: silent until CONNECT; CONNECT, GET_STATUS, GET_COMM_MODE_INF
   const TxFrame c = r.one({0xFF, 0});
   CHECK(c.id == kDtoId && c.dlc == 8);
   CHECK(c.data[0] == 0xFF && c.data[1] == 0x05 && c.data[2] == 0xC0 && c.data[3] == 8 && c.data[4] == 8);
+  // MAX_DTO's high byte (Intel), then the protocol layer and the CAN transport layer versions,
+  // both 1 (ASAM XCP 1.x: what a master checks before it goes on).
+  CHECK(c.data[5] == 0 && c.data[6] == 1 && c.data[7] == 1);
   const TxFrame s = r.one({0xFD});
   CHECK(s.data[0] == 0xFF && s.data[1] == 0);
   CHECK(r.positive({0xFB}));
