@@ -63,6 +63,32 @@ def test_python_rooms_name_modules_and_their_tests():
     assert py.module_of("clutchctl.metrics.x_dwells__mutmut_1") == "metrics"
 
 
+def test_tests_narrows_the_judges_to_known_test_files(tmp_path, monkeypatch, capsys):
+    """py_mutants --tests: only the rooms' own test files, named in mutmut's test selection."""
+    with pytest.raises(SystemExit) as e:
+        py.main(["--tests", "tests/python/test_nothing_here.py"])
+    assert e.value.code == 2 and "test_nothing_here.py" in capsys.readouterr().err
+    monkeypatch.setattr(py, "installed_package", lambda: tmp_path / "nowhere")
+
+    def fake_copy(src, dst, **kw):  # the staged tree's directories, empty
+        pathlib.Path(dst).mkdir(parents=True, exist_ok=True)
+    monkeypatch.setattr(py.shutil, "copytree", fake_copy)
+    (tmp_path / "nowhere").mkdir()
+    with pytest.raises(SystemExit):  # no compiled _core in the fake install: stops after the copy
+        py.stage(tmp_path / "st", ["calibration"], tests=["tests/python/test_calibration_parts.py"])
+    (tmp_path / "nowhere" / "_core.fake.so").write_bytes(b"")
+    def fake_copy2(a, b):
+        b = pathlib.Path(b)
+        (b / pathlib.Path(a).name if b.is_dir() else b).write_bytes(b"")
+    monkeypatch.setattr(py.shutil, "copy2", fake_copy2)
+    py.stage(tmp_path / "st", ["calibration"], tests=["tests/python/test_calibration_parts.py"])
+    text = (tmp_path / "st" / "pyproject.toml").read_text()
+    assert 'pytest_add_cli_args_test_selection = ["tests/python/test_calibration_parts.py"]' in text
+    py.stage(tmp_path / "st", ["calibration"])
+    text = (tmp_path / "st" / "pyproject.toml").read_text()
+    assert '"tests/python/test_calibration.py", "tests/python/test_calibration_bootstrap_mutants.py"' in text
+
+
 def test_the_rules_mutate_operators_not_templates_comments_or_exponents():
     import universalmutator  # noqa: F401  (installed by make install: missing, this fails, not skips)
     import tempfile
@@ -236,3 +262,22 @@ def test_the_fields_are_written_after_the_name_and_the_rest_is_kept():
     again = eq.rewrite(out, {"clutchctl.m.x_f__mutmut_1": {"function_hash": "h2"}})
     assert tomllib.loads(again)["python"][0]["change"] == ["- a", '+ "b"']
     assert tomllib.loads(again)["python"][0]["function_hash"] == "h2"
+
+
+def test_ctest_failures_are_named_also_an_abort(monkeypatch, capsys):
+    """cpp_mutants.judge names each failing program from ctest's lines, an aborted one included
+    ("Subprocess aborted***Exception"), and calls a run of timeouts only a timeout."""
+    out = ("1/3 Test #5: test_config ......................Subprocess aborted***Exception: SegFault  0.1 sec\n"
+           "2/3 Test #6: test_xcp .........................***Failed    0.2 sec\n"
+           "3/3 Test #7: test_e2e .........................   Passed    0.2 sec\n")
+
+    class R:
+        returncode, stdout = 8, out
+    monkeypatch.setattr(cpp.subprocess, "run", lambda *a, **k: R())
+    assert cpp.judge(pathlib.Path("b"), ["test_config", "test_xcp", "test_e2e"], 10) == (
+        "killed", ["test_config", "test_xcp"])
+    assert "test_config (Exception), test_xcp (Failed)" in capsys.readouterr().out
+    R.stdout = "1/1 Test #2: test_plant .......................***Timeout  60.0 sec\n"
+    assert cpp.judge(pathlib.Path("b"), ["test_plant"], 10) == ("timeout", ["test_plant"])
+    R.returncode = 0
+    assert cpp.judge(pathlib.Path("b"), ["test_plant"], 10) == ("survived", [])

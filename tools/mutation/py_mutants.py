@@ -73,9 +73,10 @@ def installed_package() -> Path:
     return Path(out)
 
 
-def stage(dest: Path, rooms: list, only: list | None = None) -> None:
+def stage(dest: Path, rooms: list, only: list | None = None, tests: list | None = None) -> None:
     """The staged tree in ``dest`` for the rooms' modules and tests (``only``: mutate only these
-    of their files, as ``src/clutchctl/...`` paths)."""
+    of their files, as ``src/clutchctl/...`` paths; ``tests``: judge by only these of the test
+    files, as ``tests/python/...`` paths)."""
     if dest.exists():
         shutil.rmtree(dest)
     pkg = dest / "src" / "clutchctl"
@@ -93,7 +94,7 @@ def stage(dest: Path, rooms: list, only: list | None = None) -> None:
     shutil.copy2(ROOT / "benchmarks/bench_calibrate.py", dest / "benchmarks")
     pytest_opts = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]
     only = only if only is not None else [p for room in rooms for p in MODULES[room]]
-    tests = [t for room in rooms for t in TESTS[room]]
+    tests = tests if tests else [t for room in rooms for t in TESTS[room]]
     (dest / "pyproject.toml").write_text(
         "[tool.mutmut]\n"
         'source_paths = ["src/"]\n'
@@ -222,15 +223,26 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", help="the seed of --sample (default and 'commit': the commit, git rev-parse HEAD)")
     ap.add_argument("--fixed", type=Path, help="reviewed mutants ([[python]] name = ...) that must all be detected")
     ap.add_argument("--resume", action="store_true", help="keep build/mutation/py/mutants (mutmut's results)")
+    ap.add_argument("--tests", nargs="+", metavar="FILE",
+                    help="judge by only these test files (tests/python/...; a subset of the rooms' "
+                         "tests gives a lower bound on their score, in a fraction of the time)")
     ap.add_argument("--out", type=Path, default=ROOT / "build/mutation/py.json")
     ap.add_argument("--min-score", type=float,
                     help="exit 1 unless detected/(detected+survived) >= this in every room (with --pooled: over all)")
     ap.add_argument("--pooled", action="store_true", help="--min-score over the rooms together (a small sample)")
     args = ap.parse_args(argv)
+    known = {t for room in MODULES for t in TESTS[room]}
+    unknown = [t for t in (args.tests or []) if t not in known]
+    if unknown:
+        ap.error(f"--tests: not a test file of the rooms: {', '.join(unknown)} (one of: {', '.join(sorted(known))})")
+    import importlib.util
+    if importlib.util.find_spec("mutmut") is None:
+        sys.exit(f"py mutation: mutmut is not installed for {sys.executable} (`make .venv/.mutation-tools` "
+                 "installs mutmut==3.8.1)")
 
     t0 = time.time()
     if not (args.resume and (args.stage / "mutants").exists()):
-        stage(args.stage, args.rooms)
+        stage(args.stage, args.rooms, tests=args.tests)
     patterns = []
     for room in args.rooms:
         for p in MODULES[room]:
@@ -258,7 +270,7 @@ def main(argv=None) -> int:
         if str(HERE) not in sys.path:
             sys.path.insert(0, str(HERE))
         import equivalents
-        entries = tomllib.loads(args.fixed.read_text()).get("python", [])
+        entries = tomllib.loads(args.fixed.read_text()).get("python", []) if args.fixed else []
         moved = [(e["name"], status, message) for e, status, message, _ in
                  equivalents.check_python(entries, args.stage, names) if status not in equivalents.COUNTED]
         for n, status, message in moved:
