@@ -54,6 +54,10 @@ def test_simulated_clutches_within_the_tolerances(seed, plan_ref, tmp_path):
     for n in fit.PARAMS:
         assert cal.estimates[n].verdict in ("identified", "weak"), (n, cal.estimates[n])
     assert cal.fit["position_fit_percent"] > 90 and cal.fit["pressure_fit_percent"] > 90
+    # The statistics name what went in: stage A's rests are the moved ones off the stops, at
+    # least the 6 it needs, of all rests found; every fifth segment held out.
+    assert 6 <= cal.fit["rests_load"] < cal.fit["rests"]
+    assert cal.fit["segments_held_out"] == (cal.fit["segments_fit"] + cal.fit["segments_held_out"]) // 5
     # What the data cannot split is said so, never a confident number.
     assert cal.estimates["dead_time"].verdict == "not identified"
     assert cal.estimates["friction.Fv"].verdict == "not identified"

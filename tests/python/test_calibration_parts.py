@@ -353,3 +353,368 @@ def test_readings_on_a_coarse_grid_that_mostly_repeat_have_the_steps_noise():
     noise = F.estimate_noise([_quiet_record(x, p)])
     assert noise.x1 == pytest.approx(10e-6 / math.sqrt(12.0), rel=1e-9)
     assert noise.p == pytest.approx(100.0 / math.sqrt(12.0), rel=1e-9)
+
+
+# ------------------------------------------------------------- the pipeline's small rules
+def test_the_fit_percent_is_matlab_compares():
+    """100 (1 - |y - y^| / |y - mean y|): 100 for a perfect model, 0 for the mean, below 0 for
+    worse; NaN where y has no variation or fewer than 2 samples pair up (NaN pairs skipped)."""
+    from clutchctl.calibration.pipeline import _compare_fit
+    y = np.array([0.0, 1.0, 2.0, 3.0])
+    assert _compare_fit(y, y) == 100.0
+    assert _compare_fit(y, np.full(4, 1.5)) == 0.0
+    assert _compare_fit(y, np.array([0.0, 1.0, 2.0, 4.0])) == pytest.approx(100.0 * (1.0 - 1.0 / math.sqrt(5.0)))
+    assert _compare_fit(y, 2.0 * y) < 0.0
+    assert math.isnan(_compare_fit(np.full(4, 2.0), np.full(4, 2.0)))
+    assert math.isnan(_compare_fit(np.array([1.0, np.nan, 3.0]), np.array([np.nan, 2.0, 3.0])))
+    both = np.array([0.0, np.nan, 1.0, 2.0, 3.0])
+    assert _compare_fit(both, np.array([0.0, 7.0, 1.0, 2.0, 4.0])) == pytest.approx(100.0 * (1.0 - 1.0 / math.sqrt(5.0)))
+
+
+def test_the_verdicts_edges_relative_and_for_latencies():
+    """A 95 % half-width within 10 % of the value is identified, within 50 % weak, beyond it or
+    infinite (or the singular-information marker above 1e90) not identified; latencies by their
+    absolute half-width, 0.3 ms and 1 ms."""
+    from clutchctl.calibration import fit as F
+    from clutchctl.calibration.pipeline import _verdict
+    assert F.IDENTIFIED_REL == 0.10 and F.WEAK_REL == 0.50
+    assert F.IDENTIFIED_LAT == 0.3e-3 and F.WEAK_LAT == 1.0e-3
+    assert not F.PARAMS["model.Kl"].latency and F.PARAMS["latency.supply_open"].latency
+    assert _verdict("model.Kl", 1000.0, 100.0) == ("identified", "")
+    assert _verdict("model.Kl", -1000.0, 100.0) == ("identified", "")
+    assert _verdict("model.Kl", 1000.0, 100.01) == ("weak", "95 % interval +-10 %")
+    assert _verdict("model.Kl", 1000.0, 500.0) == ("weak", "95 % interval +-50 %")
+    assert _verdict("model.Kl", 1000.0, 500.5) == ("not identified", "95 % interval +-50 % of the value (> 50 %)")
+    assert _verdict("model.Kl", 0.0, 1e-6)[0] == "not identified"
+    for hw in (math.inf, math.nan, 2e90):
+        assert _verdict("model.Kl", 1000.0, hw) == (
+            "not identified", "no sample of the data is sensitive to it (singular information)")
+    assert _verdict("model.Kl", 1e92, 1e89)[0] == "identified"
+    lat = "latency.supply_open"
+    assert _verdict(lat, 5e-3, 0.3e-3) == ("identified", "")
+    assert _verdict(lat, 5e-3, 0.31e-3) == ("weak", "95 % interval +-0.31 ms")
+    assert _verdict(lat, 5e-3, 1.0e-3) == ("weak", "95 % interval +-1.00 ms")
+    assert _verdict(lat, 5e-3, 1.2e-3) == ("not identified", "95 % interval +-1.20 ms (> 1 ms)")
+    assert _verdict(lat, 0.0, 0.1e-3) == ("identified", "")  # absolute: a zero latency is no obstacle
+
+
+@pytest.mark.parametrize("valveset", [1, 2])
+def test_another_valvesets_traffic_is_named_by_its_supply_latency(valveset):
+    """The supply opening latency nearer the other valveset's preset, and more than 1.5 ms from
+    this one's, is that valveset's traffic: one line naming --valveset; nearer this one's, or
+    within 1.5 ms of it, passes."""
+    from clutchctl import _core
+    from clutchctl.calibration import fit as F
+    from clutchctl.calibration.pipeline import _check_valveset_traffic
+    from clutchctl.params import plant_preset
+    lat = {v: F.get_value(_core.valveset_plant(v, plant_preset("truck")), "latency.supply_open") for v in (1, 2)}
+    mine, theirs = lat[valveset], lat[3 - valveset]
+    assert abs(mine - theirs) > 3e-3  # the rule needs presets this far apart
+    _check_valveset_traffic({"latency.supply_open": mine}, valveset, "truck")
+    _check_valveset_traffic({"latency.supply_open": mine + 0.4 * (theirs - mine)}, valveset, "truck")
+    with pytest.raises(CalibrationInputError) as e:
+        _check_valveset_traffic({"latency.supply_open": theirs}, valveset, "truck")
+    assert f"like valveset {3 - valveset}'s" in str(e.value) and f"(give --valveset {3 - valveset})" in str(e.value)
+    assert "\n" not in str(e.value)
+    with pytest.raises(CalibrationInputError):
+        _check_valveset_traffic({"latency.supply_open": mine + 0.6 * (theirs - mine)}, valveset, "truck")
+    near = mine + 1.4e-3 * (1 if theirs > mine else -1)  # nearer theirs would need them < 2.8 ms apart
+    _check_valveset_traffic({"latency.supply_open": near}, valveset, "truck")
+
+
+def test_lost_frames_between_alive_counters_wrap_at_15():
+    from clutchctl.calibration.record import _counter_step
+    assert _counter_step(None, 7) == 0
+    assert [_counter_step(3, n) for n in (4, 5, 6)] == [0, 1, 2]
+    assert _counter_step(14, 0) == 0 and _counter_step(13, 1) == 2
+    assert _counter_step(5, 5) == 14  # the same counter again: a whole cycle lost, not none
+
+
+def _rests_on_curve(model, Kl, Ml, Ll, Ff, xs_mm, directions):
+    from clutchctl.calibration import fit as F
+    from clutchctl.fitting import fl
+    out = []
+    for i, (x_mm, d) in enumerate(zip(xs_mm, directions)):
+        x = x_mm * 1e-3
+        force = fl(np.array([x]), Kl, Ml, Ll)[0] + d * Ff
+        out.append(F.Rest(0, 100 * i, 100 * i + 50, x, model.P0 + force / model.A, d))
+    return out
+
+
+def test_stage_a_finds_the_load_curve_and_friction_band_of_exact_rests():
+    """Rests on eq (22) with the friction band +-Ff by direction: stage A returns the curve and
+    the band; rests with no move before them or within 0.3 mm of a stop are not load points."""
+    from clutchctl import _core
+    from clutchctl.calibration import fit as F
+    from clutchctl.params import plant_preset
+    model = _core.valveset_plant(2, plant_preset("truck")).model
+    truth = dict(Kl=1.1 * model.Kl, Ml=0.9 * model.Ml, Ll=1.05 * model.Ll, Ff=140.0)
+    xs = [1.0, 3.0, 5.0, 7.0, 9.0, 11.0, 13.0, 15.0]
+    rests = (_rests_on_curve(model, *truth.values(), xs, [1] * 8)
+             + _rests_on_curve(model, *truth.values(), [x + 0.5 for x in xs], [-1] * 8))
+    noise_free = F.fit_rests(rests, model, model.x1_max)
+    assert noise_free.Kl == pytest.approx(truth["Kl"], rel=1e-4)
+    assert noise_free.Ml == pytest.approx(truth["Ml"], rel=1e-4)
+    assert noise_free.Ll == pytest.approx(truth["Ll"], rel=1e-4)
+    assert noise_free.F == pytest.approx(truth["Ff"], rel=1e-3)
+    assert noise_free.used == 16 and noise_free.residual_n < 1e-3
+    # Off-curve rests that must be left out: no move before it, on the lower stop, on the upper.
+    bad = _rests_on_curve(model, 0.0, 0.0, 1.0, 0.0, [6.0, 0.2, model.x1_max * 1e3 - 0.1], [0, 1, -1])
+    again = F.fit_rests(rests + bad, model, model.x1_max)
+    assert again.used == 16 and again.Kl == pytest.approx(truth["Kl"], rel=1e-4)
+    with pytest.raises(CalibrationInputError, match="only 5 rests after a move"):
+        F.fit_rests(rests[:5] + bad, model, model.x1_max)
+    with pytest.raises(CalibrationInputError, match=r"span only 2\.50 mm"):
+        F.fit_rests(_rests_on_curve(model, *truth.values(), [5.0, 5.5, 6.0, 6.5, 7.0, 7.5], [1, -1] * 3),
+                    model, model.x1_max)
+
+
+def test_a_rests_direction_is_that_of_the_last_motion_onto_it():
+    """Rests begin quiet_ticks after the last command; a rest with no tick clearly elsewhere since
+    the previous one has direction 0; otherwise the sign of the arrival from the last such tick
+    (an overshoot above that comes back down is a rest from above)."""
+    from clutchctl.calibration import fit as F
+    from clutchctl.calibration.record import Record
+    x = np.concatenate([np.full(100, 5e-3),                      # rest 1: no move before it
+                        np.linspace(5e-3, 7e-3, 10), np.full(100, 7e-3),   # up: +1
+                        np.linspace(7e-3, 9e-3, 10), np.linspace(9e-3, 8e-3, 10), np.full(100, 8e-3),  # overshoot: -1
+                        np.linspace(8e-3, 4e-3, 10), np.full(100, 4e-3)])  # down: -1
+    cmd = np.zeros(x.size, np.uint8)
+    cmd[100:110] = 1
+    cmd[210:230] = 1
+    cmd[330:340] = 2
+    p = 1.5e5 + 1e7 * x
+    rec = Record("moves", x, p, cmd, np.ones(x.size, bool), kind="run")
+    rests = F.find_rests(rec, 3, F.Noise(x1=5e-6, p=200.0), quiet_ticks=5)
+    assert [r.direction for r in rests] == [0, 1, -1, -1]
+    assert [r.x1 for r in rests] == pytest.approx([5e-3, 7e-3, 8e-3, 4e-3])
+    assert [r.begin for r in rests] == [5, 115, 235, 345] and [r.end for r in rests] == [100, 210, 330, 440]
+    assert {r.record for r in rests} == {3}
+    assert rests[1].p == pytest.approx(1.5e5 + 1e7 * 7e-3)
+
+
+def test_stage_as_edges_rms_and_messages():
+    """The stroke's ends: a rest exactly STOP_MARGIN from a stop is not a load point; 3 mm of span
+    exactly is enough; the rms residual has n - 4 degrees of freedom; the messages say what is
+    missing and how to get it, in mm."""
+    from clutchctl import _core
+    from clutchctl.calibration import fit as F
+    from clutchctl.fitting import fl
+    from clutchctl.params import plant_preset
+    model = _core.valveset_plant(2, plant_preset("truck")).model
+    th = (model.Kl, model.Ml, model.Ll, 120.0)
+    xs = [2.0, 4.0, 6.0, 8.0, 10.0, 12.0]
+    base = _rests_on_curve(model, *th, xs, [1, -1] * 3)
+    edge = _rests_on_curve(model, *th, [F.STOP_MARGIN * 1e3, (model.x1_max - F.STOP_MARGIN) * 1e3], [1, -1])
+    assert F.fit_rests(base + edge, model, model.x1_max).used == 6
+    three = _rests_on_curve(model, *th, [5.0, 5.5, 6.0, 7.0, 7.5, 8.0], [1, -1] * 3)
+    assert 8.0 * 1e-3 - 5.0 * 1e-3 == 3e-3  # exactly the least span, in doubles
+    assert F.fit_rests(three, model, model.x1_max).used == 6
+    # Rests 20 N off the curve at random: the rms residual has n - 4 degrees of freedom.
+    rng = np.random.default_rng(2)
+    noisy = []
+    for r in _rests_on_curve(model, *th, [1.0 + 1.25 * i for i in range(12)], [1, -1] * 6):
+        noisy.append(F.Rest(r.record, r.begin, r.end, r.x1, r.p + 20.0 * rng.standard_normal() / model.A,
+                            r.direction))  # 20 N of force noise
+    A = F.fit_rests(noisy, model, model.x1_max)
+    x = np.array([r.x1 for r in noisy])
+    s = np.array([r.direction for r in noisy], float)
+    resid = model.A * (np.array([r.p for r in noisy]) - model.P0) - fl(x, A.Kl, A.Ml, A.Ll) - s * A.F
+    assert A.residual_n == pytest.approx(math.sqrt(resid @ resid / (12 - 4)), rel=1e-9)
+    assert 5.0 < A.residual_n < 60.0
+    with pytest.raises(CalibrationInputError) as e:
+        F.fit_rests(base[:5], model, model.x1_max)
+    assert str(e.value) == ("only 5 rests after a move, off the stops: the load curve needs at least 6, across "
+                            "the stroke (run the calibration plan: clutchctl calibrate plan)")
+    narrow = _rests_on_curve(model, *th, [5.0, 5.5, 6.0, 6.5, 7.0, 7.9949], [1, -1] * 3)
+    with pytest.raises(CalibrationInputError) as e:
+        F.fit_rests(narrow, model, model.x1_max)
+    assert str(e.value) == ("the rests span only 2.99 mm of stroke: the load curve needs rests across it "
+                            "(run the calibration plan)")
+
+
+def test_the_verdicts_messages_round_as_printed():
+    """The half-widths in the reasons, in ms and % as a person reads them (values near a rounding
+    edge, so that the unit's factor shows), and a half-width of exactly 1e90 is still a number."""
+    from clutchctl.calibration.pipeline import _verdict
+    lat = "latency.supply_open"
+    assert _verdict(lat, 5e-3, 0.9949e-3) == ("weak", "95 % interval +-0.99 ms")
+    assert _verdict(lat, 5e-3, 4.9949e-3) == ("not identified", "95 % interval +-4.99 ms (> 1 ms)")
+    assert _verdict("model.Kl", 1000.0, 394.9) == ("weak", "95 % interval +-39 %")
+    assert _verdict("model.Kl", 1e91, 1e90) == ("identified", "")
+
+
+def test_the_other_valvesets_message_gives_each_latency_in_ms():
+    from clutchctl import _core
+    from clutchctl.calibration import fit as F
+    from clutchctl.calibration.pipeline import _check_valveset_traffic
+    from clutchctl.params import plant_preset
+    mine = F.get_value(_core.valveset_plant(1, plant_preset("truck")), "latency.supply_open")
+    theirs = F.get_value(_core.valveset_plant(2, plant_preset("truck")), "latency.supply_open")
+    with pytest.raises(CalibrationInputError) as e:  # 4.9949 ms: the factor's 0.1 % would show
+        _check_valveset_traffic({"latency.supply_open": 4.9949e-3}, 1, "truck")
+    assert str(e.value) == (f"the supply valve opens 4.99 ms after its command, like valveset 2's "
+                            f"({theirs * 1e3:.2f} ms), not valveset 1's ({mine * 1e3:.2f} ms): is this valveset "
+                            "2's traffic? (give --valveset 2)")
+    assert f"{theirs * 1e3:.2f} {mine * 1e3:.2f}" == "5.00 0.67"
+
+
+def test_the_fit_percent_needs_two_pairs_and_works_in_metres():
+    from clutchctl.calibration.pipeline import _compare_fit
+    assert _compare_fit(np.array([0.0, 2.0]), np.array([0.0, 2.0])) == 100.0  # two pairs are enough
+    assert math.isnan(_compare_fit(np.array([0.0, np.nan, 2.0]), np.array([np.nan, 1.0, 2.0])))
+    y = np.array([5e-3, 6e-3, 7e-3])  # a position [m]: |y - mean y| is far below 1
+    assert _compare_fit(y, np.array([5e-3, 6e-3, 8e-3])) == pytest.approx(100.0 * (1.0 - 1e-3 / math.sqrt(2e-6)))
+
+
+def _piecewise_record(parts, p_of_x=lambda x: 1.5e5 + 1e7 * x):
+    """A record from (x1 [m] or (from, to) ramp, ticks, command) parts."""
+    from clutchctl.calibration.record import Record
+    xs, cmds = [], []
+    for x, n, c in parts:
+        xs.append(np.linspace(x[0], x[1], n) if isinstance(x, tuple) else np.full(n, float(x)))
+        cmds.append(np.full(n, c, np.uint8))
+    x = np.concatenate(xs)
+    return Record("parts", x, p_of_x(x), np.concatenate(cmds), np.ones(x.size, bool), kind="run")
+
+
+def test_find_rests_edges_odd_runs_and_the_previous_rest():
+    """Odd run lengths (every tick scanned once), a rest exactly min_ticks long after its quiet
+    ticks, a disturbed closed run followed by a good one, and a rest with no move since the
+    previous rest (direction 0 even though the piston moved before that one); the first tick of
+    the record counts as where the piston came from."""
+    from clutchctl.calibration import fit as F
+    q, m = 5, F.REST_MIN_TICKS
+    rec = _piecewise_record([
+        (3e-3, 1, 0),                      # tick 0: where it came from (2 mm below)
+        (5e-3, q + 30, 0),                 # rest 1 at [q, 36): +1 from tick 0, in its quiet ticks
+        ((5e-3, 7e-3), 11, 1),             # an odd number of supply ticks
+        (7e-3, q + m, 0),                  # rest 2: exactly min_ticks after its quiet ticks
+        (7e-3, 3, 2),                      # a pulse that does not move the piston
+        (7e-3, q + 30, 0),                 # rest 3: no move since rest 2: direction 0
+        ((7e-3, 9e-3), 9, 1),
+        (9e-3, q + m - 1, 0),              # one tick too short: no rest
+        (9e-3, 1, 1),
+        (9e-3, q + 25, 0),                 # rest 4: +1 (the move before the short run)
+        (9e-3, 1, 2),
+        (9e-3, q + 20, 0),                 # closed, but it slides 0.1 mm 10 ticks before its end:
+        (8.9e-3, 10, 0),                   #   too short a still tail, no rest
+        (8.9e-3, 1, 2),
+        (8.9e-3, q + 30, 0),               # rest 5: the scan goes on past that run
+    ])
+    rests = F.find_rests(rec, 0, F.Noise(x1=5e-6, p=200.0), quiet_ticks=q)
+    assert [round(r.x1 * 1e3, 6) for r in rests] == [5.0, 7.0, 7.0, 9.0, 8.9]
+    assert [r.direction for r in rests] == [1, 1, 0, 1, -1]
+    starts = np.cumsum([0, 1, q + 30, 11, q + m, 3, q + 30, 9, q + m - 1, 1, q + 25, 1, q + 20, 10, 1])
+    assert [r.begin for r in rests] == [q, starts[3] + q, starts[5] + q, starts[9] + q, starts[14] + q]
+    assert [r.end for r in rests] == [starts[2], starts[4], starts[6], starts[10], rec.x1.size]
+    assert rests[1].end - rests[1].begin == m
+
+
+def test_find_rests_bands_by_the_noise_and_their_floors():
+    """A rest starts after the last tick outside 4 sigma of its tail's median (10 um and 1500 Pa at
+    least; exactly on the band is inside), and a move counts for the direction beyond 3 bands (30
+    um at least). Dyadic values, so that the edges are exact in doubles."""
+    from clutchctl.calibration import fit as F
+    q = 5
+    x0, p0 = 2.0 ** -7, 2.0 ** 18          # 7.8125 mm, 2.62 bar
+    sx, sp = 2.0 ** -18, 512.0             # bands 2^-16 m (15.3 um) and 2048 Pa
+    bx, bp = 4 * sx, 4 * sp
+
+    def one(x_first, p_first, noise=F.Noise(x1=sx, p=sp)):
+        x = np.full(q + 40, x0)
+        p = np.full(q + 40, p0)
+        x[q], p[q] = x_first, p_first      # the first tick after the quiet ones
+        from clutchctl.calibration.record import Record
+        rec = Record("b", x, p, np.zeros(x.size, np.uint8), np.ones(x.size, bool), kind="run")
+        (r,) = F.find_rests(rec, 0, noise, quiet_ticks=q)
+        return r.begin
+    assert one(x0 + bx, p0) == q and one(x0 + 1.25 * bx, p0) == q + 1   # on the band: in; beyond: out
+    assert one(x0, p0 + bp) == q and one(x0, p0 + 1.125 * bp) == q + 1
+    quiet = F.Noise(x1=1e-7, p=10.0)                                     # the floors then
+    assert one(x0 + 2.0 ** -17, p0, quiet) == q                          # 7.6 um < 10 um
+    assert one(x0 + 2.0 ** -16, p0, quiet) == q + 1                      # 15.3 um > 10 um
+    assert one(x0, p0 + 1500.0, quiet) == q and one(x0, p0 + 1500.5, quiet) == q + 1
+    # The direction's threshold: 3 bands (45.8 um here) from the rest.
+    from clutchctl.calibration.record import Record
+    for away, d in ((3.5 * bx, 1), (3 * bx, 0), (2.5 * bx, 0)):  # exactly 3 bands away: not beyond
+        x = np.concatenate([np.full(3, x0 - away), np.full(q + 40, x0)])
+        cmd = np.zeros(x.size, np.uint8)
+        cmd[:3] = 1  # supplying up from below
+        rec = Record("d", x, np.full(x.size, p0), cmd, np.ones(x.size, bool), kind="run")
+        (r,) = F.find_rests(rec, 0, F.Noise(x1=sx, p=sp), quiet_ticks=q)
+        assert r.direction == d, away
+
+
+def test_a_jump_across_the_rest_counts_from_its_last_side():
+    """The direction is that of the last tick beyond the threshold, not of the one before it: down
+    past the rest, then up onto it, is a rest from below."""
+    from clutchctl.calibration import fit as F
+    rec = _piecewise_record([(7e-3, 30, 0), (7.4e-3, 1, 1), (6.6e-3, 1, 1), (7e-3, 45, 0)])
+    rests = F.find_rests(rec, 0, F.Noise(x1=5e-6, p=200.0), quiet_ticks=5)
+    assert [r.direction for r in rests] == [0, 1]
+
+
+def test_stage_a_is_robust_to_one_odd_rest():
+    """One rest 2 kN off the curve (a stop taken for a rest, a stuck reading): the soft-L1 loss of
+    stage A keeps the curve within 1 % of fl(16 mm) (0.07 %); plain least squares moves it by 3.9 %."""
+    from clutchctl import _core
+    from clutchctl.calibration import fit as F
+    from clutchctl.fitting import fl
+    from clutchctl.params import plant_preset
+    model = _core.valveset_plant(2, plant_preset("truck")).model
+    th = (model.Kl, model.Ml, model.Ll, 120.0)
+    xs = [1.0 + 1.0 * i for i in range(16)]
+    rests = _rests_on_curve(model, *th, xs, [1, -1] * 8)
+    odd = rests[10]
+    rests[10] = F.Rest(odd.record, odd.begin, odd.end, odd.x1, odd.p + 2000.0 / model.A, odd.direction)
+    A = F.fit_rests(rests, model, model.x1_max)
+    x = np.linspace(1e-3, 16e-3, 31)
+    scale = abs(fl(np.array([16e-3]), *th[:3])[0])
+    worst = np.max(np.abs(fl(x, A.Kl, A.Ml, A.Ll) - fl(x, *th[:3]))) / scale
+    assert worst < 0.01, worst
+
+
+def _bus(ticks, sensor_lost=(), valve_lost=()):
+    """Frames of a bus at 1 kHz: a sensor frame then a valve command each tick, with E2E counters
+    0..14; the ticks in sensor_lost / valve_lost lose that frame (its counter still advances)."""
+    from clutchctl import _core
+    from clutchctl.calibration.record import Frames
+    can, ids = _core.can, _core.node.CanIds()
+    ts, cid, data = [], [], []
+    for k in range(ticks):
+        s = can.SensorFrame()
+        s.x1_m, s.p_pa, s.counter = 5e-3, 2e5, k % 15
+        v = can.ValveCmdFrame()
+        v.supply, v.exhaust, v.counter = k % 2 == 0, False, k % 15
+        for frame, lost, i in ((s, sensor_lost, ids.sensor), (v, valve_lost, ids.valve_cmd)):
+            if k not in lost:
+                ts.append(k * 1e-3 + (0.0 if i == ids.sensor else 2e-4))
+                cid.append(i)
+                data.append(np.frombuffer(can.encode(frame), np.uint8))
+    n = len(ts)
+    return Frames(ts=np.array(ts), can_id=np.array(cid, np.int64), extended=np.zeros(n, bool),
+                  error=np.zeros(n, bool), dlc=np.full(n, 8, np.uint8), data=np.array(data))
+
+
+def test_lost_frames_are_counted_per_kind_and_reported_under_lost():
+    from clutchctl.calibration.record import record_from_frames
+    rec = record_from_frames(_bus(40, sensor_lost={10}, valve_lost={20, 21, 30}), name="bench.log")
+    counts = rec.frames
+    assert counts.lost == {"sensor": 1, "valve": 3}
+    assert counts.sensor_ok == 39 and counts.valve_ok == 37
+    assert counts.as_dict() == {"sensor_ok": 39, "valve_ok": 37, "dropped": {}, "lost": {"sensor": 1, "valve": 3},
+                                "other": 0, "error_frames": 0}
+    assert rec.name == "bench.log" and len(rec) == 40
+    assert not rec.cmd_known[20] and rec.cmd_known[19] and rec.cmd[18] == 1 and rec.cmd[19] == 0
+    assert np.isnan(rec.x1[10]) and rec.x1[11] == pytest.approx(5e-3, abs=1e-6)
+
+
+def test_a_candump_logs_record_is_named_by_its_file(tmp_path):
+    from clutchctl.calibration.record import load_record
+    fr = _bus(30)
+    lines = [f"({t:.6f}) can0 {int(i):03X}#{bytes(d).hex().upper()}" for t, i, d in zip(fr.ts, fr.can_id, fr.data)]
+    path = tmp_path / "bench_run_3.log"
+    path.write_text("\n".join(lines) + "\n")
+    rec = load_record(str(path))
+    assert rec.name == "bench_run_3.log" and rec.kind == "can" and rec.frames.sensor_ok == 30

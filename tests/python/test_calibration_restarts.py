@@ -19,7 +19,7 @@ def stuck():
     far = {n: 1.3 * v for n, v in pr["truth"].items()}
     one = fit.fit_stage(prob, far, max_nfev=1)    # one evaluation: stopped 30 % off
     cov = np.diag([(0.1 * one.values[n]) ** 2 for n in NAMES])
-    best = fit.StageResult(NAMES, dict(one.values), cov, one.dof, one.cost, one.evaluations, one.seconds)
+    best = fit.StageResult(NAMES, dict(one.values), cov, one.dof, one.cost, one.evaluations)
     return pr, prob, best
 
 
@@ -58,13 +58,13 @@ def test_the_starts_are_drawn_around_the_solution_and_clipped_to_the_range(stuck
     def fake_fit(problem, start, max_nfev, loss):
         seen.append(dict(start))
         kw.append((max_nfev, loss))
-        return fit.StageResult(best.names, dict(start), best.cov, best.dof, best.cost + 1.0, 0, 0.0)
+        return fit.StageResult(best.names, dict(start), best.cov, best.dof, best.cost + 1.0, 0)
 
     monkeypatch.setattr(fit, "fit_stage", fake_fit)
     cov = best.cov.copy()
     cov[1, :] = cov[:, 1] = 0.0
     cov[1, 1] = np.inf                                # latency: no information
-    tight = fit.StageResult(best.names, dict(best.values), cov, best.dof, best.cost, 0, 0.0)
+    tight = fit.StageResult(best.names, dict(best.values), cov, best.dof, best.cost, 0)
     out = fit.restart_stage(prob, tight, 400, 3.0, 5, seed=7, workers=1)
     assert out is tight                               # every refit dearer: the solution stays
     assert len(seen) == 400 and set(kw) == {(5, "soft_l1")}
@@ -91,12 +91,12 @@ def test_a_tie_keeps_the_solution_the_default_seed_is_0_and_a_wide_draw_is_clipp
 
     def same_cost(problem, start, max_nfev, loss):
         seen.append(dict(start))
-        return fit.StageResult(best.names, dict(start), best.cov, best.dof, best.cost, 0, 0.0)
+        return fit.StageResult(best.names, dict(start), best.cov, best.dof, best.cost, 0)
 
     monkeypatch.setattr(fit, "fit_stage", same_cost)
     assert fit.restart_stage(prob, best, 3, 3.0, 5, workers=1) is best   # equal cost: the solution
     # an sd far beyond the search range: starts clipped to both of its ends
-    wide = fit.StageResult(best.names, dict(best.values), np.diag([1.0, 1.0, 1e12]), best.dof, best.cost, 0, 0.0)
+    wide = fit.StageResult(best.names, dict(best.values), np.diag([1.0, 1.0, 1e12]), best.dof, best.cost, 0)
     fit.restart_stage(prob, wide, 60, 1.0, 5, workers=1)
     for n in best.names:
         v = {s[n] for s in seen[3:]}

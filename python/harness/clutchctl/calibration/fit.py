@@ -30,7 +30,6 @@ with the reason and held at the preset.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
@@ -203,7 +202,6 @@ class LoadFitA:
     Ml: float
     Ll: float
     F: float          # friction the rests stuck with [N]
-    cov: np.ndarray   # 4 x 4, of (Kl, Ml, Ll, F)
     used: int         # rests used
     residual_n: float  # rms residual [N]
 
@@ -232,17 +230,11 @@ def fit_rests(rests: Sequence[Rest], model: Any, x1_max: float) -> LoadFitA:
     th0 = np.array([model.Kl, model.Ml, model.Ll, 100.0]) / scale
     sol = least_squares(res, th0, bounds=([1e-3, 0.0, 1e-2, 0.0], [100.0, 100.0, 100.0, 20.0]),
                         loss="soft_l1", f_scale=30.0, x_scale="jac")
+    # Stage A only starts stage B; its spread is not reported (stage C's intervals are).
     r = res(sol.x)
-    J = sol.jac
-    dof = max(1, r.size - 4)
-    s2 = float(r @ r) / dof
-    try:
-        cov = np.linalg.pinv(J.T @ J) * s2
-    except np.linalg.LinAlgError:
-        cov = np.full((4, 4), np.inf)
-    cov = cov * np.outer(scale, scale)
+    s2 = float(r @ r) / max(1, r.size - 4)
     Kl, Ml, Ll, Ff = sol.x * scale
-    return LoadFitA(float(Kl), float(Ml), float(Ll), float(Ff), cov, len(use), math.sqrt(s2))
+    return LoadFitA(float(Kl), float(Ml), float(Ll), float(Ff), len(use), math.sqrt(s2))
 
 
 # -------------------------------------------------------------------------- stages B and C
@@ -437,7 +429,6 @@ class StageResult:
     dof: int                   # segments - 1
     cost: float
     evaluations: int
-    seconds: float
     residuals: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
 
 
@@ -468,7 +459,6 @@ def fit_stage(problem: Problem, start: Dict[str, float], max_nfev: int = 60, f_s
     """Least squares of the problem's simulation error from ``start`` (soft L1 loss against the
     odd stick-slip event), then the cluster-robust covariance at the solution."""
     from scipy.optimize import least_squares
-    t0 = time.perf_counter()
     th0 = problem.theta0(start)
     lo, hi = problem.bounds()
     th0 = np.clip(th0, lo + 1e-9, hi - 1e-9)
@@ -490,7 +480,7 @@ def fit_stage(problem: Problem, start: Dict[str, float], max_nfev: int = 60, f_s
         T[i, j] = 1.0
         cov = T @ cov @ T.T
     return StageResult(names, problem.values(sol.x), cov, max(problem.n_segments - 1, 1), float(sol.cost),
-                       problem.evaluations, time.perf_counter() - t0, r)
+                       problem.evaluations, r)
 
 
 _RESTART: Dict[str, Any] = {}
