@@ -420,6 +420,8 @@ def test_another_valvesets_traffic_is_named_by_its_supply_latency(valveset):
         _check_valveset_traffic({"latency.supply_open": mine + 0.6 * (theirs - mine)}, valveset, "truck")
     near = mine + 1.4e-3 * (1 if theirs > mine else -1)  # nearer theirs would need them < 2.8 ms apart
     _check_valveset_traffic({"latency.supply_open": near}, valveset, "truck")
+    # The paper's valves have no latency on either valveset: equally near both, never the other's.
+    _check_valveset_traffic({"latency.supply_open": 3e-3}, valveset, "paper")
 
 
 def test_lost_frames_between_alive_counters_wrap_at_15():

@@ -68,6 +68,12 @@ def test_tests_narrows_the_judges_to_known_test_files(tmp_path, monkeypatch, cap
     with pytest.raises(SystemExit) as e:
         py.main(["--tests", "tests/python/test_nothing_here.py"])
     assert e.value.code == 2 and "test_nothing_here.py" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:  # another room's tests
+        py.main(["--rooms", "metrics", "--tests", "tests/python/test_calibration_parts.py"])
+    assert e.value.code == 2 and "not a test file of the rooms" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:  # a resumed stage keeps the selection it was staged with
+        py.main(["--resume", "--rooms", "calibration", "--tests", "tests/python/test_calibration_parts.py"])
+    assert e.value.code == 2 and "fresh stage" in capsys.readouterr().err
     monkeypatch.setattr(py, "installed_package", lambda: tmp_path / "nowhere")
 
     def fake_copy(src, dst, **kw):  # the staged tree's directories, empty

@@ -231,10 +231,12 @@ def main(argv=None) -> int:
                     help="exit 1 unless detected/(detected+survived) >= this in every room (with --pooled: over all)")
     ap.add_argument("--pooled", action="store_true", help="--min-score over the rooms together (a small sample)")
     args = ap.parse_args(argv)
-    known = {t for room in MODULES for t in TESTS[room]}
+    known = {t for room in args.rooms for t in TESTS[room]}
     unknown = [t for t in (args.tests or []) if t not in known]
     if unknown:
         ap.error(f"--tests: not a test file of the rooms: {', '.join(unknown)} (one of: {', '.join(sorted(known))})")
+    if args.tests and args.resume:  # the stage's test selection is made once, when it is staged
+        ap.error("--tests needs a fresh stage: without --resume, or with another --stage")
     import importlib.util
     if importlib.util.find_spec("mutmut") is None:
         sys.exit(f"py mutation: mutmut is not installed for {sys.executable} (`make .venv/.mutation-tools` "

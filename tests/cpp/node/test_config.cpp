@@ -404,7 +404,7 @@ std::string calibration_error(const std::string& path) {
 TEST_CASE("clutch.toml: [plant] over the base preset, numbers as floats or integers, bad values named") {
   const std::string head = "[calibration]\nvalveset = 2\nbase = \"truck\"\n";
   const std::string path = write_clutch("clutchctl_test_config_clutch.toml",
-      head + "[plant]\numax_supply = 0.0125\nsupply_open_delay = 0.006\nflow = 1\n"
+      head + "[plant]\numax_supply = 0.0125\nsupply_open_delay = 0.006\nflow = 0\n"
              "[plant.model]\nKl = 6000\nMl = 21000.5\n[plant.friction]\nenabled = true\nFc = 180.0\n");
   const CalibratedPlant c = load_calibrated_plant(path);
   const PlantParams base = valveset_plant(2, PlantPreset::Truck);
@@ -412,7 +412,7 @@ TEST_CASE("clutch.toml: [plant] over the base preset, numbers as floats or integ
   CHECK(c.plant.umax_supply == 0.0125 && c.plant.supply_open_delay == 0.006);
   CHECK(c.plant.model.Kl == 6000.0 && c.plant.model.Ml == 21000.5);  // an integer is a number too
   CHECK(c.plant.friction.enabled && c.plant.friction.Fc == 180.0);
-  CHECK(c.plant.flow == FlowModel::Orifice);
+  CHECK(c.plant.flow == FlowModel::Ideal && base.flow == FlowModel::Orifice);  // the file's, not the preset's
   // What the file does not name stays the preset's.
   CHECK(c.plant.umax_exhaust == base.umax_exhaust && c.plant.model.Ll == base.model.Ll);
   CHECK(c.plant.exhaust_close_delay == base.exhaust_close_delay && c.plant.model.x1_max == base.model.x1_max);
@@ -422,7 +422,7 @@ TEST_CASE("clutch.toml: [plant] over the base preset, numbers as floats or integ
   apply_belief(cp, c.plant);
   CHECK(cp.model.Kl == 6000.0 && cp.model.Ml == 21000.5);
   CHECK(cp.robust.valves.umax_supply == 0.0125 && cp.robust.valves.umax_exhaust == base.umax_exhaust);
-  CHECK(cp.robust.valves.supply_open_delay == 0.006 && cp.robust.valves.orifice);
+  CHECK(cp.robust.valves.supply_open_delay == 0.006 && !cp.robust.valves.orifice);
   CHECK(cp.robust.valves.dead_time == base.dead_time);
   CHECK(cp.robust.friction_init == 180.0);
   PlantParams frictionless = c.plant;
@@ -451,5 +451,7 @@ TEST_CASE("clutch.toml: [plant] over the base preset, numbers as floats or integ
   const CalibratedPlant t = load_calibrated_plant(write_clutch("clutchctl_test_config_nobase.toml",
                                                                "[calibration]\nvalveset = 1\n"));
   CHECK(t.valveset == 1 && t.plant.friction.enabled && t.plant.supply_tank.enabled);  // the truck's
-  CHECK(!valveset_plant(1, PlantPreset::Paper).friction.enabled);
+  const CalibratedPlant off = load_calibrated_plant(write_clutch("clutchctl_test_config_off.toml",
+      "[calibration]\nvalveset = 1\n[plant.friction]\nenabled = false\n"));
+  CHECK(!off.plant.friction.enabled && off.plant.supply_tank.enabled);  // a bool from the file
 }
