@@ -75,6 +75,24 @@ def test_example_files_in_ms_and_points_load():
     assert rel.ref.min() >= 0 and rel.ref.max() <= 16e-3 + 1e-15
 
 
+@pytest.mark.parametrize("col", sorted(sq._TIME_COLS))
+def test_every_csv_time_column_means_its_unit(col, tmp_path):
+    """A CSV's time column in s or ms gives the same sequence (the mutation draw's survivor
+    sequences.x_load_csv__mutmut_86 multiplied the ms column by 1000 instead of dividing)."""
+    kind, _ = sq._TIME_COLS[col]
+    ms = col.endswith("_ms")
+    rows = [(0.3, 0.0), (0.9, 5.0), (1.5, 3.5)] if kind == "steps" else [(0.0, 0.0), (0.5, 5.0), (1.5, 5.0)]
+    body = "".join(f"{t * 1e3 if ms else t:g},{x:g}\n" for t, x in rows)
+    path = tmp_path / "s.csv"
+    path.write_text(f"{col},ref_mm\n{body}")
+    seq = sq.load(path)
+    assert seq.duration == pytest.approx(1.5)
+    if kind == "steps":
+        np.testing.assert_allclose(seq.steps, [(0.3, 0.0), (0.9, 5e-3), (1.5, 3.5e-3)], rtol=1e-12, atol=0)
+    else:
+        assert seq.ref[250] == pytest.approx(2.5e-3) and seq.ref[1000] == pytest.approx(5e-3)
+
+
 @pytest.mark.parametrize("suffix", [".csv", ".toml"])
 def test_save_then_load_is_exact(tmp_path, suffix):
     rng = np.random.default_rng(4)
