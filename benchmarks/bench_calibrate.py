@@ -13,6 +13,7 @@ against IV on the true clutch on a held-out sequence, MATLAB compare's fit %), a
 load curve (30 s of benchmark and random steps under IV, no plan) and the time.
 
     python benchmarks/bench_calibrate.py [--clutches 20] [--json out.json] [--restarts N] [--quantiser]
+        [--design-bootstrap N]
 """
 from __future__ import annotations
 
@@ -86,7 +87,7 @@ def held_out_reference(seed: int) -> np.ndarray:
     return np.concatenate([sequences.benchmark(), random_ref(seed + 5000, 10.0)])
 
 
-def one(seed: int, valveset: int, tmp: str, restarts=None, quantiser: bool = False) -> dict:
+def one(seed: int, valveset: int, tmp: str, restarts=None, quantiser: bool = False, design: int = 0) -> dict:
     truth = fit.clone(draw_clutch(seed, valveset))
     ref = plan.plan_reference(valveset, 120.0)
     run = cc.simulate(ref, "IV", valveset, plant=truth)
@@ -95,6 +96,8 @@ def one(seed: int, valveset: int, tmp: str, restarts=None, quantiser: bool = Fal
     t = time.perf_counter()
     own0, kids0 = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
     kw = {} if restarts is None else {"restarts": restarts}
+    if design:
+        kw.update(design_bootstrap=design, plan=ref)
     cal = calibrate(log, valveset, quantiser=quantiser, **kw)
     seconds = time.perf_counter() - t
     own1, kids1 = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
@@ -112,6 +115,10 @@ def one(seed: int, valveset: int, tmp: str, restarts=None, quantiser: bool = Fal
         if n in fit.PARAMS and e.verdict in ("identified", "weak"):
             tv = fit.get_value(truth, n)
             out["covered"][n] = bool(e.low <= tv <= e.high)
+            one_log = cal.fit.get("halfwidth_one_log")
+            if one_log is not None:  # the same estimate with the one log's interval (no repeats)
+                out.setdefault("covered_one_log", {})[n] = bool(abs(e.value - tv) <= one_log[n])
+                out.setdefault("halfwidth_ratio", {})[n] = cal.fit["halfwidth_design"][n] / max(one_log[n], 1e-300)
         out["verdicts"][n] = e.verdict
     # Fidelity: IV on the calibrated model against IV on the true clutch, held-out sequence.
     href = held_out_reference(seed)
@@ -180,6 +187,9 @@ def summary(rows) -> dict:
         "floor_pressure_fit_min": min(r["floor_pressure_fit"] for r in rows),
         "coverage": sum(cov) / len(cov),
         "covered": f"{sum(cov)} of {len(cov)}",
+        **({"covered_one_log": f"{sum(c1)} of {len(c1)}"} if (c1 := [c for r in rows for c in r.get("covered_one_log", {}).values()]) else {}),
+        **({"design_halfwidth_ratio_median": float(np.median(hr)), "design_halfwidth_ratio_max": float(np.max(hr))}
+           if (hr := [v for r in rows for v in r.get("halfwidth_ratio", {}).values()]) else {}),
         # A failed ordinary calibration counts as a miss of the 3 % target.
         "ordinary_fl_error_max": max((v for v in ordinary if v is not None), default=None),
         "ordinary_failed": sum(v is None for v in ordinary),
@@ -210,6 +220,8 @@ def main() -> int:
     ap.add_argument("--restarts", type=int, default=None, help="stage C's restarts (default: calibrate's)")
     ap.add_argument("--quantiser", action="store_true",
                     help="calibrate with the sensors' ADC quantiser modelled (calibrate(quantiser=True))")
+    ap.add_argument("--design-bootstrap", type=int, default=0, metavar="N",
+                    help="calibrate with N repeats of the plan on the calibrated model (calibrate(design_bootstrap=N))")
     ap.add_argument("--summarise", metavar="JSON", help="only the summary of a run's JSON (also of a stopped run)")
     args = ap.parse_args()
     if args.summarise:
@@ -219,7 +231,7 @@ def main() -> int:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for s in range(args.first_seed, args.first_seed + args.clutches):
-            r = one(s, args.valveset, tmp, args.restarts, args.quantiser)
+            r = one(s, args.valveset, tmp, args.restarts, args.quantiser, args.design_bootstrap)
             rows.append(r)
             if args.json:  # after every clutch, so that a stopped run keeps what it measured
                 with open(args.json, "w") as f:

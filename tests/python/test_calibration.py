@@ -227,6 +227,58 @@ def test_toml_report_and_use_everywhere_a_preset_goes(run36, tmp_path, capsys):
     assert set(df["verdict"]) <= {"identified", "weak", "not identified", "given"}
 
 
+def test_the_design_bootstrap_widens_the_intervals_and_keeps_the_estimates(run36, plan_ref):
+    """Three repeats of the plan on the calibrated model (docs/CALIBRATION.md, "The design
+    bootstrap"): the estimates are the same calibration's (no verdict changes here), each
+    interval the larger of the one log's and the repeats', and the repeats' sensors are the log's (the truck ECU's 1000 Pa and
+    25 mm / 4096 steps under 200 Pa and 5 um of noise)."""
+    kw = dict(bootstrap=0, restarts=0)
+    plain = calibrate(run36, 2, **kw)
+    cal = calibrate(run36, 2, design_bootstrap=3, plan=plan_ref, **kw)
+    assert cal.fit["design_replicates"] == 3 and cal.fit["design_failed"] == 0
+    assert cal.fit["design_sensor_p_quant"] == pytest.approx(1000.0, rel=1e-6)
+    assert 150.0 <= cal.fit["design_sensor_p_noise"] <= 260.0
+    # Position: 5 um of noise on 6.1 um steps is too fine a grid to bias (sensor.py): the noise
+    # measured, with the grid in it, and no step.
+    assert cal.fit["design_sensor_x1_quant"] == 0.0
+    assert 4.5e-6 <= cal.fit["design_sensor_x1_noise"] <= 6.5e-6
+    one, rep = cal.fit["halfwidth_one_log"], cal.fit["halfwidth_design"]
+    widened = 0
+    for n in fit.PARAMS:
+        a, b = plain.estimates[n], cal.estimates[n]
+        assert b.value == a.value, n
+        if b.verdict in ("identified", "weak") and a.verdict in ("identified", "weak"):
+            assert (b.high - b.low) / 2 == pytest.approx(max(one[n], rep[n]), rel=1e-9), n
+            assert (a.high - a.low) / 2 == pytest.approx(one[n], rel=1e-9), n
+            assert rep[n] > 0, n
+            widened += rep[n] > one[n]
+    # The run-to-run spread of the load curve's rests is what one log misses (7-9x the
+    # Jacobian's on the benchmark's tuning clutch): at least the load's three are widened.
+    assert all(rep[n] > one[n] for n in ("model.Kl", "model.Ml", "model.Ll")), (one, rep)
+    assert widened >= 3
+
+
+@pytest.mark.parametrize("args, expect", [
+    (["--design-bootstrap", "3"], "needs the plan"),
+    (["--design-bootstrap", "2", "--plan", "P"], "at least 3"),
+    (["--plan", "P"], "read by --design-bootstrap"),
+    (["--design-bootstrap", "3", "--plan", "SHORT"], "give the plan the bench ran"),
+    (["--design-bootstrap", "3", "--plan", "NONE"], "No such file"),
+])
+def test_design_bootstrap_input_is_one_line_and_exit_2(args, expect, run36, plan_ref, tmp_path, capsys):
+    log = tmp_path / "run.npz"
+    cli.write_npz(run36, str(log), {})
+    plan_path = tmp_path / "plan.csv"
+    plan_path.write_text(plan.plan_csv(2, PLAN_S))
+    short = tmp_path / "short.csv"
+    short.write_text(plan.plan_csv(2, 30.0))
+    args = [{"P": str(plan_path), "SHORT": str(short), "NONE": str(tmp_path / "none.csv")}.get(a, a) for a in args]
+    code, out = _cli(["calibrate", str(log), "--valveset", "2", "--out", str(tmp_path / "c.toml"), *args], capsys)
+    err = out.err.strip()
+    assert code == 2 and expect in err and "\n" not in err and "Traceback" not in err, err
+    assert not (tmp_path / "c.toml").exists()
+
+
 def test_plan_stays_within_the_stroke_and_time_and_loads_as_a_sequence(tmp_path, capsys):
     path = tmp_path / "plan.csv"
     code, _ = _cli(["calibrate", "plan", "--valveset", "2", "--out", str(path)], capsys)

@@ -720,3 +720,139 @@ def test_a_candump_logs_record_is_named_by_its_file(tmp_path):
     path.write_text("\n".join(lines) + "\n")
     rec = load_record(str(path))
     assert rec.name == "bench_run_3.log" and rec.kind == "can" and rec.frames.sensor_ok == 30
+
+
+# ------------------------------------------------------------------ the design bootstrap's parts
+def _rest_record(step_p, seed=3):
+    """Ten quiet rests of 2000 ticks at spread levels; pressure under 200 Pa of noise, read on a
+    grid of ``step_p`` [Pa] (1: a log's own resolution; 1000: the truck ECU's ADC), position
+    under 5 um read at 0.5 um."""
+    from clutchctl.calibration import fit as F
+    rng = np.random.default_rng(seed)
+    n = 20000
+    lv = np.repeat(np.linspace(1.2e5, 4.4e5, 10) + 137.0, 2000)
+    xv = np.repeat(np.linspace(2e-3, 14e-3, 10), 2000)
+    p = np.round((lv + 200.0 * rng.standard_normal(n)) / step_p) * step_p
+    x1 = np.round((xv + 5e-6 * rng.standard_normal(n)) / 0.5e-6) * 0.5e-6
+    rec = _quiet_record(x1, p)
+    rests = [F.Rest(0, k * 2000, (k + 1) * 2000, float(xv[k * 2000]), float(lv[k * 2000]), 0) for k in range(10)]
+    return rec, rests, F.estimate_noise([rec])
+
+
+def test_the_repeats_sensors_are_the_logs_an_adc_step_only_where_coarse():
+    """The replicates read as the log's sensors do: the ECU's 1000 Pa steps with the 200 Pa of
+    noise under them; a log's own 1 Pa / 0.5 um resolution is no ADC (the noise measured, no
+    step: taken as a step, its noise would be a fraction of it and the repeats noise-free)."""
+    from clutchctl.calibration.pipeline import _sensors_seen
+    rec, rests, noise = _rest_record(1000.0)
+    s = _sensors_seen([rec], rests, noise)
+    assert s["p_quant"] == pytest.approx(1000.0) and s["p_noise"] == pytest.approx(200.0, rel=0.15)
+    assert s["x1_quant"] == 0.0 and s["x1_noise"] == noise.x1 and 4.5e-6 < noise.x1 < 5.5e-6
+    rec, rests, noise = _rest_record(1.0)
+    s = _sensors_seen([rec], rests, noise)
+    assert s["p_quant"] == 0.0 and s["p_noise"] == noise.p and 185.0 < noise.p < 215.0
+
+
+class _FakeStage:
+    def __init__(self, values):
+        self.values, self.names = dict(values), list(values)
+
+
+def _design(monkeypatch, returns):
+    """_design_halfwidths on a 50 ms plan with the estimator replaced by ``returns(call)``."""
+    from clutchctl import _core
+    from clutchctl.calibration import pipeline
+    from clutchctl.params import plant_preset
+    preset = _core.valveset_plant(2, plant_preset("truck"))
+    preset.supply_tank.enabled = False
+    from clutchctl import sim
+    calls, seeds = [], []
+    real_simulate = sim.simulate
+
+    def fake_solve(recs, *a, **k):
+        calls.append(len(recs))
+        out = returns(len(calls) - 1)
+        if isinstance(out, Exception):
+            raise out
+        return type("S", (), {"C": _FakeStage(out)})()
+
+    def simulate(ref, ctl, vs, plant):
+        seeds.append(plant)
+        return real_simulate(ref, ctl, vs, plant=plant)
+    monkeypatch.setattr(pipeline, "_solve", fake_solve)
+    monkeypatch.setattr(sim, "simulate", simulate)
+    rec, rests, noise = _rest_record(1000.0)
+    C = _FakeStage({"model.Kl": 5000.0, "umax_supply": 0.01})
+
+    class Bar:
+        n = 0
+
+        def advance(self, n=1, note=""):
+            Bar.n += n
+    hw, st = pipeline._design_halfwidths([rec, rec], rests, noise, C, 2, "truck", preset, np.zeros(50), 4, 5, 0,
+                                         False, 1, Bar())
+    return hw, st, calls, seeds, Bar.n
+
+
+def test_the_design_half_width_is_t_times_the_rms_about_the_truth(monkeypatch):
+    """Four replicates at Kl 5000 + (10, -10, 30, 10) N/m around a truth of 5000: the half-width
+    is t(0.975, 4) x rms = 2.776 x 17.32 N/m (about the truth, so a bias widens it: the
+    replicates' own standard deviation is 16.3); each replicate runs the plan once per log (2)
+    with its own sensor seeds; the progress advances once a replicate."""
+    from scipy import stats
+    offs = [10.0, -10.0, 30.0, 10.0]
+    hw, st, calls, seeds, advanced = _design(monkeypatch, lambda i: {"model.Kl": 5000.0 + offs[i],
+                                                                     "umax_supply": 0.01})
+    assert calls == [2, 2, 2, 2] and advanced == 4
+    rms = math.sqrt(np.mean(np.square(offs)))
+    assert hw[0] == pytest.approx(stats.t.ppf(0.975, 4) * rms, rel=1e-12) and hw[1] == 0.0
+    assert st["design_replicates"] == 4 and st["design_failed"] == 0
+    assert st["design_estimates"]["model.Kl"] == [5000.0 + o for o in offs]
+    assert st["design_max_mean_shift_sd"] == pytest.approx(10.0 / np.std(offs, ddof=1))
+    got = [c.seed for c in seeds]
+    assert len(set(got)) == 8 and got[:2] == [7100, 7101] and got[2] == 8100
+    assert all(c.p_quant == pytest.approx(1000.0) and 150 < c.p_noise < 250 for c in seeds)
+    # The replicates' truth is the solution given (stage C's), not the preset.
+    assert all(c.model.Kl == 5000.0 and c.umax_supply == 0.01 for c in seeds)
+
+
+@pytest.mark.parametrize("fails, ok", [((1,), False), ((), True), ((0, 1), False)])
+def test_a_repeat_that_cannot_be_calibrated_is_counted_and_more_than_a_fifth_refused(monkeypatch, fails, ok):
+    """One failure in four is more than 20 %: refused with the first reason, never ignored."""
+    def ret(i):
+        return RuntimeError("singular matrix\nmore") if i in fails else {"model.Kl": 5000.0 + i, "umax_supply": 0.01}
+    if ok:
+        _, st, *_ = _design(monkeypatch, ret)
+        assert st["design_failed"] == 0
+    else:
+        with pytest.raises(CalibrationInputError, match=rf"{len(fails)} of 4 repeats.*RuntimeError: singular matrix\)"):
+            _design(monkeypatch, ret)
+
+
+@pytest.mark.parametrize("value, ok", [(0, True), (3, True), (12, True), (2, False), (-1, False), (2.5, False),
+                                       (True, False), ("4", False), (None, False)])
+def test_the_number_of_repeats_is_zero_or_at_least_three_whole(value, ok):
+    from clutchctl.calibration.pipeline import _design_reps
+    if ok:
+        assert _design_reps(value) == value
+    else:
+        with pytest.raises(CalibrationInputError, match="design_bootstrap"):
+            _design_reps(value)
+
+
+def test_the_plan_is_a_sequence_a_file_or_positions_in_the_stroke(tmp_path):
+    from clutchctl import sequences
+    from clutchctl.calibration.pipeline import _design_reference
+    ref = plan.plan_reference(2, 30.0)
+    assert _design_reference(None, 0, 0.025) is None and _design_reference(ref, 0, 0.025) is None
+    np.testing.assert_array_equal(_design_reference(ref, 3, 0.025), ref)
+    path = tmp_path / "plan.csv"
+    path.write_text(plan.plan_csv(2, 30.0))
+    seq = sequences.load(path)
+    np.testing.assert_array_equal(_design_reference(seq, 3, 0.025), seq.ref)
+    np.testing.assert_array_equal(_design_reference(str(path), 3, 0.025), seq.ref)
+    for bad, msg in ((None, "needs the plan"), (np.zeros((5, 2)), "1-D"), (np.array([0.0, np.nan]), "finite"),
+                     (np.array([0.0, 0.03]), r"\[0, 0.025\]"), (["a"], "1-D array"), ([], "1-D"),
+                     (str(tmp_path / "none.csv"), "No such file")):
+        with pytest.raises(CalibrationInputError, match=msg):
+            _design_reference(bad, 3, 0.025)

@@ -2,6 +2,7 @@
 
   clutchctl calibrate plan --valveset 2 --out plan.csv [--seconds 120]
   clutchctl calibrate bench.blf [more logs] --valveset 2 --out clutch.toml [--report DIR] [--json FILE]
+      [--design-bootstrap N --plan PLAN]
 """
 from __future__ import annotations
 
@@ -33,6 +34,8 @@ def _cmd(args: argparse.Namespace) -> int:
         return 0
     if args.seconds is not None:
         raise UserError("--seconds is an option of `calibrate plan`")
+    if args.plan is not None and not args.design_bootstrap:
+        raise UserError("--plan is read by --design-bootstrap N (the plan the bench ran, repeated N times)")
     if not args.out:
         raise UserError("calibrate: --out clutch.toml is required")
     if not args.out.lower().endswith(".toml"):
@@ -40,7 +43,8 @@ def _cmd(args: argparse.Namespace) -> int:
     from .pipeline import calibrate
     from .record import CalibrationInputError
     try:
-        cal = calibrate(args.logs, args.valveset, base=args.base, supply_bar=args.supply_bar, progress=True)
+        cal = calibrate(args.logs, args.valveset, base=args.base, supply_bar=args.supply_bar, progress=True,
+                        design_bootstrap=args.design_bootstrap, plan=args.plan)
     except CalibrationInputError as e:
         raise UserError(str(e)) from None
     cal.to_toml(args.out)
@@ -52,6 +56,9 @@ def _cmd(args: argparse.Namespace) -> int:
               f"({cal.fit['segments_held_out']} segments)")
     print(f"fit in {cal.fit['seconds']:.1f} s; cost per residual {cal.fit['cost_per_residual']:.2f} "
           "(about 0.5 when the model explains the data down to the sensor noise)")
+    if cal.fit.get("design_replicates"):
+        print(f"intervals: the wider of the log's own and {cal.fit['design_replicates']} repeats of the plan on the "
+              "calibrated model (the design bootstrap)")
     print(f"wrote {args.out}")
     if args.report:
         print(f"wrote {cal.report(args.report)}")
@@ -86,4 +93,9 @@ def register_cli(subparsers: Any) -> None:
     p.add_argument("--base", choices=("truck", "realistic", "paper"), default="truck",
                    help="preset the uncalibrated quantities come from (default truck)")
     p.add_argument("--seconds", type=float, default=None, help="plan: its length [s] (30-300, default 120)")
+    p.add_argument("--design-bootstrap", type=int, default=0, metavar="N",
+                   help="widen the intervals by N repeats of the plan on the calibrated model, each calibrated "
+                        "again: the run-to-run spread one log cannot show (needs --plan; costs about N "
+                        "calibrations, on 2 processes; docs/CALIBRATION.md)")
+    p.add_argument("--plan", metavar="PLAN", help="the sequence file the bench ran (--design-bootstrap repeats it)")
     p.set_defaults(fn=_cmd)

@@ -10,12 +10,14 @@ from __future__ import annotations
 import math
 import os
 import time
+from dataclasses import dataclass
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from .. import _core
 from ..params import check_valveset, plant_preset
+from ..sim import PERIOD
 from . import fit as F
 from .record import CalibrationInputError, Record, load_record
 from .result import Calibration, Estimate, now_iso
@@ -87,7 +89,7 @@ def _check_valveset_traffic(values: Dict[str, float], valveset: int, base: str) 
 def calibrate(sources: Union[Any, Sequence[Any]], valveset: int = 2, *, base: str = "truck",
               supply_bar: Optional[float] = None, bootstrap: int = 10, workers: int = 2,
               max_iterations: int = 25, progress: bool = False, restarts: int = RESTARTS,
-              quantiser: bool = False) -> Calibration:
+              quantiser: bool = False, design_bootstrap: int = 0, plan: Any = None) -> Calibration:
     """Calibrates the plant model to recorded data (see :mod:`clutchctl.calibration`).
 
     sources: one or more CAN logs (any python-can format, candump -L), run files
@@ -99,7 +101,12 @@ def calibrate(sources: Union[Any, Sequence[Any]], valveset: int = 2, *, base: st
     stage C refitted from this many starts around its solution, the cheapest kept (0: none,
     faster). quantiser: model the sensors' ADC quantisation where the readings show a coarse one
     (sensor.py; off by default: docs/CALIBRATION.md, "The sensor's quantiser", says what it
-    changes). Raises CalibrationInputError (a
+    changes). design_bootstrap: this many repeats of the whole experiment on the calibrated
+    model (``plan``, the reference the bench ran: a sequence file or positions [m] at 1 ms,
+    under IV with its defaults, fresh sensor noise as the log shows it), each calibrated again;
+    their spread is the run-to-run part of the intervals, which no resampling of one log shows
+    (0: off; about as many calibrations' time again, on ``workers`` processes;
+    docs/CALIBRATION.md, "The design bootstrap"). Raises CalibrationInputError (a
     ValueError) with one line for input it cannot use."""
     from .. import __version__
     vs = check_valveset(valveset)
@@ -117,30 +124,36 @@ def calibrate(sources: Union[Any, Sequence[Any]], valveset: int = 2, *, base: st
     if not srcs:
         raise CalibrationInputError("no logs given")
     from ..progress import Progress
-    with Progress(7, "clutchctl calibrate", enabled=None if progress else False) as bar:
+    design_bootstrap = _design_reps(design_bootstrap)
+    reference = _design_reference(plan, design_bootstrap, preset.model.x1_max)
+    with Progress(7 + design_bootstrap, "clutchctl calibrate", enabled=None if progress else False) as bar:
         return _calibrate(srcs, vs, base, preset, supply_bar, bootstrap, workers, max_iterations, bar, restarts,
-                          quantiser)
+                          quantiser, design_bootstrap, reference)
 
 
-def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Optional[float], bootstrap: int,
-               workers: int, max_iterations: int, bar: Any, restarts: int = RESTARTS,
-               quantiser: bool = False) -> Calibration:
-    from .. import __version__
-    t_start = time.perf_counter()
-    recs: List[Record] = [load_record(s) for s in srcs]
-    for r in recs:
-        if r.kind == "can" and r.frames is not None:
-            if r.frames.sensor_ok == 0:
-                raise CalibrationInputError(f"{r.name}: no valid sensor frames (ClutchSensor) in it: nothing "
-                                            "to calibrate from (dropped: "
-                                            f"{r.frames.dropped or 'none'})")
-            if r.frames.valve_ok == 0:
-                raise CalibrationInputError(f"{r.name}: no valid valve command frames (ClutchValveCmd): "
-                                            "calibration needs what the valves were told")
-    valid_s = sum(float(np.sum(np.isfinite(r.x1) & r.cmd_known)) for r in recs) * recs[0].period
-    if valid_s < MIN_SECONDS:
-        raise CalibrationInputError(f"the logs hold {valid_s:.1f} s of usable ticks: at least {MIN_SECONDS:g} s "
-                                    "needed (the plan is 120 s: clutchctl calibrate plan)")
+@dataclass
+class _Solution:
+    """Stages A, B and C on a data set: what the estimator returns before intervals and verdicts."""
+    noise: F.Noise
+    rests: List[F.Rest]
+    A: Any
+    fit_segs: List[Any]
+    held: List[Any]
+    C: Any
+    stage_c: Any
+    evals: int
+    dead_time: float
+
+
+class _NoBar:
+    def advance(self, n: int = 1, note: str = "") -> None:
+        pass
+
+
+def _solve(recs: List[Record], vs: int, base: str, preset: Any, max_iterations: int, restarts: int,
+           quantiser: bool, workers: int, bar: Any = None) -> _Solution:
+    """The estimator itself (stages A, B, C and C's restarts) on loaded records."""
+    bar = bar if bar is not None else _NoBar()
     noise = F.estimate_noise(recs)
     quiet = int(math.ceil((max(F.get_value(preset, n) for n in F.LATENCY_EDGES) * 1.5 + 2e-3) / recs[0].period))
     rests: List[F.Rest] = []
@@ -179,6 +192,33 @@ def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Opt
     C = F.fit_stage(stage_c, start, max_nfev=max_iterations, loss=LOSS)
     C = F.restart_stage(stage_c, C, int(restarts), RESTART_SIGMAS, max_iterations, loss=LOSS, workers=workers)
     bar.advance(note="all together")
+    return _Solution(noise, rests, A, fit_segs, held, C, stage_c, evals, dead_time)
+
+
+def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Optional[float], bootstrap: int,
+               workers: int, max_iterations: int, bar: Any, restarts: int = RESTARTS,
+               quantiser: bool = False, design: int = 0, reference: Optional[np.ndarray] = None) -> Calibration:
+    from .. import __version__
+    t_start = time.perf_counter()
+    recs: List[Record] = [load_record(s) for s in srcs]
+    for r in recs:
+        if r.kind == "can" and r.frames is not None:
+            if r.frames.sensor_ok == 0:
+                raise CalibrationInputError(f"{r.name}: no valid sensor frames (ClutchSensor) in it: nothing "
+                                            "to calibrate from (dropped: "
+                                            f"{r.frames.dropped or 'none'})")
+            if r.frames.valve_ok == 0:
+                raise CalibrationInputError(f"{r.name}: no valid valve command frames (ClutchValveCmd): "
+                                            "calibration needs what the valves were told")
+    valid_s = sum(float(np.sum(np.isfinite(r.x1) & r.cmd_known)) for r in recs) * recs[0].period
+    if valid_s < MIN_SECONDS:
+        raise CalibrationInputError(f"the logs hold {valid_s:.1f} s of usable ticks: at least {MIN_SECONDS:g} s "
+                                    "needed (the plan is 120 s: clutchctl calibrate plan)")
+    if design > 0:
+        _check_design_length(reference, recs)  # before the fit: a wrong plan fails at once
+    sol = _solve(recs, vs, base, preset, max_iterations, restarts, quantiser, workers, bar)
+    noise, rests, A, fit_segs, held, C, stage_c, evals, dead_time = (
+        sol.noise, sol.rests, sol.A, sol.fit_segs, sol.held, sol.C, sol.stage_c, sol.evals, sol.dead_time)
     sd = np.sqrt(np.clip(np.diag(C.cov), 0.0, None))
     from scipy import stats
     tq = float(stats.t.ppf(0.975, C.dof))
@@ -197,6 +237,14 @@ def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Opt
         hw_boot = float(stats.t.ppf(0.975, bootstrap - 1)) * boot.std(axis=0, ddof=1)
         hw_all = np.maximum(hw_all, hw_boot)
     bar.advance(note="intervals")
+    design_stats: Dict[str, Any] = {}
+    if design > 0:
+        hw_design, design_stats = _design_halfwidths(recs, rests, noise, C, vs, base, preset, reference, design,
+                                                     max_iterations, restarts, quantiser, workers, bar)
+        # Both, so that what the repeats add can be read off one calibration (the JSON's fit).
+        design_stats["halfwidth_one_log"] = {n: float(h) for n, h in zip(C.names, hw_all)}
+        design_stats["halfwidth_design"] = {n: float(h) for n, h in zip(C.names, hw_design)}
+        hw_all = np.maximum(hw_all, hw_design)
     estimates: Dict[str, Estimate] = {}
     final: Dict[str, float] = {}
     for i, n in enumerate(C.names):
@@ -250,7 +298,7 @@ def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Opt
                                 # ~0.5 when the model explains the data down to the noise; far
                                 # above it: a model that does not fit, or a fit that did not converge.
                                 "cost_per_residual": C.cost / max(stage_c.n_residuals, 1),
-                                }
+                                **design_stats}
     # The ADC quantisers modelled (calibrate(quantiser=True); only the channels whose bias matters).
     for ch, q, unit in (("x1", noise.x1_q, "m"), ("p", noise.p_q, "pa")):
         if q is not None:
@@ -281,3 +329,145 @@ def _calibrate(srcs: List[Any], vs: int, base: str, preset: Any, supply_bar: Opt
                        estimates=estimates, correlation_names=list(C.names), correlation=corr, fit=fitstats,
                        logs=logs, version=__version__, date=now_iso(), rests=rest_arr, validation=validation,
                        plant_fields=fields)
+
+
+# ------------------------------------------------------------------ the design bootstrap
+# The replicates' plant noise seeds: DESIGN_SEED + 1000 i + j (replicate i, log j).
+DESIGN_SEED = 7100
+DESIGN_CONTROLLER = "IV"   # the plan is run under IV (clutchctl calibrate plan says so)
+DESIGN_MIN_OK = 3          # replicates, at least, for a spread
+DESIGN_MAX_FAILED = 0.2    # of the replicates that may fail to calibrate (more: refused, not ignored)
+_DESIGN: Dict[str, Any] = {}
+
+
+def _design_reps(value: Any) -> int:
+    import operator
+    try:
+        if isinstance(value, bool):
+            raise TypeError
+        reps = operator.index(value)
+    except TypeError:
+        raise CalibrationInputError(f"design_bootstrap must be a whole number of repeats (0: off), got {value!r}") from None
+    if reps < 0 or 0 < reps < DESIGN_MIN_OK:
+        raise CalibrationInputError(f"design_bootstrap (--design-bootstrap) {reps}: 0 (off) or at least "
+                                    f"{DESIGN_MIN_OK} repeats for a spread")
+    return reps
+
+
+def _design_reference(plan: Any, reps: int, x1_max: float) -> Optional[np.ndarray]:
+    """The plan the bench ran, as positions [m] at 1 ms (None when the design bootstrap is off)."""
+    if reps == 0:
+        return None
+    if plan is None:
+        raise CalibrationInputError("the design bootstrap (--design-bootstrap) needs the plan the bench ran "
+                                    "(--plan PLAN, calibrate(..., plan=...)): clutchctl calibrate plan --out PLAN")
+    if isinstance(plan, (str, os.PathLike)):
+        from ..sequences import load
+        try:
+            plan = load(plan)
+        except (OSError, ValueError) as e:
+            raise CalibrationInputError(f"the plan (--plan): {e}") from None
+    ref = getattr(plan, "ref", plan)  # a sequences.Sequence, or positions
+    try:
+        ref = np.asarray(ref, float)
+    except (TypeError, ValueError):
+        raise CalibrationInputError("the plan: positions [m] at 1 ms (a 1-D array) or a sequence file") from None
+    if ref.ndim != 1 or ref.size == 0 or not np.all(np.isfinite(ref)) or ref.min() < 0 or ref.max() > x1_max:
+        raise CalibrationInputError(f"the plan: positions [m] at 1 ms, a 1-D array of finite values in "
+                                    f"[0, {x1_max:g}] m (shape {ref.shape})")
+    return ref
+
+
+def _check_design_length(reference: np.ndarray, recs: List[Record]) -> None:
+    """The plan must be the experiment each log holds (a data set of several logs: the plan run
+    once per log): each log's length within 20 % of the plan's."""
+    planned = reference.size * PERIOD
+    for r in recs:
+        if not (0.8 * r.duration_s <= planned <= 1.2 * r.duration_s):
+            raise CalibrationInputError(f"the plan (--plan) is {planned:.1f} s, the log {r.name} {r.duration_s:.1f} s: "
+                                        "give the plan the bench ran (the design bootstrap repeats it once per log)")
+
+
+def _sensors_seen(recs: List[Record], rests: List[F.Rest], noise: F.Noise) -> Dict[str, float]:
+    """The replicates' sensors as the log shows them: where a channel's readings are quantised
+    in steps coarse against the noise (the same test as the quantiser's, sensor.py), that step
+    and the noise before it; else no step and the noise measured (a log's own resolution, such
+    as the DBC's 1 Pa, is not an ADC)."""
+    from .sensor import MAX_RATIO, detect_step, estimate_sigma
+    out: Dict[str, float] = {}
+    for ch, measured in (("x1", noise.x1), ("p", noise.p)):
+        out[f"{ch}_noise"], out[f"{ch}_quant"] = float(measured), 0.0
+        step = detect_step(F._quiet_diffs(recs, ch))
+        if step is not None and rests:
+            sig = estimate_sigma([getattr(recs[r.record], ch)[r.begin:r.end] for r in rests], step)
+            if sig < MAX_RATIO * step:
+                out[f"{ch}_noise"], out[f"{ch}_quant"] = float(sig), float(step)
+    return out
+
+
+def _design_one(i: int) -> Tuple[Optional[List[float]], str]:
+    """Replicate i: the plan once per log on the calibrated model, calibrated by the estimator;
+    (its estimates, "") or (None, why it failed)."""
+    from ..sim import simulate
+    d = _DESIGN
+    try:
+        runs = []
+        for j in range(d["logs"]):
+            truth = F.clone(d["truth"])
+            truth.seed = DESIGN_SEED + 1000 * i + j
+            runs.append(load_record(simulate(d["reference"], DESIGN_CONTROLLER, d["vs"], plant=truth)))
+        # Only the estimator: no intervals, and serial (this runs on a pool's worker).
+        sol = _solve(runs, d["vs"], d["base"], d["preset"], d["max_iterations"], d["restarts"], d["quantiser"], 1)
+        return [float(sol.C.values[n]) for n in d["names"]], ""
+    except Exception as e:  # a replicate that cannot be calibrated is counted, and refused in number
+        return None, f"{type(e).__name__}: {e}".splitlines()[0]
+
+
+def _design_halfwidths(recs: List[Record], rests: List[F.Rest], noise: F.Noise, C: Any, vs: int, base: str,
+                       preset: Any, reference: np.ndarray, reps: int, max_iterations: int, restarts: int,
+                       quantiser: bool, workers: int, bar: Any) -> Tuple[np.ndarray, Dict[str, Any]]:
+    """95 % half-widths from ``reps`` repeats of the experiment on the calibrated model (stage
+    C's solution, the replicates' truth), each calibrated again by the same estimator: what
+    another run of the plan would give, where the closed loop rests at other positions
+    (docs/CALIBRATION.md, "The design bootstrap"). The spread is taken about that truth, not
+    about the replicates' mean, so that the design's bias is in the half-width too."""
+    import multiprocessing as mp
+    from scipy import stats
+    truth = F.set_values(preset, C.values, preset.dead_time)
+    sensors = _sensors_seen(recs, rests, noise)
+    for k, v in sensors.items():
+        setattr(truth, k, v)
+    _DESIGN.update(truth=truth, reference=reference, vs=vs, base=base, preset=preset, names=list(C.names),
+                   max_iterations=max_iterations, restarts=restarts, quantiser=quantiser, logs=len(recs))
+    rows: List[Tuple[Optional[List[float]], str]] = []
+    try:
+        if workers > 1 and "fork" in mp.get_all_start_methods():
+            with mp.get_context("fork").Pool(min(workers, reps)) as pool:
+                for r in pool.imap(_design_one, range(reps)):  # in order: the result does not depend on workers
+                    rows.append(r)
+                    bar.advance(note="design bootstrap")
+        else:
+            for i in range(reps):
+                rows.append(_design_one(i))
+                bar.advance(note="design bootstrap")
+    finally:
+        _DESIGN.clear()
+    ok = np.array([v for v, _ in rows if v is not None], float).reshape(-1, len(C.names))
+    why = [w for v, w in rows if v is None]
+    failed = reps - len(ok)
+    if len(ok) < DESIGN_MIN_OK or failed > DESIGN_MAX_FAILED * reps:
+        raise CalibrationInputError(f"the design bootstrap: {failed} of {reps} repeats of the plan on the calibrated "
+                                    f"model could not be calibrated (first: {why[0]}); is --plan the plan the bench ran?")
+    sol = np.array([C.values[n] for n in C.names])
+    # Root mean square about the known truth, n degrees of freedom: bias and spread together.
+    rms = np.sqrt(np.mean((ok - sol) ** 2, axis=0))
+    hw = float(stats.t.ppf(0.975, len(ok))) * rms
+    sd = ok.std(axis=0, ddof=1)
+    shift = np.abs(ok.mean(axis=0) - sol) / np.where(sd > 0, sd, np.inf)
+    stats_out: Dict[str, Any] = {
+        "design_replicates": int(len(ok)), "design_failed": int(failed),
+        # How far the repeats' mean lies from their truth, in their standard deviations (at most).
+        "design_max_mean_shift_sd": float(np.max(shift)),
+        **{f"design_sensor_{k}": v for k, v in sensors.items()},
+        "design_estimates": {n: ok[:, i].tolist() for i, n in enumerate(C.names)}}
+    return hw, stats_out

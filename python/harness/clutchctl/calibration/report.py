@@ -102,7 +102,7 @@ def write_report(cal: Any, directory: Any) -> str:
                     f"<td>{html.escape(u)}</td><td>{f(e.preset)}</td><td>{f(e.value)}</td><td>{iv}</td>"
                     f"<td>{html.escape(e.verdict)}</td><td>{html.escape(e.reason)}</td></tr>")
     stats = "".join(f"<tr><td>{html.escape(str(k))}</td><td>{html.escape(f'{v:.6g}' if isinstance(v, float) else str(v))}"
-                    "</td></tr>" for k, v in cal.fit.items())
+                    "</td></tr>" for k, v in cal.fit.items() if not isinstance(v, dict))  # per-parameter: the table
     logs = "".join(f"<li><code>{html.escape(g['name'])}</code> ({g['kind']}, {g['seconds']:.1f} s) "
                    f"sha256 {html.escape(g['sha256'][:16])}...</li>" for g in cal.logs)
     names = cal.correlation_names
@@ -113,13 +113,17 @@ def write_report(cal: Any, directory: Any) -> str:
             for c in np.asarray(cal.correlation)[i]) + "</tr>"
     figs_html = "".join(f"<figure><img src='{f}' alt='{html.escape(c)}'><figcaption>{html.escape(c)}</figcaption>"
                         "</figure>" for f, c in figs)
+    nrep = cal.fit.get("design_replicates")
+    design = (f", and of {nrep} repeats of the plan on the calibrated model, each calibrated again "
+              "(--design-bootstrap: the run-to-run spread)") if nrep else (
+              " (one log: the run-to-run spread is not in them; --design-bootstrap N adds it)")
     page = f"""<!doctype html><html><head><meta charset="utf-8"><title>clutchctl calibration</title>
 <style>body{{font-family:sans-serif;max-width:1000px;margin:2em auto}}td,th{{padding:2px 8px;border-bottom:1px solid #ddd;font-size:90%}}
 tr.not-identified{{color:#a00}}tr.weak{{color:#a60}}img{{max-width:100%}}table{{border-collapse:collapse}}</style></head><body>
 <h1>Calibration, valveset {cal.valveset} (base preset: {html.escape(cal.base)})</h1>
 <p>clutchctl {html.escape(cal.version)}, {html.escape(cal.date)}. Logs:</p><ul>{logs}</ul>
 <h2>Parameters</h2><p>95 % intervals: the wider of the Jacobian's (cluster-robust, one cluster per segment)
-and a bootstrap's over segments. Not identified: held at the preset.</p>
+and a bootstrap's over segments{design}. Not identified: held at the preset.</p>
 <table><tr><th>parameter</th><th>unit</th><th>preset</th><th>estimate</th><th>95 % interval</th><th>verdict</th><th>why</th></tr>
 {''.join(rows)}</table>
 {figs_html}
