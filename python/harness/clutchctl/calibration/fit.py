@@ -110,10 +110,11 @@ def estimate_noise(records: Sequence[Record]) -> Noise:
     return Noise(x1=sigma(dx_all, 0.5e-6), p=sigma(dp_all, 1.0))
 
 
-def model_quantisers(records: Sequence[Record], rests: Sequence[Rest], noise: Noise) -> Tuple[Noise, List[Rest]]:
-    """The quantiser of each channel, where the readings show one whose bias matters (its step
-    from the quiet readings' differences, the noise before it from the rests; sensor.py), and
-    the rests' values taken under it. Channels without one are left as they are."""
+def find_quantisers(records: Sequence[Record], rests: Sequence[Rest]) -> Dict[str, Optional[Quantiser]]:
+    """Each channel's ("x1", "p") ADC quantiser where the readings show one whose bias matters:
+    its step from the quiet readings' differences, the noise before it from the rests
+    (sensor.py); None where there is no step, or the noise is too large against it (a log's own
+    resolution, such as the DBC's 1 Pa, is no ADC)."""
     qs: Dict[str, Optional[Quantiser]] = {}
     for ch in ("x1", "p"):
         step = detect_step(_quiet_diffs(records, ch))
@@ -122,6 +123,14 @@ def model_quantisers(records: Sequence[Record], rests: Sequence[Rest], noise: No
             sigma = estimate_sigma([getattr(records[r.record], ch)[r.begin:r.end] for r in rests], step)
             quant = Quantiser(step, sigma)
             qs[ch] = quant if quant.ratio < MAX_RATIO else None
+    return qs
+
+
+def model_quantisers(records: Sequence[Record], rests: Sequence[Rest], noise: Noise) -> Tuple[Noise, List[Rest]]:
+    """The quantiser of each channel, where the readings show one whose bias matters (its step
+    from the quiet readings' differences, the noise before it from the rests; sensor.py), and
+    the rests' values taken under it. Channels without one are left as they are."""
+    qs = find_quantisers(records, rests)
     out = []
     for r in rests:
         rec = records[r.record]

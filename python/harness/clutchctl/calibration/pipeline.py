@@ -145,15 +145,11 @@ class _Solution:
     dead_time: float
 
 
-class _NoBar:
-    def advance(self, n: int = 1, note: str = "") -> None:
-        pass
-
-
 def _solve(recs: List[Record], vs: int, base: str, preset: Any, max_iterations: int, restarts: int,
            quantiser: bool, workers: int, bar: Any = None) -> _Solution:
     """The estimator itself (stages A, B, C and C's restarts) on loaded records."""
-    bar = bar if bar is not None else _NoBar()
+    from ..progress import Progress
+    bar = bar if bar is not None else Progress(1, enabled=False)
     noise = F.estimate_noise(recs)
     quiet = int(math.ceil((max(F.get_value(preset, n) for n in F.LATENCY_EDGES) * 1.5 + 2e-3) / recs[0].period))
     rests: List[F.Rest] = []
@@ -389,19 +385,14 @@ def _check_design_length(reference: np.ndarray, recs: List[Record]) -> None:
 
 
 def _sensors_seen(recs: List[Record], rests: List[F.Rest], noise: F.Noise) -> Dict[str, float]:
-    """The replicates' sensors as the log shows them: where a channel's readings are quantised
-    in steps coarse against the noise (the same test as the quantiser's, sensor.py), that step
-    and the noise before it; else no step and the noise measured (a log's own resolution, such
-    as the DBC's 1 Pa, is not an ADC)."""
-    from .sensor import MAX_RATIO, detect_step, estimate_sigma
+    """The replicates' sensors as the log shows them: where a channel has an ADC quantiser whose
+    bias matters (the quantiser's own test, F.find_quantisers), that step and the noise before
+    it; else no step and the noise measured."""
+    qs = F.find_quantisers(recs, rests)
     out: Dict[str, float] = {}
     for ch, measured in (("x1", noise.x1), ("p", noise.p)):
-        out[f"{ch}_noise"], out[f"{ch}_quant"] = float(measured), 0.0
-        step = detect_step(F._quiet_diffs(recs, ch))
-        if step is not None and rests:
-            sig = estimate_sigma([getattr(recs[r.record], ch)[r.begin:r.end] for r in rests], step)
-            if sig < MAX_RATIO * step:
-                out[f"{ch}_noise"], out[f"{ch}_quant"] = float(sig), float(step)
+        q = qs[ch]
+        out[f"{ch}_noise"], out[f"{ch}_quant"] = (float(q.sigma), float(q.step)) if q else (float(measured), 0.0)
     return out
 
 
