@@ -161,10 +161,16 @@ def _valves(msgs):
 
 
 def _stall(msgs, t_from, t_to):
-    """A step's stall [s] in its transient [t_from, t_to) on the bus: how much longer than 1.5
-    periods the largest gap between sensor frames, and between valve frames, was (jitter up to
-    half a period counts as one late tick), summed."""
-    return sum(max(0.0, _gaps(msgs, cid, t_from, t_to) - 1.5 * PERIOD) for cid in (0x100, 0x101))
+    """A step's stall [s] in its transient [t_from, t_to) on the bus, as extra dead time on the
+    valve path: a period for every tick clutchd missed (it sends one valve frame per tick, so a
+    missing frame is a missed tick: the plant ran that period on the previous command), plus how
+    much longer than 1.5 periods the largest gap between the plant's sensor frames was (jitter
+    up to half a period counts as one late tick). Missed ticks scattered through a step escape
+    a largest-gap measure: seen under load, 12 missed ticks in a 16 mm step's transient with no
+    gap over 5.8 ms, and the step 15 ms later than simulated (extra pulses)."""
+    periods = round((t_to - t_from) / PERIOD)
+    missed = max(0, periods - _count(msgs, 0x101, t_from, t_to))
+    return PERIOD * missed + max(0.0, _gaps(msgs, 0x100, t_from, t_to) - 1.5 * PERIOD)
 
 
 class _OvershootEnvelope:
@@ -216,7 +222,9 @@ def test_closed_loop_over_vcan_tracks_like_the_simulation(artifacts):
     # 10 ms phase of the reference frames, scheduling jitter and stalls of the emulated machine.
     # A step's stall is measured in its transient (the first 150 ms) on the bus (_stall). So:
     # - time to the dead band (t_04, where the controller stops) within 5 ms plus the stall (a
-    #   stall freezes plant and controller alike: the step arrives that much later);
+    #   frozen plant delays the step that much; a tick clutchd missed holds a valve a period
+    #   too long, which later pulses must correct; a random 0 or 1 period of delay at every
+    #   tick, in-process, moved t_04 by at most 3 ms in 20 seeded runs);
     # - t_02 likewise, where the simulation settles inside 0.2 mm (end error below 0.15 mm: the
     #   engage-area steps of the paper's requirement). Elsewhere the position only grazes 0.2 mm
     #   on its way into the dead band, and a millisecond's difference in when the valve closes
