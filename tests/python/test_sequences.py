@@ -441,6 +441,16 @@ def test_steps_one_period_apart_are_allowed_and_a_bad_time_is_named():
         sq.from_steps([(700.0, 3e-3)])
 
 
+def test_a_profile_starting_before_time_zero_is_refused_and_one_point_holds_its_position():
+    """The first point's time is the one that must not be negative, whatever the later ones are;
+    a profile of one point holds that point's position to its time (a mutation survivor,
+    from_points_24, tested the second point's time: a profile from -0.1 s passed, and a profile
+    of one point failed with an IndexError)."""
+    with pytest.raises(SequenceError, match=r"^point times must be finite, non-negative and not decreasing$"):
+        sq.from_points([(-0.1, 0.0), (0.5, 3e-3)])
+    np.testing.assert_array_equal(sq.from_points([(0.003, 2e-3)]), [2e-3, 2e-3, 2e-3])
+
+
 def test_toml_without_a_reader_says_what_to_install(tmp_path, monkeypatch):
     """On Python 3.9 and 3.10 (pyproject: >= 3.9) without tomli, a TOML sequence is one line that
     names what is missing."""
