@@ -183,6 +183,26 @@ TEST_CASE("E2E loss monitor: a forward jump too long for the counter check is ac
   CHECK(m.lost() == 5);
 }
 
+TEST_CASE("E2E loss monitor: a corrupted frame fills one slot of the next gap only, not of later ones") {
+  // A frame that arrived corrupted is no loss: the gap to the next accepted frame is counted less
+  // it. Once a frame is accepted that frame is used up: a real gap after it counts in full.
+  E2EMonitor m{E2EWindowParams{}};
+  std::uint8_t d[8] = {0, 3, 0, 0, 0, 0, 0, 0};
+  m.on_frame(true, can::CounterStatus::Initial, d);
+  d[1] = 4;  // arrives corrupted: its counter is not read
+  m.on_frame(false, can::CounterStatus::Ok, d);
+  CHECK(m.lost() == 0);
+  d[1] = 5;  // the gap over 4 is the corrupted frame: nothing lost
+  m.on_frame(true, can::CounterStatus::OkSomeLost, d);
+  CHECK(m.lost() == 0);
+  d[1] = 7;  // 6 lost, with no corrupted frame since 5
+  m.on_frame(true, can::CounterStatus::OkSomeLost, d);
+  CHECK(m.lost() == 1);
+  d[1] = 10;  // 8 and 9 lost
+  m.on_frame(true, can::CounterStatus::OkSomeLost, d);
+  CHECK(m.lost() == 3);
+}
+
 TEST_CASE("E2E status mapping: decode failures are errors, accepted counters OK") {
   using CS = can::CounterStatus;
   CHECK(e2e_status(false, CS::Ok) == E2EStatus::Error);
