@@ -3,9 +3,15 @@
 estimates and plant tables as written; TOML strings and keys escaped; the text table's display
 units), the plan's staircase (plan.py), a run's columns as a record (record.py) and the
 measurement noise of quiet readings (fit.estimate_noise). Quick and in
-this process, so that mutmut's campaign sees them (test_calibration.py needs whole calibrations)."""
+this process, so that mutmut's campaign sees them (test_calibration.py needs whole calibrations).
+The design bootstrap's parts (pipeline.py) run with the estimator, _solve, replaced by a stand-in
+that records what it is given (in forked workers too) and returns chosen estimates."""
+import json
 import math
+import multiprocessing.context as mpc
+import os
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -758,75 +764,230 @@ class _FakeStage:
         self.values, self.names = dict(values), list(values)
 
 
-def _design(monkeypatch, returns):
-    """_design_halfwidths on a 50 ms plan with the estimator replaced by ``returns(call)``."""
+LAT = "latency.supply_open"
+# The stage C solution the design tests give: a load, a valve capacity and a latency (which the
+# replicates' truth sets as dead time + the valve's delay).
+SOLUTION = {"model.Kl": 5000.0, "umax_supply": 0.01, LAT: 6e-3}
+
+
+def _truck():
     from clutchctl import _core
-    from clutchctl.calibration import pipeline
     from clutchctl.params import plant_preset
     preset = _core.valveset_plant(2, plant_preset("truck"))
     preset.supply_tank.enabled = False
-    from clutchctl import sim
-    calls, seeds = [], []
-    real_simulate = sim.simulate
+    return preset
 
-    def fake_solve(recs, *a, **k):
-        calls.append(len(recs))
-        out = returns(len(calls) - 1)
-        if isinstance(out, Exception):
-            raise out
-        return type("S", (), {"C": _FakeStage(out)})()
 
-    def simulate(ref, ctl, vs, plant):
-        seeds.append(plant)
-        return real_simulate(ref, ctl, vs, plant=plant)
-    monkeypatch.setattr(pipeline, "_solve", fake_solve)
-    monkeypatch.setattr(sim, "simulate", simulate)
+class _Estimator:
+    """pipeline._solve replaced, with its signature: each call's arguments are written to a file as
+    one JSON line (so that the calls in a forked worker are seen too; the preset by its id(), which
+    a forked worker shares), and it returns ``returns(i)`` for replicate i, or raises it; i is read
+    from the noise seed of the plant the replicate's runs were simulated on (DESIGN_SEED + 1000 i
+    + j), None for a call before any replicate (calibrate's own on the log)."""
+
+    def __init__(self, monkeypatch, path, returns):
+        from clutchctl import sim
+        from clutchctl.calibration import pipeline
+        self.path, self.plants = path, []
+        real_simulate = sim.simulate
+        replicate = {}
+
+        def simulate(ref, ctl, vs, plant):
+            self.plants.append(plant)
+            replicate["i"] = (plant.seed - pipeline.DESIGN_SEED) // 1000
+            return real_simulate(ref, ctl, vs, plant=plant)
+
+        def solve(recs, vs, base, preset, max_iterations, restarts, quantiser, workers, bar=None):
+            with open(path, "a") as f:
+                f.write(json.dumps(dict(pid=os.getpid(), logs=len(recs), vs=vs, base=base, preset=id(preset),
+                                        max_iterations=max_iterations, restarts=restarts, quantiser=quantiser,
+                                        workers=workers, bar=bar is not None)) + "\n")
+            out = returns(replicate.get("i"))
+            if isinstance(out, Exception):
+                raise out
+            return SimpleNamespace(C=_FakeStage(out)) if isinstance(out, dict) else out
+        monkeypatch.setattr(pipeline, "_solve", solve)
+        monkeypatch.setattr(sim, "simulate", simulate)
+
+    def take(self):
+        """The calls so far, in the order written; forgotten."""
+        if not self.path.exists():
+            return []
+        calls = [json.loads(line) for line in self.path.read_text().splitlines()]
+        self.path.unlink()
+        return calls
+
+
+class _Bar:
+    def __init__(self):
+        self.notes = []
+
+    def advance(self, n=1, note=""):
+        self.notes += [note] * n
+
+
+def _design(est, reps=4, workers=1, max_iterations=7, restarts=2, quantiser=True):
+    """_design_halfwidths on a 50 ms plan and two logs, with SOLUTION as stage C's and the
+    estimator ``est``."""
+    from clutchctl.calibration import pipeline
+    preset = _truck()
     rec, rests, noise = _rest_record(1000.0)
-    C = _FakeStage({"model.Kl": 5000.0, "umax_supply": 0.01})
-
-    class Bar:
-        n = 0
-
-        def advance(self, n=1, note=""):
-            Bar.n += n
-    hw, st = pipeline._design_halfwidths([rec, rec], rests, noise, C, 2, "truck", preset, np.zeros(50), 4, 5, 0,
-                                         False, 1, Bar())
-    return hw, st, calls, seeds, Bar.n
+    bar = _Bar()
+    hw, st = pipeline._design_halfwidths([rec, rec], rests, noise, _FakeStage(SOLUTION), 2, "truck", preset,
+                                         np.zeros(50), reps, max_iterations, restarts, quantiser, workers, bar)
+    return SimpleNamespace(hw=hw, stats=st, calls=est.take(), notes=bar.notes, preset=preset)
 
 
-def test_the_design_half_width_is_t_times_the_rms_about_the_truth(monkeypatch):
+def _around(kl_offsets, umax_offsets=None):
+    """Replicate i's estimates: SOLUTION moved by the i-th offsets."""
+    umax_offsets = umax_offsets or [0.0] * len(kl_offsets)
+    return lambda i: {"model.Kl": 5000.0 + kl_offsets[i], "umax_supply": 0.01 + umax_offsets[i], LAT: 6e-3}
+
+
+def test_the_design_half_width_is_t_times_the_rms_about_the_truth(monkeypatch, tmp_path):
     """Four replicates at Kl 5000 + (10, -10, 30, 10) N/m around a truth of 5000: the half-width
     is t(0.975, 4) x rms = 2.776 x 17.32 N/m (about the truth, so a bias widens it: the
     replicates' own standard deviation is 16.3); each replicate runs the plan once per log (2)
-    with its own sensor seeds; the progress advances once a replicate."""
+    with its own sensor seeds, and is calibrated by the estimator with the valveset, base,
+    preset, iterations, restarts and quantiser option given, serially (workers 1: workers=1 runs
+    the replicates in this process); the progress advances once a replicate."""
     from scipy import stats
     offs = [10.0, -10.0, 30.0, 10.0]
-    hw, st, calls, seeds, advanced = _design(monkeypatch, lambda i: {"model.Kl": 5000.0 + offs[i],
-                                                                     "umax_supply": 0.01})
-    assert calls == [2, 2, 2, 2] and advanced == 4
+    est = _Estimator(monkeypatch, tmp_path / "calls.jsonl", _around(offs))
+    plants = est.plants
+    d = _design(est)
+    assert d.calls == [dict(pid=os.getpid(), logs=2, vs=2, base="truck", preset=id(d.preset), max_iterations=7,
+                            restarts=2, quantiser=True, workers=1, bar=False)] * 4
+    assert d.notes == ["design bootstrap"] * 4
     rms = math.sqrt(np.mean(np.square(offs)))
-    assert hw[0] == pytest.approx(stats.t.ppf(0.975, 4) * rms, rel=1e-12) and hw[1] == 0.0
+    assert d.hw[0] == pytest.approx(stats.t.ppf(0.975, 4) * rms, rel=1e-12) and d.hw[1] == d.hw[2] == 0.0
+    st = d.stats
     assert st["design_replicates"] == 4 and st["design_failed"] == 0
     assert st["design_estimates"]["model.Kl"] == [5000.0 + o for o in offs]
     assert st["design_max_mean_shift_sd"] == pytest.approx(10.0 / np.std(offs, ddof=1))
-    got = [c.seed for c in seeds]
+    got = [c.seed for c in plants]
     assert len(set(got)) == 8 and got[:2] == [7100, 7101] and got[2] == 8100
-    assert all(c.p_quant == pytest.approx(1000.0) and 150 < c.p_noise < 250 for c in seeds)
-    # The replicates' truth is the solution given (stage C's), not the preset.
-    assert all(c.model.Kl == 5000.0 and c.umax_supply == 0.01 for c in seeds)
+    assert all(c.p_quant == pytest.approx(1000.0) and 150 < c.p_noise < 250 for c in plants)
+    # The replicates' truth is the solution given (stage C's), not the preset: its supply latency
+    # is the dead time and the valve's delay.
+    assert all(c.model.Kl == 5000.0 and c.umax_supply == 0.01 for c in plants)
+    assert all(c.dead_time + c.supply_open_delay == pytest.approx(6e-3, abs=1e-15) for c in plants)
 
 
-@pytest.mark.parametrize("fails, ok", [((1,), False), ((), True), ((0, 1), False)])
-def test_a_repeat_that_cannot_be_calibrated_is_counted_and_more_than_a_fifth_refused(monkeypatch, fails, ok):
-    """One failure in four is more than 20 %: refused with the first reason, never ignored."""
+def test_the_mean_shift_is_in_each_parameters_own_standard_deviations_whatever_its_scale(monkeypatch, tmp_path):
+    """umax_supply's replicates 0.01 + (3, 3, 3, 1) x 1e-4 kg/s lie 2.5 of their standard
+    deviations (1e-4) above the truth on average, Kl's (above) 0.61: the largest shift is
+    umax_supply's, though its spread is far below 1 in its units (the latency, with no spread,
+    has no shift)."""
+    offs = [10.0, -10.0, 30.0, 10.0]
+    est = _Estimator(monkeypatch, tmp_path / "calls.jsonl", _around(offs, [3e-4, 3e-4, 3e-4, 1e-4]))
+    assert _design(est).stats["design_max_mean_shift_sd"] == pytest.approx(2.5, rel=1e-9)
+
+
+def test_the_repeats_run_on_a_pool_of_forked_workers_with_the_same_result(monkeypatch, tmp_path):
+    """workers > 1: the replicates run on a pool of min(workers, replicates) forked workers (fork,
+    whatever the default start method: they inherit the replicates' truth and plan; a spawned one
+    would not), each calibrated there serially (workers 1); the half-widths, the statistics and
+    the progress are those of the same replicates run in this process (workers=1, no pool)."""
+    pools = []
+    real_pool = mpc.BaseContext.Pool
+
+    def pool(self, processes=None, *a, **k):
+        pools.append((type(self), processes))
+        return real_pool(self, processes, *a, **k)
+    monkeypatch.setattr(mpc.BaseContext, "Pool", pool)
+    est = _Estimator(monkeypatch, tmp_path / "calls.jsonl", _around([10.0, -10.0, 30.0, 10.0],
+                                                                    [3e-4, 3e-4, 3e-4, 1e-4]))
+    here = _design(est)
+    assert pools == [] and {c["pid"] for c in here.calls} == {os.getpid()}
+    for workers, size in ((2, 2), (8, 4)):
+        forked = _design(est, workers=workers)
+        assert pools[-1] == (mpc.ForkContext, size)
+        assert len(forked.calls) == 4 and os.getpid() not in {c.pop("pid") for c in forked.calls}
+        assert forked.calls == [dict(logs=2, vs=2, base="truck", preset=id(forked.preset), max_iterations=7,
+                                     restarts=2, quantiser=True, workers=1, bar=False)] * 4
+        np.testing.assert_array_equal(forked.hw, here.hw)
+        assert forked.stats == here.stats
+        assert forked.notes == here.notes == ["design bootstrap"] * 4
+    # forked whatever the process's default start method (Python 3.14 makes it forkserver on Linux)
+    import multiprocessing as mp
+    before = mp.get_start_method(allow_none=True)
+    mp.set_start_method("spawn", force=True)
+    try:
+        spawn_default = _design(est, workers=2)
+    finally:
+        mp.set_start_method(before, force=True)
+    assert pools[-1] == (mpc.ForkContext, 2) and len(pools) == 3
+    np.testing.assert_array_equal(spawn_default.hw, here.hw)
+
+
+def test_the_repeats_are_calibrated_by_the_estimator_calibrate_runs_on_the_log(monkeypatch, tmp_path):
+    """calibrate(..., design_bootstrap=3, plan=...) with its other defaults (but bootstrap=0: the
+    segment bootstrap needs real segments): each replicate runs the plan once per log (one here)
+    and is calibrated by the estimator call the log's own calibration makes, with the same
+    valveset, base, preset, iterations, restarts and quantiser option, but serially (workers 1)
+    in one of calibrate's 2 forked workers, and with no progress bar of its own. Replicates that
+    give stage C's solution back add nothing to its intervals."""
+    from clutchctl.calibration import calibrate, pipeline
+    from clutchctl.calibration import fit as F
+    rec, rests, noise = _rest_record(1000.0)
+    preset = _truck()
+    names = list(SOLUTION)
+    values = {n: F.get_value(preset, n) for n in names}
+    sd = np.array([1e-6 * values[n] for n in names])
+    C = SimpleNamespace(names=names, values=values, cov=np.diag(sd ** 2), dof=1000, evaluations=3, cost=1.0)
+    solution = pipeline._Solution(noise, rests, SimpleNamespace(used=0, F=0.0, residual_n=0.0), [], [], C,
+                                  SimpleNamespace(n_residuals=100), 0, preset.dead_time)
+    est = _Estimator(monkeypatch, tmp_path / "calls.jsonl", lambda i: solution if i is None else values)
+    run = {"x1_meas": rec.x1, "p_meas": rec.p, "supply_cmd": np.zeros(len(rec)), "exhaust_cmd": np.zeros(len(rec))}
+    cal = calibrate(run, 2, design_bootstrap=3, plan=np.zeros(len(rec)), bootstrap=0)
+    first, *replicates = est.take()
+    # calibrate's own call, on its defaults (the preset is the one calibrate made: any id)
+    assert first == dict(pid=os.getpid(), logs=1, vs=2, base="truck", preset=first["preset"], max_iterations=25,
+                         restarts=pipeline.RESTARTS, quantiser=False, workers=2, bar=True)
+    assert len(replicates) == 3 and os.getpid() not in {c["pid"] for c in replicates}
+    assert all(c == {**first, "pid": c["pid"], "workers": 1, "bar": False} for c in replicates)
+    assert cal.fit["design_replicates"] == 3 and cal.fit["design_failed"] == 0
+    assert cal.fit["halfwidth_design"] == {n: 0.0 for n in names}
+
+
+@pytest.mark.parametrize("reps, fails, ok", [(4, (1,), False), (4, (), True), (4, (0, 1), False), (3, (), True),
+                                             (3, (2,), False), (5, (4,), True), (5, (0, 3), False)])
+def test_a_repeat_that_cannot_be_calibrated_is_counted_and_more_than_a_fifth_refused(monkeypatch, tmp_path, reps,
+                                                                                     fails, ok):
+    """One failure in four is more than 20 %: refused with the first reason, never ignored; one in
+    five is not (four good ones left); three good repeats are enough for a spread."""
     def ret(i):
-        return RuntimeError("singular matrix\nmore") if i in fails else {"model.Kl": 5000.0 + i, "umax_supply": 0.01}
+        return RuntimeError("singular matrix\nmore") if i in fails else {**SOLUTION, "model.Kl": 5000.0 + i}
+    est = _Estimator(monkeypatch, tmp_path / "calls.jsonl", ret)
     if ok:
-        _, st, *_ = _design(monkeypatch, ret)
-        assert st["design_failed"] == 0
+        st = _design(est, reps=reps).stats
+        assert st["design_failed"] == len(fails) and st["design_replicates"] == reps - len(fails)
+        assert st["design_estimates"]["model.Kl"] == [5000.0 + i for i in range(reps) if i not in fails]
     else:
-        with pytest.raises(CalibrationInputError, match=rf"{len(fails)} of 4 repeats.*RuntimeError: singular matrix\)"):
-            _design(monkeypatch, ret)
+        with pytest.raises(CalibrationInputError) as e:
+            _design(est, reps=reps)
+        assert str(e.value) == (f"the design bootstrap: {len(fails)} of {reps} repeats of the plan on the calibrated "
+                                "model could not be calibrated (first: RuntimeError: singular matrix); is --plan the "
+                                "plan the bench ran?")
+
+
+def test_a_replicate_gives_its_estimates_in_the_solutions_order_or_why_it_failed(monkeypatch, tmp_path):
+    """Replicate i: the plan once per log on the truth, seeds DESIGN_SEED + 1000 i + j, then its
+    estimates in the order of the solution's names and no reason; or no estimates and the first
+    line of the estimator's error."""
+    from clutchctl.calibration import pipeline
+    preset = _truck()
+    truth = pipeline.F.set_values(preset, SOLUTION, preset.dead_time)
+    monkeypatch.setattr(pipeline, "_DESIGN", dict(truth=truth, reference=np.zeros(50), vs=2, base="truck",
+                                                  preset=preset, names=["umax_supply", "model.Kl"], max_iterations=7,
+                                                  restarts=2, quantiser=True, logs=2))
+    est = _Estimator(monkeypatch, tmp_path / "calls.jsonl",
+                     lambda i: {"model.Kl": 5000.0 + i, "umax_supply": 0.02} if i == 1 else ValueError("bad\nmore"))
+    plants = est.plants
+    assert pipeline._design_one(1) == ([0.02, 5001.0], "")
+    assert [p.seed for p in plants] == [8100, 8101]
+    assert pipeline._design_one(2) == (None, "ValueError: bad")
 
 
 @pytest.mark.parametrize("value, ok", [(0, True), (3, True), (12, True), (2, False), (-1, False), (2.5, False),
