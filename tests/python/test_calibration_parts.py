@@ -951,6 +951,40 @@ def test_the_repeats_are_calibrated_by_the_estimator_calibrate_runs_on_the_log(m
     assert cal.fit["halfwidth_design"] == {n: 0.0 for n in names}
 
 
+def test_a_plan_of_another_length_than_the_log_is_refused_before_the_fit(monkeypatch, tmp_path):
+    from clutchctl.calibration import calibrate
+    rec, _, _ = _rest_record(1000.0)
+    est = _Estimator(monkeypatch, tmp_path / "calls.jsonl", lambda i: RuntimeError("not to be called"))
+    run = {"x1_meas": rec.x1, "p_meas": rec.p, "supply_cmd": np.zeros(len(rec)), "exhaust_cmd": np.zeros(len(rec))}
+    with pytest.raises(CalibrationInputError, match=r"^the plan \(--plan\) is 5\.0 s, the log run 20\.0 s: "):
+        calibrate(run, 2, design_bootstrap=3, plan=np.zeros(5000), bootstrap=0)
+    assert est.take() == []
+
+
+def _quiet(name, seconds):
+    from clutchctl.calibration.record import Record
+    n = int(round(seconds * 1000))
+    return Record(name, np.full(n, 5e-3), np.full(n, 2e5), np.zeros(n, np.uint8), np.ones(n, bool), kind="run")
+
+
+def test_the_plan_must_last_each_logs_time_within_a_fifth():
+    """A 10 s log takes a plan of 8 to 12 s, both ends included; of several logs, each must match
+    it, and the message names the one that does not."""
+    from clutchctl.calibration.pipeline import PERIOD, _check_design_length
+    log = _quiet("bench.log", 10.0)
+    assert log.duration_s == 10.0 and PERIOD == 1e-3
+    for ticks in (8000, 10000, 12000):
+        _check_design_length(np.zeros(ticks), [log])
+    for ticks in (7999, 12001, 5000, 15000, 25000):
+        with pytest.raises(CalibrationInputError, match=rf"^the plan \(--plan\) is {ticks / 1000:.1f} s, the log "
+                                                        r"bench\.log 10\.0 s: give the plan"):
+            _check_design_length(np.zeros(ticks), [log])
+    with pytest.raises(CalibrationInputError) as e:
+        _check_design_length(np.zeros(10000), [log, _quiet("second.log", 20.0)])
+    assert str(e.value) == ("the plan (--plan) is 10.0 s, the log second.log 20.0 s: give the plan the bench ran "
+                            "(the design bootstrap repeats it once per log)")
+
+
 @pytest.mark.parametrize("reps, fails, ok", [(4, (1,), False), (4, (), True), (4, (0, 1), False), (3, (), True),
                                              (3, (2,), False), (5, (4,), True), (5, (0, 3), False)])
 def test_a_repeat_that_cannot_be_calibrated_is_counted_and_more_than_a_fifth_refused(monkeypatch, tmp_path, reps,
