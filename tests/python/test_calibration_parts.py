@@ -10,6 +10,7 @@ import json
 import math
 import multiprocessing.context as mpc
 import os
+import re
 import sys
 from types import SimpleNamespace
 
@@ -759,6 +760,17 @@ def test_the_repeats_sensors_are_the_logs_an_adc_step_only_where_coarse():
     assert s["p_quant"] == 0.0 and s["p_noise"] == noise.p and 185.0 < noise.p < 215.0
 
 
+def test_readings_on_no_grid_have_no_quantiser():
+    """Readings with continuous noise (no ADC grid in their differences) have no quantiser on
+    either channel: None, as for a grid too fine to bias the readings."""
+    from clutchctl.calibration import fit as F
+    rng = np.random.default_rng(4)
+    rec, rests, _ = _rest_record(1000.0)
+    smooth = _quiet_record(rec.x1 + 1e-7 * rng.standard_normal(len(rec)), rec.p + 50.0 * rng.standard_normal(len(rec)))
+    assert F.find_quantisers([smooth], rests) == {"x1": None, "p": None}
+    assert F.find_quantisers([rec], rests)["x1"] is None     # 0.5 um steps under 5 um of noise: no ADC
+
+
 class _FakeStage:
     def __init__(self, values):
         self.values, self.names = dict(values), list(values)
@@ -1024,14 +1036,19 @@ def test_a_replicate_gives_its_estimates_in_the_solutions_order_or_why_it_failed
     assert pipeline._design_one(2) == (None, "ValueError: bad")
 
 
-@pytest.mark.parametrize("value, ok", [(0, True), (3, True), (12, True), (2, False), (-1, False), (2.5, False),
-                                       (True, False), ("4", False), (None, False)])
+@pytest.mark.parametrize("value, ok", [(0, True), (3, True), (12, True), (2, False), (1, False), (-1, False),
+                                       (2.5, False), (True, False), ("4", False), (None, False)])
 def test_the_number_of_repeats_is_zero_or_at_least_three_whole(value, ok):
     from clutchctl.calibration.pipeline import _design_reps
     if ok:
         assert _design_reps(value) == value
+    elif isinstance(value, int) and not isinstance(value, bool):
+        with pytest.raises(CalibrationInputError, match=rf"^design_bootstrap \(--design-bootstrap\) {value}: 0 \(off\) "
+                                                        r"or at least 3 repeats for a spread$"):
+            _design_reps(value)
     else:
-        with pytest.raises(CalibrationInputError, match="design_bootstrap"):
+        with pytest.raises(CalibrationInputError, match=r"^design_bootstrap must be a whole number of repeats "
+                                                        rf"\(0: off\), got {re.escape(repr(value))}$"):
             _design_reps(value)
 
 
@@ -1046,8 +1063,18 @@ def test_the_plan_is_a_sequence_a_file_or_positions_in_the_stroke(tmp_path):
     seq = sequences.load(path)
     np.testing.assert_array_equal(_design_reference(seq, 3, 0.025), seq.ref)
     np.testing.assert_array_equal(_design_reference(str(path), 3, 0.025), seq.ref)
+    # the whole stroke, both ends included
+    np.testing.assert_array_equal(_design_reference([0.0, 0.025], 3, 0.025), [0.0, 0.025])
     for bad, msg in ((None, "needs the plan"), (np.zeros((5, 2)), "1-D"), (np.array([0.0, np.nan]), "finite"),
                      (np.array([0.0, 0.03]), r"\[0, 0.025\]"), (["a"], "1-D array"), ([], "1-D"),
-                     (str(tmp_path / "none.csv"), "No such file")):
+                     (np.array([-1e-9, 0.01]), "finite values in"), (str(tmp_path / "none.csv"), "No such file")):
         with pytest.raises(CalibrationInputError, match=msg):
             _design_reference(bad, 3, 0.025)
+    # what to give, in full
+    with pytest.raises(CalibrationInputError) as e:
+        _design_reference(None, 3, 0.025)
+    assert str(e.value) == ("the design bootstrap (--design-bootstrap) needs the plan the bench ran (--plan PLAN, "
+                            "calibrate(..., plan=...)): clutchctl calibrate plan --out PLAN")
+    with pytest.raises(CalibrationInputError) as e:
+        _design_reference(["a"], 3, 0.025)
+    assert str(e.value) == "the plan: positions [m] at 1 ms (a 1-D array) or a sequence file"
