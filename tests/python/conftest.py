@@ -10,6 +10,8 @@
 * ``simulated(controller, valveset, repeats=1, **overrides)``: the closed-loop run of the
   benchmark, simulated once per session and shared, so its arrays are read-only (a test that
   changes a signal simulates its own run).
+* ``pools``: a spy on multiprocessing's pools: every ``Pool`` made from any context appends
+  (the context's type, processes) to this list and is then the real pool.
 """
 import importlib.util
 import os
@@ -105,3 +107,17 @@ def into_closed_pipe():
         return p.returncode, p.stderr
 
     return run
+
+
+@pytest.fixture
+def pools(monkeypatch):
+    import multiprocessing.context as mpc
+    made = []
+    real_pool = mpc.BaseContext.Pool
+
+    def pool(self, processes=None, *a, **k):
+        made.append((type(self), processes))
+        return real_pool(self, processes, *a, **k)
+
+    monkeypatch.setattr(mpc.BaseContext, "Pool", pool)
+    return made

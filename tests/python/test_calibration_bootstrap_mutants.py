@@ -130,18 +130,11 @@ def test_rep_i_of_seed_s_is_the_refit_of_seed_1000_s_plus_i(problem):
     np.testing.assert_array_equal(out, [[v[n] for n in NAMES] for v in by_hand])
 
 
-def test_bootstraps_defaults_ten_refits_of_six_evaluations_seed_1_on_two_forked_workers(problem, monkeypatch):
+def test_bootstraps_defaults_ten_refits_of_six_evaluations_seed_1_on_two_forked_workers(problem, monkeypatch,
+                                                                                         pools):
     """The defaults: 10 refits, 6 evaluations each, seed 1, on a pool of 2 forked workers (fork:
     the workers inherit the problem; a spawned one would not), giving what the same refits give in
     this process."""
-    pools = []
-    real_pool = mpc.BaseContext.Pool
-
-    def pool(self, processes=None, *a, **k):
-        pools.append((type(self), processes))
-        return real_pool(self, processes, *a, **k)
-
-    monkeypatch.setattr(mpc.BaseContext, "Pool", pool)
     spy = _Spy(monkeypatch)
     default = _boot(problem)
     assert pools == [(mpc.ForkContext, 2)]
@@ -171,24 +164,18 @@ def test_the_refits_starts_are_clipped_to_the_search_range(problem, monkeypatch)
     assert all(f["start"]["model.Kl"] == problem["start"]["model.Kl"] for f in spy.fits)   # variance 0: unmoved
 
 
-def test_the_pool_forks_whatever_the_default_start_method(problem, monkeypatch):
+def test_the_pool_forks_whatever_the_default_start_method(problem, pools):
     """The workers are forked even where the process's default start method is another (Python
     3.14 makes it forkserver on Linux): a spawned or forkserver worker would not inherit the
     problem the refits read."""
     import multiprocessing as mp
-    real_pool = mpc.BaseContext.Pool
-
-    def pool(self, processes=None, *a, **k):
-        assert isinstance(self, mpc.ForkContext), type(self)
-        return real_pool(self, processes, *a, **k)
-
-    monkeypatch.setattr(mpc.BaseContext, "Pool", pool)
     before = mp.get_start_method(allow_none=True)
     mp.set_start_method("spawn", force=True)
     try:
         out = _boot(problem, reps=2, max_nfev=1, seed=1, workers=2)
     finally:
         mp.set_start_method(before, force=True)
+    assert pools == [(mpc.ForkContext, 2)]
     np.testing.assert_allclose(out, [[problem["start"][n] for n in NAMES]] * 2, rtol=1e-12)
 
 

@@ -896,18 +896,11 @@ def test_the_mean_shift_is_in_each_parameters_own_standard_deviations_whatever_i
     assert _design(est).stats["design_max_mean_shift_sd"] == pytest.approx(2.5, rel=1e-9)
 
 
-def test_the_repeats_run_on_a_pool_of_forked_workers_with_the_same_result(monkeypatch, tmp_path):
+def test_the_repeats_run_on_a_pool_of_forked_workers_with_the_same_result(monkeypatch, tmp_path, pools):
     """workers > 1: the replicates run on a pool of min(workers, replicates) forked workers (fork,
     whatever the default start method: they inherit the replicates' truth and plan; a spawned one
     would not), each calibrated there serially (workers 1); the half-widths, the statistics and
     the progress are those of the same replicates run in this process (workers=1, no pool)."""
-    pools = []
-    real_pool = mpc.BaseContext.Pool
-
-    def pool(self, processes=None, *a, **k):
-        pools.append((type(self), processes))
-        return real_pool(self, processes, *a, **k)
-    monkeypatch.setattr(mpc.BaseContext, "Pool", pool)
     est = _Estimator(monkeypatch, tmp_path / "calls.jsonl", _around([10.0, -10.0, 30.0, 10.0],
                                                                     [3e-4, 3e-4, 3e-4, 1e-4]))
     here = _design(est)
