@@ -71,6 +71,14 @@ def test_step_metrics_of_a_hand_made_engage_step():
     assert step.in_engage_area and step.meets_requirement is True
 
 
+def test_the_run_totals_time_each_law():
+    """The run's time per law counts every sample of it, over the whole run: the hand-made step's
+    20 ms of the global law and 20 ms of the local one, the other 460 ms off (the closed-loop run
+    of test_per_step_values_add_up... has no local-law sample, so it cannot tell)."""
+    tot = m.run_metrics(engage_step())
+    assert (tot["time_global_s"], tot["time_local_s"], tot["time_off_s"]) == pytest.approx((0.020, 0.020, 0.460))
+
+
 def test_requirement_fails_on_steady_error_and_on_slowness():
     _, step = m.step_metrics(engage_step(end_offset_mm=0.3, ripple_mm=0.0))
     assert step.end_error_mm == pytest.approx(0.3) and step.meets_requirement is False
