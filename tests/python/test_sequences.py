@@ -166,7 +166,7 @@ def test_bad_files_name_the_file_and_the_line(tmp_path, suffix, text, line, word
     (".csv", "t_end_s,ref_mm\n", "no steps"),
     (".toml", "name = 'x'\n", "either [[step]]"),
     (".toml", "[[step]]\nuntil_s=1\nref_mm=0\n[[point]]\ntime_s=0\nposition_mm=0\n", "not both"),
-    (".toml", "steps = 3\n", "unknown key 'steps'"),
+    (".toml", "steps = 3\n", "unknown key 'steps': expected [[step]] or [[point]] tables and an optional name"),
     (".txt", "t_end_s,ref_mm\n1,0\n", "must end in .csv or .toml"),
 ])
 def test_bad_files_without_a_line(tmp_path, suffix, text, words):
