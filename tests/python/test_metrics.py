@@ -79,6 +79,19 @@ def test_the_run_totals_time_each_law():
     assert (tot["time_global_s"], tot["time_local_s"], tot["time_off_s"]) == pytest.approx((0.020, 0.020, 0.460))
 
 
+def test_the_run_totals_count_the_air_of_the_last_sample():
+    """The run's air is the cumulative mass at its last sample: with both valves still commanded
+    open on the last 3 samples, those samples' air counts (a total read one sample early would
+    miss 0.1 mg supplied and 0.2 mg exhausted)."""
+    run = engage_step()
+    run.supply_cmd[-3:] = 1
+    run.exhaust_cmd[-3:] = 1
+    run.air_in, run.air_out = np.cumsum(run.supply_cmd * 1e-4), np.cumsum(run.exhaust_cmd * 2e-4)
+    tot = m.run_metrics(run)
+    assert tot["air_supplied_g"] == pytest.approx((15 + 3) * 1e-4 * 1e3)
+    assert tot["air_exhausted_g"] == pytest.approx((5 + 3) * 2e-4 * 1e3)
+
+
 def test_requirement_fails_on_steady_error_and_on_slowness():
     _, step = m.step_metrics(engage_step(end_offset_mm=0.3, ripple_mm=0.0))
     assert step.end_error_mm == pytest.approx(0.3) and step.meets_requirement is False

@@ -125,6 +125,8 @@ BAD_FILES = [
     (".csv", "t_end_s,ref_mm\n0.5,0\n1.0,30\n", 3, "30 mm is outside"),
     (".csv", "# comment\n\nt_end_s,ref_mm\n0.5,0\n0.4,3\n", 5, "at least one period after"),
     (".csv", "0.5,0\n1.0,3\n", 1, "header with units"),
+    # numbers in exponent form, either case, and signed: still numbers, so still "no header"
+    (".csv", "5e-1,+3.0E-3\n1.0,3\n", 1, "header with units"),
     (".csv", "time,pos\n0,0\n", 1, "exactly one time and one position"),
     (".csv", "t_end_s,ref_mm\n0.5,0\n1.0,abc\n", 3, "'abc' is not a number"),
     # float() would take these as 5, 5, 10 and 1 mm, and nan (issue 22): plain ASCII decimals only.
@@ -217,6 +219,15 @@ def test_smooth_respects_rate_and_acceleration_limits():
         # the limits bind: the 16 mm ramp is not slower than it has to be by more than a sample
         assert np.max(np.abs(v)) > 0.9 * rate or np.max(np.abs(acc)) > 0.9 * accel
     np.testing.assert_array_equal(sq.smooth(ref, 0.0), ref)
+
+
+def test_smooth_without_a_duration_leaves_the_steps_as_they_are():
+    """smooth()'s duration defaults to 0 s: without it and without limits every step stays a step
+    (the benchmark's 0.5 s dwells would not hold a default of a second: that raises instead)."""
+    ref = sq.benchmark(1)
+    np.testing.assert_array_equal(sq.smooth(ref), ref)
+    for shape in sq.SHAPES:
+        np.testing.assert_array_equal(sq.smooth(ref, shape=shape), ref)
 
 
 def test_smooth_refuses_a_ramp_longer_than_its_dwell_and_bad_arguments():
