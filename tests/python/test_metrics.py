@@ -548,3 +548,138 @@ def test_a_period_longer_than_twice_the_limit_cycle_window_gives_no_limit_cycle(
     assert len(steps) == 2
     assert all(math.isnan(s.limit_cycle_mm) for s in steps)
     assert steps[1].end_error_mm == pytest.approx(0.1)
+
+
+# --- the whole-room mutation run's survivors (docs/TESTING.md, "Round 7") ----------------------
+
+def test_the_bands_are_open_a_sample_exactly_on_the_band_is_not_within():
+    """t_04 and t_02 count |e| < band, not <=: a step down to 0 mm (so the error is x1 itself,
+    exact in floating point) sits exactly on 0.4 mm, then exactly on 0.2 mm, then at 0.1 mm."""
+    ref = np.r_[np.full(100, 5 * MM), np.zeros(300)]
+    x1 = np.r_[np.full(110, 3 * MM), np.full(10, m.BAND_COARSE), np.full(10, m.BAND_FINE), np.full(270, 0.1 * MM)]
+    _, step = m.step_metrics(FakeRun(ref, x1))
+    assert step.t_04 == pytest.approx(0.020)    # the first sample at 0.2 mm, not the one at 0.4
+    assert step.t_02 == pytest.approx(0.030)    # the first sample at 0.1 mm, not the one at 0.2
+
+
+def test_an_end_error_of_exactly_0_2_mm_does_not_meet_the_requirement():
+    """The paper's steady error is "less than 0.2 mm": a step whose end error is exactly 0.2 mm
+    in floating point misses. The errors are multiples of 2^-59 m around a 4 mm target, so every
+    subtraction and the end window's sum are exact: 49 samples at 0.2 mm + 3 ulp-sized steps and
+    one 15 steps below average to 0.2 mm exactly."""
+    g, target = 2.0 ** -59, 4 * MM
+    j = np.full(50, round(m.REQ_STEADY_ERROR / g))
+    j[0] -= 15
+    ref = np.r_[np.zeros(100), np.full(400, target)]
+    x1 = np.r_[np.zeros(100), np.linspace(0.0, target, 20), np.full(330, target), target + j * g]
+    _, step = m.step_metrics(FakeRun(ref, x1))
+    assert step.end_error_mm == m.REQ_STEADY_ERROR * 1e3     # exactly on the requirement
+    assert step.t_02 == pytest.approx(0.019) and step.meets_requirement is False
+
+
+def test_times_scale_with_the_period():
+    """Every time of a step is samples x period: the hand-made step read at 2 ms a sample."""
+    first, step = m.step_metrics(engage_step(), period=2e-3)
+    assert (step.t_start, step.t_04, step.t_02) == pytest.approx((0.2, 0.038, 0.040))
+    assert (step.time_global_s, step.time_local_s, step.time_off_s) == pytest.approx((0.040, 0.040, 0.720))
+
+
+def test_openings_and_input_changes_belong_to_the_step_they_happen_in():
+    """A valve open across a step boundary opened in the earlier step; the later one counts no
+    opening for it. A change of w counts in the step whose samples it changes into, the first
+    step's from its second sample on."""
+    ref = np.r_[np.zeros(100), np.full(100, 5 * MM)]
+    sup, exh = np.zeros(200), np.zeros(200)
+    sup[95:105] = 1          # opens in step 1, closes in step 2
+    exh[1:3] = 1             # w changes at samples 1 and 3 of step 1
+    exh[150:160] = 1
+    exh[199] = 0
+    steps = m.step_metrics(FakeRun(ref, ref, sup, exh))
+    assert (steps[0].openings_supply, steps[1].openings_supply) == (1, 0)
+    assert (steps[0].openings_exhaust, steps[1].openings_exhaust) == (1, 1)
+    assert (steps[0].input_changes, steps[1].input_changes) == (3, 3)   # 0>E, E>0, 0>S; S>0, 0>E, E>0
+    # the same opening of both valves across the boundary, the exhaust's this time
+    sup2, exh2 = np.zeros(200), np.zeros(200)
+    exh2[98:102] = 1
+    s2 = m.step_metrics(FakeRun(ref, ref, sup2, exh2))
+    assert (s2[0].openings_exhaust, s2[1].openings_exhaust) == (1, 0)
+    assert (s2[0].input_changes, s2[1].input_changes) == (1, 1)         # 0>E at 98; E>0 at 102
+
+
+def test_a_change_of_w_just_before_a_step_is_the_earlier_steps():
+    """w goes 0 -> S at sample 99 (the last of step 1) and back at 101: step 2 counts only the
+    change at 101, not the one between 98 and 99."""
+    ref = np.r_[np.zeros(100), np.full(100, 5 * MM)]
+    sup = np.zeros(200)
+    sup[99:101] = 1
+    steps = m.step_metrics(FakeRun(ref, ref, sup))
+    assert (steps[0].input_changes, steps[1].input_changes) == (1, 1)
+
+
+def test_the_first_step_starts_from_the_first_sample():
+    """The first step's origin is x1[0], where the plant starts, even when x1 moves at once."""
+    ref = np.r_[np.full(100, 2 * MM), np.full(100, 5 * MM)]
+    x1 = np.r_[1 * MM, np.full(99, 2 * MM), np.full(100, 5 * MM)]
+    first, _ = m.step_metrics(FakeRun(ref, x1))
+    assert first.from_mm == pytest.approx(1.0) and first.overshoot_mm == 0.0
+
+
+def test_a_run_ending_inside_a_ramp_targets_its_last_sample():
+    """A step's target is the reference's last sample in it: a run that stops 50 samples into a
+    ramp to 5 mm targets where the ramp had got to."""
+    ref = np.r_[np.zeros(100), np.linspace(0.0, 5 * MM, 100)[:50]]
+    _, step = m.step_metrics(FakeRun(ref, ref))
+    assert step.ref_mm == pytest.approx(ref[-1] * 1e3) and step.ref_mm != pytest.approx(ref[-2] * 1e3)
+
+
+def test_no_reference_no_steps():
+    assert m.steps_of(np.array([])) == [] and m.steps_of([]) == []
+
+
+def test_the_engage_areas_tolerance_is_inclusive_at_both_ends():
+    """The area is [3, 7] mm with 1e-12 m for rounding: a target exactly at 7 mm + 1e-12 m (or
+    3 mm - 1e-12 m) is inside, the next double beyond is not."""
+    lo, hi = m.ENGAGE_AREA
+    for target, inside in [(hi + 1e-12, True), (np.nextafter(hi + 1e-12, 1.0), False),
+                           (lo - 1e-12, True), (np.nextafter(lo - 1e-12, 0.0), False)]:
+        ref = np.r_[np.zeros(50), np.full(200, target)]
+        assert m.step_metrics(FakeRun(ref, ref))[1].in_engage_area is inside, target
+
+
+def test_metrics_of_single_precision_arrays_are_computed_in_double():
+    """A run handed in float32 (an MDF or parquet file) gives the metrics of the same values in
+    float64, to the bit: the limit cycle's peak-to-peak and the air's differences are not
+    rounded to single precision."""
+    rng = np.random.default_rng(7)
+    run = engage_step()
+    run.x1 = (run.x1 + rng.normal(0.0, 0.3 * MM, 500)).astype(np.float32)
+    run.air_in = np.cumsum(rng.uniform(0.0, 1e-4, 500)).astype(np.float32)
+    run.air_out = np.cumsum(rng.uniform(0.0, 3e-4, 500)).astype(np.float32)
+    run.ref = run.ref.astype(np.float32)
+    as64 = engage_step()
+    as64.x1, as64.air_in, as64.air_out, as64.ref = (np.asarray(a, np.float64) for a in (run.x1, run.air_in, run.air_out, run.ref))
+    assert m.step_metrics(run) == m.step_metrics(as64)
+    assert m.run_metrics(run) == m.run_metrics(as64)
+
+
+def test_the_printed_requirement_and_headings_read_whole():
+    """The requirement line and the comparison's heading as a reader sees them."""
+    tot = m.run_metrics(engage_step())
+    line = m.requirement_line(tot)
+    assert line == "requirement (t<0.2mm <= 0.1 s, end |e| < 0.2 mm, targets in [3, 7] mm): 1 of 1 steps pass: MET"
+    assert m.format_table(m.step_metrics(engage_step()), tot).splitlines()[-1] == "  " + line
+    head = m.format_comparison([("cfg", tot)]).splitlines()[0]
+    assert head == ("  configuration  req met  worst t<0.2mm[s]  worst end|e|[mm]  max overshoot[mm]"
+                    "  open S/E   changes  air in/out[g]  local/global/off[s]")
+
+
+def test_a_long_double_reference_is_read_as_double():
+    """The reference is read in double: one handed in long double (x86's 80 bits) gives the
+    metrics of its values rounded to double, not errors computed in the wider type."""
+    run = engage_step()
+    run.ref = np.r_[np.zeros(100), np.full(400, np.longdouble(5) / np.longdouble(1000))]
+    as64 = engage_step()
+    as64.ref = np.asarray(run.ref, np.float64)
+    if np.finfo(np.longdouble).eps >= np.finfo(np.float64).eps:
+        pytest.skip("long double is double on this platform")
+    assert m.step_metrics(run) == m.step_metrics(as64)

@@ -180,8 +180,9 @@ def run_metrics(run: Any, period: float = PERIOD, steps: Optional[List[StepMetri
         "openings_supply": _openings(run.supply_cmd, 0),
         "openings_exhaust": _openings(run.exhaust_cmd, 0),
         "input_changes": int(np.count_nonzero(np.diff(w))),
-        "air_supplied_g": float(np.asarray(run.air_in)[-1] * 1e3),
-        "air_exhausted_g": float(np.asarray(run.air_out)[-1] * 1e3),
+        # in double whatever the run's dtype (float32 x 1e3 would stay float32)
+        "air_supplied_g": float(np.asarray(run.air_in, float)[-1] * 1e3),
+        "air_exhausted_g": float(np.asarray(run.air_out, float)[-1] * 1e3),
         "time_local_s": float(np.count_nonzero(law == LAW_LOCAL) * period),
         "time_global_s": float(np.count_nonzero(law == LAW_GLOBAL) * period),
         "time_off_s": float(np.count_nonzero(law == LAW_OFF) * period),
