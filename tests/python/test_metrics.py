@@ -593,7 +593,6 @@ def test_openings_and_input_changes_belong_to_the_step_they_happen_in():
     sup[95:105] = 1          # opens in step 1, closes in step 2
     exh[1:3] = 1             # w changes at samples 1 and 3 of step 1
     exh[150:160] = 1
-    exh[199] = 0
     steps = m.step_metrics(FakeRun(ref, ref, sup, exh))
     assert (steps[0].openings_supply, steps[1].openings_supply) == (1, 0)
     assert (steps[0].openings_exhaust, steps[1].openings_exhaust) == (1, 1)
