@@ -554,3 +554,130 @@ def test_the_no_worse_target_states_its_exempt_columns_with_both_values(reduced)
     name = heading.replace(" (mean / max)", "").replace(" (mean)", "")
     assert (f"{name} {format_value(reduce_column(iv, col, how), fmt)} vs "
             f"{format_value(reduce_column(ii, col, how), fmt)} (by design, not counted)") in t.measured
+
+
+# --- the gate's values and the no-worse target on hand-made tables (mutation round 7) ---------
+
+_FIELDS = [("controller", "U8"), ("valveset", "i8"), ("plant", "U12"), ("load", "U12"), ("seed", "i8"),
+           ("sequence", "U16"), ("engage_steps", "i8"), ("engage_met", "i8"), ("engage_end_fine", "i8"),
+           ("at_bound", "i8"), ("trips", "i8")] + [(c, "f8") for c in (
+    "air_per_4s5_g", "end_error_reachable_max_mm", "t02_reachable_max_s", "lag_reachable_max_s",
+    "limit_cycle_engage_mm", "openings_per_4s5", "end_error_max_mm", "end_error_median_mm", "t02_max_s",
+    "overshoot_max_mm", "limit_cycle_max_mm", "t02_16mm_s", "t04_16mm_s")]
+
+
+def _table(*rows):
+    """A structured table of the evaluation's columns from dicts (absent fields 0)."""
+    t = np.zeros(len(rows), dtype=_FIELDS)
+    for i, r in enumerate(rows):
+        for k, v in r.items():
+            t[k][i] = v
+    return t
+
+
+def _cell(controller, vs, plant, seq, **kw):
+    return dict(controller=controller, valveset=vs, plant=plant, load="nominal", seed=1, sequence=seq, **kw)
+
+
+def _gate_table(end_b=0.12):
+    """IV: A (benchmark, 4 engage steps), B (6 steps), C (benchmark, no engage step: its
+    engage columns are not read), D (1 step, no II cell beside it: no air ratio); II beside
+    A, B and C."""
+    return _table(
+        _cell("IV", 1, "paper", "benchmark", engage_steps=4, engage_met=4, engage_end_fine=3, air_per_4s5_g=2.0,
+              end_error_reachable_max_mm=0.10, lag_reachable_max_s=0.02, limit_cycle_engage_mm=0.3, openings_per_4s5=20),
+        _cell("IV", 1, "truck", "random 1", engage_steps=6, engage_met=5, engage_end_fine=5, air_per_4s5_g=3.0,
+              end_error_reachable_max_mm=end_b, lag_reachable_max_s=0.04, limit_cycle_engage_mm=0.5, openings_per_4s5=40,
+              at_bound=1, trips=2),
+        _cell("IV", 2, "paper", "benchmark", air_per_4s5_g=1.0, end_error_reachable_max_mm=9.0,
+              lag_reachable_max_s=9.0, limit_cycle_engage_mm=9.0, openings_per_4s5=25),
+        _cell("IV", 2, "truck", "random 2", engage_steps=1, engage_met=1, engage_end_fine=1, air_per_4s5_g=100.0,
+              end_error_reachable_max_mm=0.15, lag_reachable_max_s=0.05, limit_cycle_engage_mm=0.2),
+        _cell("II", 1, "paper", "benchmark", engage_steps=4, engage_met=2, air_per_4s5_g=2.5),
+        _cell("II", 1, "truck", "random 1", engage_steps=6, engage_met=3, air_per_4s5_g=2.0),
+        _cell("II", 2, "paper", "benchmark", air_per_4s5_g=1.0))
+
+
+def test_the_gate_values_of_a_hand_made_table():
+    """Each gate value worked out by hand: worst over IV's cells that have engage-area steps
+    (a cell with one such step counts, one with none does not), shares over IV's 11 steps, the
+    openings of IV's benchmark cells, IV's air over II's in the same cell (a cell without II's
+    not counted), and a never-reached step (nan) as infinitely bad."""
+    v = evaluate.targets._gate_values(_gate_table(), "IV", "II")
+    assert v == {
+        "end_reachable": 0.15, "lag_reachable": 0.05, "end_fine_share": 9 / 11, "limit_cycle": 0.5,
+        "openings": 25.0, "air_ratio": 1.5, "at_bound": 1.0, "trips": 2.0,
+        "pass_over_ii": 10 / 11 - 5 / 10}
+    assert evaluate.targets._gate_values(_gate_table(end_b=math.nan), "IV", "II")["end_reachable"] == math.inf
+
+
+def test_the_gate_values_of_a_table_with_nothing_to_judge():
+    """No engage-area step, no benchmark cell, no II cell beside IV's: every worst value and the
+    air ratio are 0 (nothing measured is nothing over a limit); II's one step, met, makes IV's
+    pass rate 1 below II's."""
+    t = _table(_cell("IV", 1, "paper", "random 1", air_per_4s5_g=2.0),
+               _cell("II", 2, "paper", "random 1", engage_steps=1, engage_met=1, air_per_4s5_g=2.0))
+    v = evaluate.targets._gate_values(t, "IV", "II")
+    assert v == {"end_reachable": 0.0, "lag_reachable": 0.0, "end_fine_share": 0.0, "limit_cycle": 0.0,
+                 "openings": 0.0, "air_ratio": 0.0, "at_bound": 0.0, "trips": 0.0, "pass_over_ii": -1.0}
+
+
+def test_the_gate_rows_carry_the_spec_and_the_measured_value():
+    """gate() gives one row per entry of GATE: its name, unit, limit, margin, direction, kind and
+    target as written there, measured from the table against the baseline named."""
+    table = _gate_table()
+    v = evaluate.targets._gate_values(table, "IV", "II")
+    rows = evaluate.targets.gate(table)
+    assert [(r.name, r.unit, r.measured, r.limit, r.margin, r.at_least, r.kind, r.target) for r in rows] == [
+        (name, unit, v[key], limit, margin, at_least, kind, target)
+        for key, name, unit, limit, margin, at_least, kind, target in evaluate.targets.GATE]
+    air = {r.name: r for r in rows}["air against II's in the same cell, worst cell"]
+    assert air.measured == 1.5 and not air.passed
+
+
+def _no_worse_rows(**kw):
+    base = dict(engage_steps=2, engage_met=2, end_error_max_mm=0.10, end_error_median_mm=0.05, t02_max_s=0.05,
+                overshoot_max_mm=0.30, limit_cycle_engage_mm=0.10, limit_cycle_max_mm=0.20, openings_per_4s5=8.0,
+                air_per_4s5_g=2.5)
+    return _table(_cell("X", 1, "paper", "benchmark", **dict(base, **kw)))
+
+
+def test_the_no_worse_target_names_each_worse_column_and_the_exempt_one():
+    """The measured text as it reads: the worse columns with both values, the exempt column
+    shown but not counted, the heading without its '(mean)' or '(mean / max)'."""
+    no_worse = evaluate.targets._no_worse
+    ii = _no_worse_rows()
+    t = no_worse(_no_worse_rows(overshoot_max_mm=0.50, openings_per_4s5=10.0, air_per_4s5_g=3.0), ii, "II")
+    assert (t.name, t.target, t.met) == ("nominal paper plant vs II", "no metric worse than II's", False)
+    assert t.measured == ("worse in: max overshoot [mm] 0.50 vs 0.30; openings / 4.5 s 10.0 vs 8.0; "
+                          "air / 4.5 s [g] 3.00 vs 2.50")
+    t = no_worse(_no_worse_rows(overshoot_max_mm=0.50, openings_per_4s5=10.0), ii, "II", exempt=("overshoot_max_mm",))
+    assert t.target == "no metric worse than II's but the fine pair's overshoot" and not t.met
+    assert t.measured == "worse in: openings / 4.5 s 10.0 vs 8.0; max overshoot [mm] 0.50 vs 0.30 (by design, not counted)"
+    t = no_worse(_no_worse_rows(overshoot_max_mm=0.50), ii, "II", exempt=("overshoot_max_mm",))
+    assert t.met and t.measured == "none of 8 worse; max overshoot [mm] 0.50 vs 0.30 (by design, not counted)"
+    assert no_worse(ii, ii, "II").measured == "none of 9 worse"
+
+
+def test_fill_times_group_the_benchmark_cells_by_valveset_and_plant():
+    """One entry per (valveset, plant) that has IV benchmark cells, in the table's order, each
+    with its own plant's fill time: a group of one cell counts, a combination without cells is
+    skipped and the next plant still read; t_02 worst over the nominal cells and over all loads
+    (a cell that never got there: inf); II's and other sequences' cells are not read."""
+    t = _table(
+        _cell("IV", 1, "paper", "benchmark", t02_16mm_s=0.20, t04_16mm_s=0.15),
+        dict(_cell("IV", 1, "paper", "benchmark", t02_16mm_s=math.nan, t04_16mm_s=0.18), load="Kl x0.75"),
+        _cell("IV", 2, "truck", "benchmark", t02_16mm_s=0.25, t04_16mm_s=0.21),
+        _cell("IV", 1, "realistic", "benchmark", t02_16mm_s=0.30, t04_16mm_s=0.28),
+        _cell("IV", 1, "truck", "random 1", t02_16mm_s=9.0, t04_16mm_s=9.0),
+        _cell("II", 2, "paper", "benchmark", t02_16mm_s=9.0, t04_16mm_s=9.0))
+    got = evaluate.targets.fill_times(t)
+    fill = evaluate.fill_time
+    assert got == [
+        {"valveset": 1, "plant": "paper", "fill_s": fill(1, "paper"), "t02_nominal_s": 0.20, "t02_all_s": math.inf,
+         "t04_all_s": 0.18},
+        {"valveset": 1, "plant": "realistic", "fill_s": fill(1, "realistic"), "t02_nominal_s": 0.30,
+         "t02_all_s": 0.30, "t04_all_s": 0.28},
+        {"valveset": 2, "plant": "truck", "fill_s": fill(2, "truck"), "t02_nominal_s": 0.25, "t02_all_s": 0.25,
+         "t04_all_s": 0.21}]
+    assert fill(2, "truck") != fill(2, "paper")      # so the plant's own fill time is what is read

@@ -197,7 +197,6 @@ def _gate_values(table: np.ndarray, controller: str, baseline: str) -> Dict[str,
     nan_max = lambda v: float(np.max(np.where(np.isnan(v), np.inf, v))) if len(v) else 0.0  # noqa: E731
     return {
         "end_reachable": nan_max(np.asarray(eng["end_error_reachable_max_mm"], float)),
-        "t02_reachable": nan_max(np.asarray(eng["t02_reachable_max_s"], float)),
         "lag_reachable": nan_max(np.asarray(eng["lag_reachable_max_s"], float)),
         "end_fine_share": float(rows["engage_end_fine"].sum()) / n,
         "limit_cycle": nan_max(np.asarray(eng["limit_cycle_engage_mm"], float)),
