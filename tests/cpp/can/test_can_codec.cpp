@@ -397,6 +397,21 @@ TEST_CASE("counter: profile 1 semantics") {
   for (int k = 0; k < 100; ++k) CHECK(u.update(c = next_counter(c)) == CounterStatus::Ok);
 }
 
+TEST_CASE("counter: lost() is the frames missing before the latest accepted counter; a first counter has none") {
+  // The first counter after construction or reset() has nothing before it that could be lost:
+  // lost() is 0 there, whatever the tracker counted before the reset.
+  CounterTracker t(4);
+  CHECK(t.update(3) == CounterStatus::Initial && t.lost() == 0);
+  CHECK(t.update(6) == CounterStatus::OkSomeLost && t.lost() == 2);  // 4 and 5 missing
+  t.reset();
+  CHECK(t.update(9) == CounterStatus::Initial && t.lost() == 0);  // not the 2 of before the reset
+  CHECK(t.update(10) == CounterStatus::Ok && t.lost() == 0);
+  // 10 -> 2 is a delta of 7 (mod 15), past max_delta 4: a resynchronisation, not 6 frames lost.
+  CHECK(t.update(2) == CounterStatus::WrongSequence && t.lost() == 0);
+  CHECK(t.update(4) == CounterStatus::OkSomeLost && t.lost() == 1);  // 3 missing
+  CHECK(t.update(4) == CounterStatus::Repeated && t.lost() == 1);    // a repeat changes nothing
+}
+
 TEST_CASE("bus codes equal the controller's enums") {
   using clutchctl::ControllerType;
   using clutchctl::Law;
