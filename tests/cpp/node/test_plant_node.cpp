@@ -234,3 +234,25 @@ TEST_CASE("the plant node counts each sensor frame it corrupted once: a CRC erro
   Faulty tenth(PlantFaultKind::CrcError, 0.1);
   CHECK(tenth.n.stats().sensor_corrupted == 2);
 }
+
+TEST_CASE("the plant node counts each frame of the second sender once: stats().forged_sent") {
+  // stats().forged_sent is the run summary's fault_forged. A ForgedSender fault holding on ticks
+  // 11..30 (Faulty's timing: plant times 10..29 ms) sends one forged frame on each: 20, the
+  // number of ticks forged_frame() offers one.
+  PlantNode n(Faulty::config(PlantFaultKind::ForgedSender, std::nan("")));
+  int offered = 0, first = -1, last = -1;
+  for (int i = 0; i < 40; ++i) {
+    n.tick(i * kMs, i ? 1 : 0);
+    TxFrame f;
+    if (n.forged_frame(f)) {
+      ++offered;
+      if (first < 0) first = i;
+      last = i;
+    }
+  }
+  CHECK(first == 11 && last == 30 && offered == 20);
+  CHECK(n.stats().forged_sent == 20);
+  // Another fault sends none.
+  Faulty frozen(PlantFaultKind::PositionFrozen);
+  CHECK(frozen.n.stats().forged_sent == 0);
+}
