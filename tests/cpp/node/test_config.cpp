@@ -158,6 +158,22 @@ TEST_CASE("trailing garbage and misplaced underscores in a number name the key")
   CHECK(parse_config("[can]\nsensor_id = 0x1_20\n", "x.toml").node.ids.sensor == 0x120);
 }
 
+TEST_CASE("a misplaced underscore: hex digits count as digits only after a 0x or 0X prefix") {
+  // In 0x1_a0 the '_' sits between the hex digits 1 and a: TOML's separator. TOML's prefix is
+  // 0x only: 0X1_A0 is not a number, but not for its '_' (between two hex digits). Without the
+  // prefix (1x1_a0, Ox1_a0 with a letter O, a lone "0x") the literal is judged as decimal, and
+  // a '_' next to a letter is reported as such.
+  CHECK(parse_config("[can]\nsensor_id = 0x1_a0\n", "x.toml").node.ids.sensor == 0x1a0);
+  std::string e = error_of("[can]\nsensor_id = 0X1_A0\n");
+  CHECK(has(e, "clutch.toml:2: can.sensor_id: not a number, boolean or \"string\": 0X1_A0"));
+  e = error_of("[can]\nsensor_id = 1x1_a0\n");
+  CHECK(has(e, "clutch.toml:2: can.sensor_id: '_' must sit between two digits: 1x1_a0"));
+  e = error_of("[can]\nsensor_id = Ox1_a0\n");
+  CHECK(has(e, "clutch.toml:2: can.sensor_id: '_' must sit between two digits: Ox1_a0"));
+  e = error_of("[can]\nsensor_id = 0x\n");
+  CHECK(has(e, "clutch.toml:2: can.sensor_id: not a number, boolean or \"string\": 0x"));
+}
+
 TEST_CASE("TOML beyond the old subset: toml++ reads it, each key still checks its type") {
   // Inline tables, dotted keys, escapes and 'literal' strings are TOML 1.0 and mean what they say.
   CHECK_CLOSE(parse_config("controller = {eps = 1e-5}\n", "x.toml").node.controller.eps, 1e-5, 0, 0);
