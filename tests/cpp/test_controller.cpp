@@ -387,6 +387,30 @@ TEST_CASE("IV and the baselines report x3 = p V(x1) (eq 21) and z1 = x1 - x1*, a
     }
 }
 
+TEST_CASE("IV's reported x3_err is against the target its core approaches: from below only while x1* is above x1") {
+  // IV's air target depends on the direction of approach (eq IV.1: + d Fc, the friction the
+  // piston must overcome). Its core plans a move towards x1* from below (d = +1) only when x1*
+  // is above x1, and from above otherwise, at x1 = x1* too (RobustCore::want); the reported
+  // x3_err = x3 - target uses the same direction. Checked on a fresh controller against a fresh
+  // core of the same parameters (nothing learnt yet: the prior's targets), its friction started
+  // at a calibration's 150 N (the default 0 makes the two directions' targets equal).
+  for (int vs : {1, 2}) {
+    ControllerParams cp = valveset_controller(vs, ControllerType::Robust);
+    cp.robust.friction_init = 150.0;
+    const RobustCore core(cp.model, cp.robust, cp.period, cp.near_zero);
+    const double ref = 8e-3, p = 2.5e5;
+    const double up = core.x3_target(ref, 1), down = core.x3_target(ref, -1);
+    // 2 Fc V(x1*) / A apart (eq IV.1).
+    CHECK_CLOSE(up - down, 2.0 * 150.0 * cp.model.V(ref) / cp.model.A, 1e-9, 0.0);
+    for (double x1 : {ref - 1e-3, ref, ref + 1e-3}) {
+      Controller c(cp);
+      const ControllerOutput o = c.step(input(x1, p, ref));
+      CHECK(o.x3 == p * cp.model.V(x1));
+      CHECK(o.x3_err == o.x3 - (x1 < ref ? up : down));
+    }
+  }
+}
+
 TEST_CASE("the velocity filter bridges up to kMaxMissed refused positions and restarts at rest after more") {
   // A piston rising at 20 mm/s; k refused (NaN) positions; then the ramp's position again. Up to
   // kMaxMissed (2) the filter keeps its state (its estimate goes on, the gap's motion included);
