@@ -647,3 +647,293 @@ def test_step_and_header_errors_say_what_came_before_and_what_was_given(tmp_path
         sq.load(header)
     assert str(info.value).startswith(f"{header}:1: header 'time,pos' needs exactly one time and one position "
                                       "column (time column one of t_end_s, ")
+
+
+# --- the whole sequences room under mutmut (issue 25, 2026-12-25): its survivors -----------------
+
+def test_list_errors_say_what_is_wrong_in_full():
+    """The messages of from_steps, from_points, benchmark and repeat, whole (survivors
+    from_steps_7/_8/_22/_23, benchmark_5, repeat_4, from_points_53: filler or no text); decreasing
+    point times are refused by from_points itself (from_points_27 dropped that test); a profile
+    whose last point rounds to sample 0 lasts no period (from_points_51 returned an empty one)."""
+    with pytest.raises(SequenceError, match=r"^a sequence needs at least one step$"):
+        sq.from_steps([])
+    for t in (math.inf, math.nan):
+        with pytest.raises(SequenceError, match=r"^step end times must be finite$"):
+            sq.from_steps([(0.5, 0.0), (t, 1e-3)])
+    with pytest.raises(SequenceError, match=r"^point times must be finite, non-negative and not decreasing$"):
+        sq.from_points([(0.0, 0.0), (0.5, 1e-3), (0.4, 1e-3)])
+    for last in (0.0, 0.0004):     # 0 and 0.4 periods: both round to 0 samples
+        with pytest.raises(SequenceError, match=r"^a profile must last at least one period \(0\.001 s\)$"):
+            sq.from_points([(0.0, 1e-3), (last, 1e-3)])
+    with pytest.raises(SequenceError, match=r"^repeats must be at least 1, got 0$"):
+        sq.benchmark(0)
+    seq = sq.Sequence(sq.from_steps([(0.5, 0.0)]), "s", ((0.5, 0.0),))
+    with pytest.raises(SequenceError, match=r"^repeats must be at least 1, got 0$"):
+        sq.repeat(seq, 0)
+
+
+def test_a_profiles_last_segment_ramps_to_its_last_point():
+    """Between the last two points the profile is linear too: (0, 0) to (4 ms, 4 mm) is 0, 1, 2,
+    3 mm at 0-3 ms (survivor from_points_85 paired the last segment's start with itself: flat)."""
+    np.testing.assert_allclose(sq.from_points([(0.0, 0.0), (0.004, 4e-3)]), [0.0, 1e-3, 2e-3, 3e-3],
+                               rtol=0, atol=1e-15)
+    np.testing.assert_allclose(sq.from_points([(0.001, 1e-3), (0.002, 1e-3), (0.005, 4e-3)]),
+                               [1e-3, 1e-3, 1e-3, 2e-3, 3e-3], rtol=0, atol=1e-15)
+
+
+def test_to_steps_of_steps_one_sample_long():
+    """A step of one sample is a step with its own value (survivor to_steps_33 took each step's
+    value from the sample before its last: the previous step's here)."""
+    assert sq.to_steps([1e-3, 2e-3, 2e-3, 3e-3]) == ((0.001, 1e-3), (0.003, 2e-3), (0.004, 3e-3))
+
+
+def test_repeat_once_is_the_sequence_and_a_repeat_keeps_its_period_and_whole_nanoseconds():
+    """repeat(seq, 1) is seq itself (survivors repeat_2, _3 refused one); a repeat keeps the
+    sequence's period (repeat_38 gave it the default 1 ms: half the duration at 2 ms); the step
+    times of a repeat are t + i x duration rounded to the nanosecond, so an end time given to
+    0.1 ns (0.5000000004 s, as a file may write it) is 0.5 s and 1.5 s (repeat_28 kept 10
+    decimals: 0.5000000004 and 1.5000000004)."""
+    steps = ((0.5, 0.0), (1.0, 5e-3))
+    seq = sq.Sequence(sq.from_steps(steps), "s", steps)
+    assert sq.repeat(seq, 1) is seq
+    slow = sq.Sequence(sq.from_steps(steps, 2e-3), "slow", steps, 2e-3)
+    twice = sq.repeat(slow, 2)
+    assert twice.period == 2e-3 and len(twice) == 1000 and twice.duration == pytest.approx(2.0)
+    assert twice.steps == ((0.5, 0.0), (1.0, 5e-3), (1.5, 0.0), (2.0, 5e-3))
+    fine = ((0.5000000004, 0.0), (1.0, 5e-3))
+    again = sq.repeat(sq.Sequence(sq.from_steps(fine), "fine", fine), 2)
+    assert again.steps == ((0.5, 0.0), (1.0, 5e-3), (1.5, 0.0), (2.0, 5e-3))
+
+
+def test_builtin_names_every_built_in_and_plays_one_without_a_default_once(monkeypatch):
+    """The unknown-name message whole, listing the built-ins joined by ', ' (survivors builtin_4,
+    _6, _7); a built-in without an entry in DEFAULT_REPEATS is played once (builtin_12, _15 gave
+    it None and 2 repeats; builtin_14, argued equivalent while BUILTIN had only the benchmark,
+    gives None too)."""
+    with pytest.raises(SequenceError) as info:
+        sq.builtin("fig9")
+    assert str(info.value) == "unknown sequence 'fig9': built-in sequences are benchmark, or give a .csv or .toml file"
+    asked = []
+
+    def ramp(repeats):
+        asked.append(repeats)
+        return sq.Sequence(sq.from_points([(0.0, 0.0), (0.5, 5e-3)]), "ramp")
+
+    monkeypatch.setitem(sq.BUILTIN, "ramp", ramp)
+    assert sq.builtin("ramp").label == "ramp" and asked == [1]
+    sq.builtin("ramp", 3)
+    assert asked == [1, 3]
+    with pytest.raises(SequenceError) as info:
+        sq.builtin("fig9")
+    assert str(info.value) == ("unknown sequence 'fig9': built-in sequences are benchmark, ramp, "
+                               "or give a .csv or .toml file")
+
+
+def test_csv_header_and_empty_file_errors_in_full(tmp_path):
+    """The messages whole (survivors load_csv_54/_56/_57/_111, _columns_help_4,
+    _rows_to_sequence_7/_13/_14: filler text, the position columns joined by 'XX, XX', "no
+    steps" for a point file); a header with two position columns is refused (load_csv_35 let
+    one time column with any number of position columns through); a field with a letter after
+    its digits is no number (_number_3 stripped 'X' with the blanks); a .txt is no sequence
+    file (load_24)."""
+    cases = [
+        ("rows.csv", "0.5,0\n1.0,3\n", ":1: the first row must be a header with units, e.g. "
+                                      "'t_end_s,ref_mm' or 'time_s,position_mm'"),
+        ("two.csv", "t_end_s,ref_mm,position_mm\n0.5,0,0\n",
+         ":1: header 't_end_s,ref_mm,position_mm' needs exactly one time and one position column "
+         "(time column one of t_end_s, t_end_ms, until_s, until_ms, time_s, time_ms, t_s, t_ms; "
+         "position column one of ref_mm, position_mm, x1_mm, ref_m, position_m, x1_m)"),
+        ("empty.csv", "", ": empty file: expected a header such as 't_end_s,ref_mm' and rows"),
+        ("nopoints.csv", "time_s,position_mm\n", ": no points in the file"),
+        ("nosteps.csv", "t_end_s,ref_mm\n", ": no steps in the file"),
+        ("x.csv", "t_end_s,ref_mm\n0.5,5X\n", ":2: ref_mm: '5X' is not a number (plain ASCII decimals only)"),
+        ("seq.txt", "t_end_s,ref_mm\n0.5,5\n", ": sequence files must end in .csv or .toml"),
+    ]
+    for name, text, tail in cases:
+        path = tmp_path / name
+        path.write_text(text, encoding="utf-8")
+        with pytest.raises(SequenceError) as info:
+            sq.load(path)
+        assert str(info.value) == f"{path}{tail}"
+
+
+def test_a_file_position_outside_the_stroke_in_full_and_the_stroke_end_loads(tmp_path):
+    """30 mm is refused as "position 30 mm is outside [0, 25] mm" (survivors
+    _rows_to_sequence_33/_34/_35 printed 30.03, 2.5e-05 and 25.025); 25 mm, the stroke's end,
+    loads (_24 refused positions from 25 mm - 1e-9 mm up); a TOML nan is refused at its line
+    with the file (_18 let it through to from_steps, whose message names neither)."""
+    far = tmp_path / "far.csv"
+    far.write_text("t_end_s,ref_mm\n0.5,0\n1.0,30\n", encoding="utf-8")
+    with pytest.raises(SequenceError) as info:
+        sq.load(far)
+    assert str(info.value) == f"{far}:3: position 30 mm is outside [0, 25] mm"
+    end = tmp_path / "end.csv"
+    end.write_text("t_end_s,ref_mm\n0.5,0\n1.0,25\n", encoding="utf-8")
+    seq = sq.load(end)
+    assert seq.steps == ((0.5, 0.0), (1.0, sq.X1_MAX)) and seq.ref.max() == sq.X1_MAX
+    nan = tmp_path / "nan.toml"
+    nan.write_text("[[step]]\nuntil_s = 0.5\nref_mm = nan\n", encoding="utf-8")
+    with pytest.raises(SequenceError) as info:
+        sq.load(nan)
+    assert str(info.value) == f"{nan}:3: position nan mm is outside [0, 25] mm"
+
+
+@pytest.mark.parametrize("mm", ["0", "25"])
+def test_a_toml_steps_bad_time_is_named_at_its_time_key_at_either_end_of_the_stroke(tmp_path, mm):
+    """A step whose end time is wrong is reported at its until_s line when its position is
+    within the stroke, its ends included (survivors load_toml_204, _206 took 0 and 25 mm for
+    outside and named the ref_mm line)."""
+    path = tmp_path / "seq.toml"
+    path.write_text(f"[[step]]\nuntil_s = 0.5\nref_mm = 2\n[[step]]\nuntil_s = 0.5\nref_mm = {mm}\n",
+                    encoding="utf-8")
+    with pytest.raises(SequenceError) as info:
+        sq.load(path)
+    assert str(info.value) == (f"{path}:5: end time 0.5 s must be at least one period (1 ms) after the "
+                               "previous one (0.5 s)")
+
+
+def test_toml_table_errors_in_full(tmp_path):
+    """Neither kind of table, both, and a step that is no table: the messages whole (survivors
+    load_toml_81/_83/_84/_86/_87/_91: filler or capitals, ", not both" always or never;
+    _121/_124: the file not named)."""
+    cases = [
+        ("name = 'x'\n", ": expected either [[step]] tables (until_s, ref_mm) or [[point]] tables "
+                         "(time_s, position_mm)"),
+        ("[[step]]\nuntil_s = 1\nref_mm = 0\n[[point]]\ntime_s = 0\nposition_mm = 0\n",
+         ": expected either [[step]] tables (until_s, ref_mm) or [[point]] tables (time_s, position_mm), "
+         "not both"),
+        ("step = [1, 2]\n", ": step 1 must be a table"),
+    ]
+    for text, tail in cases:
+        path = tmp_path / "seq.toml"
+        path.write_text(text, encoding="utf-8")
+        with pytest.raises(SequenceError) as info:
+            sq.load(path)
+        assert str(info.value) == f"{path}{tail}"
+
+
+def test_keys_under_another_table_are_not_a_steps(tmp_path):
+    """The line scanner stops taking keys for a step at the next table header, indented or not:
+    a quoted key of the step (which it does not read) is named at its [[step]] header, not at a
+    key of the same name in a later [name] table (survivors _TomlLines.__init___15/_16 did not
+    see the indented header and named line 5; _17 failed with a TypeError)."""
+    path = tmp_path / "seq.toml"
+    path.write_text('[[step]]\nuntil_s = 0.5\n"ref_mm" = "x"\n  [name]\n  ref_mm = 1\n', encoding="utf-8")
+    with pytest.raises(SequenceError) as info:
+        sq.load(path)
+    assert str(info.value) == f"{path}:1: ref_mm: 'x' is not a number"
+
+
+def test_a_file_loaded_at_another_period_is_sampled_at_it(tmp_path):
+    """load(path, period) samples steps and points at that period and keeps it (survivors
+    _rows_to_sequence_101 kept the default period, _105 and _134 sampled at 1 ms, load_19 read a
+    TOML at 1 ms)."""
+    steps = tmp_path / "steps.csv"
+    steps.write_text("t_end_s,ref_mm\n0.5,0\n1.0,5\n", encoding="utf-8")
+    toml = tmp_path / "steps.toml"
+    toml.write_text("[[step]]\nuntil_s = 0.5\nref_mm = 0\n[[step]]\nuntil_s = 1.0\nref_mm = 5\n", encoding="utf-8")
+    for path in (steps, toml):
+        seq = sq.load(path, period=2e-3)
+        assert seq.period == 2e-3 and len(seq) == 500 and seq.duration == pytest.approx(1.0)
+        assert seq.ref[249] == 0.0 and seq.ref[250] == 5e-3
+    points = tmp_path / "points.csv"
+    points.write_text("time_s,position_mm\n0,0\n0.008,4\n", encoding="utf-8")
+    seq = sq.load(points, period=2e-3)
+    assert seq.period == 2e-3
+    np.testing.assert_allclose(seq.ref, [0.0, 1e-3, 2e-3, 3e-3], rtol=0, atol=1e-15)
+
+
+def test_a_file_of_exactly_the_size_limit_loads(tmp_path, monkeypatch):
+    """MAX_FILE_BYTES is inclusive: a file of exactly that many bytes loads, one byte more is
+    refused (survivor _read_text_11 refused the exact size)."""
+    monkeypatch.setattr(sq, "MAX_FILE_BYTES", 1000)
+    head = "t_end_s,ref_mm\n0.5,2\n"                       # 21 bytes
+    text = head + "#" + "x" * (1000 - len(head) - 2) + "\n"
+    assert len(text.encode()) == 1000
+    path = tmp_path / "exact.csv"
+    path.write_text(text, encoding="utf-8")
+    assert sq.load(path).steps == ((0.5, 2e-3),)
+    path.write_text(text + "\n", encoding="utf-8")
+    with pytest.raises(SequenceError) as info:
+        sq.load(path)
+    assert str(info.value) == f"{path}: larger than 1000 bytes: not a sequence file (at most 600 s of steps or points)"
+
+
+def test_a_file_that_never_ends_is_refused_after_the_limit(tmp_path, monkeypatch):
+    """A file is read only to MAX_FILE_BYTES + 1 bytes, so one that does not end (/dev/zero, a
+    pipe) is refused without being read to its end (survivor _read_text_8 read it whole). The
+    pipe here is fed 1 MiB, far above the 1000-byte limit and the pipe's buffer: the reader
+    closes it after 1001 bytes and the feeder's next write finds it broken."""
+    import os
+    import threading
+    monkeypatch.setattr(sq, "MAX_FILE_BYTES", 1000)
+    fifo = tmp_path / "endless.csv"
+    os.mkfifo(fifo)
+    ended = []
+
+    def feed():
+        try:
+            with open(fifo, "wb", buffering=0) as f:
+                for _ in range(256):
+                    f.write(b"#" * 4096)
+            ended.append("fed to the end")
+        except BrokenPipeError:
+            ended.append("reader closed")
+
+    feeder = threading.Thread(target=feed, daemon=True)
+    feeder.start()
+    with pytest.raises(SequenceError) as info:
+        sq.load(fifo)
+    assert str(info.value) == f"{fifo}: larger than 1000 bytes: not a sequence file (at most 600 s of steps or points)"
+    feeder.join(30)
+    assert ended == ["reader closed"]
+
+
+def test_smoothing_errors_in_full():
+    """The max_accel argument's message and the ramp that does not fit, whole (survivors
+    smooth_13/_14 named "XXmax_accelXX" and "MAX_ACCEL", _114/_115 changed the advice)."""
+    with pytest.raises(ValueError) as info:
+        sq.smooth(sq.benchmark(1), max_accel=0)
+    assert str(info.value) == "max_accel must be > 0, got 0"
+    with pytest.raises(ValueError) as info:
+        sq.smooth(sq.benchmark(1), 0.6)
+    assert str(info.value) == ("a 0.600 s ramp from 16 to 10 mm at t = 1.500 s does not fit in its 0.500 s "
+                               "dwell; use a shorter ramp or looser limits")
+
+
+@pytest.mark.parametrize("shape", sq.SHAPES)
+def test_a_one_period_ramp_is_the_step_bit_for_bit(shape):
+    """A ramp of one period is not computed: the step stays as it is. 16 -> 7 mm shows it:
+    a + (b - a) x g(1) = 0.016 + (0.007 - 0.016) is not the double 0.007 (survivor smooth_92
+    computed the one-sample ramp)."""
+    ref = np.r_[np.full(5, 16e-3), np.full(5, 7e-3)]
+    out = sq.smooth(ref, 1e-3, shape)
+    np.testing.assert_array_equal(out, ref)
+    assert out[5] == 7e-3
+
+
+def test_rate_and_acceleration_limits_stretch_a_ramp_by_its_height():
+    """A limited ramp lasts as long as its height |b - a| needs, not |b + a| (survivors smooth_74,
+    _85): 10 -> 4 mm (6 mm), cosine (peak slope pi/2, peak curvature pi^2/2): at 0.15 m/s,
+    T = (pi/2) 6e-3 / 0.15 = 62.83 ms, 63 samples; at 8 m/s^2, T = sqrt((pi^2/2) 6e-3 / 8) =
+    60.84 ms, 61 samples (the mutants: 147 and 93 samples)."""
+    ref = np.r_[np.full(100, 10e-3), np.full(200, 4e-3)]
+    for limits, n in (({"max_rate": 0.15}, 63), ({"max_accel": 8.0}, 61)):
+        out = sq.smooth(ref, 0.0, **limits)
+        assert out[99] == 10e-3 and 4e-3 < out[100 + n - 2] < 10e-3 and out[100 + n - 1] == 4e-3, limits
+        np.testing.assert_array_equal(out[100 + n - 1:], 4e-3)
+
+
+def test_a_step_too_small_to_ramp_leaves_the_next_step_ramped_from_it():
+    """Under a rate limit of 0.15 m/s a 0.05 mm step ramps in (pi/2) 5e-5 / 0.15 = 0.52 ms: one
+    sample, so it stays a step; the 3.95 mm step after its one-sample dwell still ramps, from
+    0.05 mm, in 41.36 ms: 42 samples, the first 0.05 + 3.95 (1 - cos(pi / 42)) / 2 = 0.055522 mm
+    (survivor smooth_94 stopped smoothing at the first short ramp; smooth_62 started the ramp
+    from the value two samples back, 0 mm: 0.0056 mm, below the dwell it leaves)."""
+    ref = np.r_[np.zeros(100), [5e-5], np.full(100, 4e-3)]
+    out = sq.smooth(ref, 0.0, max_rate=0.15)
+    np.testing.assert_array_equal(out[:101], ref[:101])
+    assert out[101] == pytest.approx(5.55225e-5, rel=1e-5)
+    assert np.all(np.diff(out[100:143]) > 0) and out[141] < 4e-3 and out[142] == 4e-3
+    np.testing.assert_array_equal(out[142:], 4e-3)
