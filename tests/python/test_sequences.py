@@ -860,6 +860,7 @@ def test_a_file_of_exactly_the_size_limit_loads(tmp_path, monkeypatch):
     assert str(info.value) == f"{path}: larger than 1000 bytes: not a sequence file (at most 600 s of steps or points)"
 
 
+@pytest.mark.skipif(not hasattr(__import__("os"), "mkfifo"), reason="needs a named pipe (POSIX)")
 def test_a_file_that_never_ends_is_refused_after_the_limit(tmp_path, monkeypatch):
     """A file is read only to MAX_FILE_BYTES + 1 bytes, so one that does not end (/dev/zero, a
     pipe) is refused without being read to its end (survivor _read_text_8 read it whole). The
