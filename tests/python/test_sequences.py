@@ -772,6 +772,13 @@ def test_a_file_position_outside_the_stroke_in_full_and_the_stroke_end_loads(tmp
     end.write_text("t_end_s,ref_mm\n0.5,0\n1.0,25\n", encoding="utf-8")
     seq = sq.load(end)
     assert seq.steps == ((0.5, 0.0), (1.0, sq.X1_MAX)) and seq.ref.max() == sq.X1_MAX
+    # a hair beyond the end is the file's error too, with its line and in mm (it used to pass the
+    # file's check and fail in from_steps, in metres and without the file)
+    hair = tmp_path / "hair.csv"
+    hair.write_text("t_end_s,ref_mm\n0.5,0\n1.0,25.0000000001\n", encoding="utf-8")
+    with pytest.raises(SequenceError) as info:
+        sq.load(hair)
+    assert str(info.value) == f"{hair}:3: position 25.0000000001 mm is outside [0, 25] mm"
     nan = tmp_path / "nan.toml"
     nan.write_text("[[step]]\nuntil_s = 0.5\nref_mm = nan\n", encoding="utf-8")
     with pytest.raises(SequenceError) as info:

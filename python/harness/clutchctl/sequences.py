@@ -245,8 +245,10 @@ def _rows_to_sequence(rows: List[Tuple[int, float, float]], kind: str, path: Pat
         raise SequenceError(f"no {'steps' if kind == 'steps' else 'points'} in the file", path)
     prev_t, prev_k = None, 0
     for line, t, x in rows:
-        if not math.isfinite(x) or x < 0 or x > X1_MAX + 1e-12:
-            raise SequenceError(f"position {x * 1e3:g} mm is outside [0, {X1_MAX * 1e3:g}] mm", path, line)
+        # No tolerance: from_steps/from_points refuse anything above X1_MAX (25 mm / 1e3 is exactly
+        # X1_MAX), and the file's own message, with its line, must be the one the user sees.
+        if not math.isfinite(x) or x < 0 or x > X1_MAX:
+            raise SequenceError(f"position {x * 1e3:.12g} mm is outside [0, {X1_MAX * 1e3:g}] mm", path, line)
         if not math.isfinite(t) or t < 0:
             raise SequenceError(f"time {t:g} s must be finite and not negative", path, line)
         _check_duration(t, period, "the sequence", path, line)
