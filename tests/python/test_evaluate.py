@@ -563,7 +563,8 @@ _FIELDS = [("controller", "U8"), ("valveset", "i8"), ("plant", "U12"), ("load", 
            ("at_bound", "i8"), ("trips", "i8")] + [(c, "f8") for c in (
     "air_per_4s5_g", "end_error_reachable_max_mm", "t02_reachable_max_s", "lag_reachable_max_s",
     "limit_cycle_engage_mm", "openings_per_4s5", "end_error_max_mm", "end_error_median_mm", "t02_max_s",
-    "overshoot_max_mm", "limit_cycle_max_mm", "t02_16mm_s", "t04_16mm_s")]
+    "overshoot_max_mm", "limit_cycle_max_mm", "t02_16mm_s", "t04_16mm_s")] + [
+    ("engage_feasible", "i8"), ("engage_met_feasible", "i8")]
 
 
 def _table(*rows):
@@ -681,3 +682,68 @@ def test_fill_times_group_the_benchmark_cells_by_valveset_and_plant():
         {"valveset": 2, "plant": "truck", "fill_s": fill(2, "truck"), "t02_nominal_s": 0.25, "t02_all_s": 0.25,
          "t04_all_s": 0.21}]
     assert fill(2, "truck") != fill(2, "paper")      # so the plant's own fill time is what is read
+
+
+def _targets_table():
+    """IV and II on the same 14 cells. IV: r0 the paper benchmark (all 4 steps met), r1 a truck
+    cell that misses (2 of 3 met, 1 of 2 reachable, end error exactly 0.2 mm, limit cycle 0.25 mm,
+    1.5x II's air, at a bound, 3 trips), r2 a paper cell with no engage-area step (its 9 mm are
+    not read), r3 a one-step benchmark cell with 31 openings, r4-r13 ten cells at a bound."""
+    common = dict(end_error_median_mm=0.05, t02_max_s=0.05, overshoot_max_mm=0.5, limit_cycle_max_mm=0.1)
+    iv = [_cell("IV", 1, "paper", "benchmark", engage_steps=4, engage_met=4, engage_feasible=4, engage_met_feasible=4,
+                engage_end_fine=4, end_error_max_mm=0.10, limit_cycle_engage_mm=0.10, openings_per_4s5=20,
+                air_per_4s5_g=2.0, **common),
+          _cell("IV", 1, "truck", "random 1", engage_steps=3, engage_met=2, engage_feasible=2, engage_met_feasible=1,
+                engage_end_fine=1, end_error_max_mm=0.2, limit_cycle_engage_mm=0.25, openings_per_4s5=40,
+                air_per_4s5_g=3.0, at_bound=1, trips=3, **common),
+          _cell("IV", 2, "paper", "random 2", end_error_max_mm=9.0, limit_cycle_engage_mm=9.0, air_per_4s5_g=1.0, **common),
+          _cell("IV", 2, "truck", "benchmark", engage_steps=1, engage_met=1, engage_feasible=1, engage_met_feasible=1,
+                engage_end_fine=1, end_error_max_mm=0.15, limit_cycle_engage_mm=0.05, openings_per_4s5=31,
+                air_per_4s5_g=1.0, **common)]
+    iv += [_cell("IV", 1, "realistic", f"random {k}", air_per_4s5_g=1.0, at_bound=1) for k in range(3, 13)]
+    ii = [dict(r, controller="II", air_per_4s5_g=a, at_bound=0, trips=0, overshoot_max_mm=0.3)
+          for r, a in zip(iv, [2.5, 2.0] + [1.0] * 12)]
+    return _table(*iv, *ii)
+
+
+def test_check_targets_on_a_hand_made_table():
+    """Every target's name, requirement, measured text, verdict and missed cells worked out by
+    hand: an end error exactly at the 0.2 mm limit meets it; the cells list stops at 10."""
+    t = _targets_table()
+    label = evaluate.targets.cell_label
+    iv = t[t["controller"] == "IV"]
+    r1 = [label(iv[1])]
+    T = evaluate.targets.Target
+    # r0 and r2 against II's: IV uses less air, overshoots more (by design, not counted)
+    nominal = T("nominal paper plant vs II", "no metric worse than II's but the fine pair's overshoot",
+                "none of 8 worse; max overshoot [mm] 0.50 vs 0.30 (by design, not counted)", True, [])
+    assert evaluate.check_targets(t) == [
+        T("pass rate", "100 %", "7/8 (87.5%)", False, r1),
+        T("pass rate, reachable steps", "100 %",
+          "6/7 (85.7%); 1 steps cannot be reached in 0.1 s with the valve held open", False, r1),
+        T("worst end error (engage)", "<= 0.2 mm", "0.200 mm", True, []),
+        T("end error <= 0.1 mm (engage steps)", ">= 99% of the steps", "6/8 (75.00%)", False, r1),
+        T("limit cycle (engage steps)", "<= 0.2 mm", "0.250 mm", False, r1),
+        T("openings / 4.5 s (benchmark)", "<= 30", "31.0", False, [label(iv[3])]),
+        T("air vs II (same cell)", "<= II's", "worst 1.50x II's; above in 1/14 cells", False, r1),
+        nominal,
+        T("load estimate at a bound", "in no cell", "11/14 cells", False, [label(iv[k]) for k in [1] + list(range(4, 13))]),
+        T("trips (refused inputs)", "none", "3 periods in 1/14 cells", False, r1)]
+
+
+def test_check_targets_at_their_edges():
+    """No engage-area step: the worst values are 0 mm, met; exactly 99 % of the steps within
+    0.1 mm meets that target; a table without the controller is refused by name."""
+    t = _table(_cell("IV", 1, "truck", "random 1", air_per_4s5_g=1.0, end_error_max_mm=9.0),
+               _cell("II", 1, "truck", "random 1", air_per_4s5_g=1.0))
+    got = {x.name: x for x in evaluate.check_targets(t)}
+    assert (got["worst end error (engage)"].measured, got["worst end error (engage)"].met) == ("0.000 mm", True)
+    assert (got["limit cycle (engage steps)"].measured, got["limit cycle (engage steps)"].met) == ("0.000 mm", True)
+    t = _table(_cell("IV", 1, "truck", "random 1", engage_steps=100, engage_met=100, engage_end_fine=99,
+                     engage_feasible=100, engage_met_feasible=100, air_per_4s5_g=1.0),
+               _cell("II", 1, "truck", "random 1", air_per_4s5_g=1.0))
+    fine = {x.name: x for x in evaluate.check_targets(t)}["end error <= 0.1 mm (engage steps)"]
+    assert (fine.measured, fine.met) == ("99/100 (99.00%)", True)
+    with pytest.raises(ValueError) as info:
+        evaluate.check_targets(t, "IV-x")
+    assert str(info.value) == "no IV-x cells in the table"
