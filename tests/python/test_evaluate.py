@@ -747,3 +747,16 @@ def test_check_targets_at_their_edges():
     with pytest.raises(ValueError) as info:
         evaluate.check_targets(t, "IV-x")
     assert str(info.value) == "no IV-x cells in the table"
+    # Exactly 30 openings, air exactly II's x (1 + 1e-9), one trip: the first two within their
+    # targets, the trip not.
+    t = _table(_cell("IV", 1, "truck", "benchmark", openings_per_4s5=30.0, air_per_4s5_g=2.0 * (1.0 + 1e-9), trips=1),
+               _cell("II", 1, "truck", "benchmark", air_per_4s5_g=2.0))
+    got = {x.name: x for x in evaluate.check_targets(t)}
+    assert (got["openings / 4.5 s (benchmark)"].met, got["openings / 4.5 s (benchmark)"].cells) == (True, [])
+    assert (got["air vs II (same cell)"].met, got["air vs II (same cell)"].cells) == (True, [])
+    assert got["trips (refused inputs)"].measured == "1 periods in 1/1 cells" and not got["trips (refused inputs)"].met
+    # Without the baseline's cells neither the air nor the nominal plant is compared.
+    alone = evaluate.check_targets(_table(_cell("IV", 1, "paper", "benchmark", engage_steps=1, engage_met=1)))
+    assert [x.name for x in alone] == ["pass rate", "pass rate, reachable steps", "worst end error (engage)",
+                                       "end error <= 0.1 mm (engage steps)", "limit cycle (engage steps)",
+                                       "openings / 4.5 s (benchmark)", "load estimate at a bound", "trips (refused inputs)"]
