@@ -755,6 +755,25 @@ def test_check_targets_at_their_edges():
     assert (got["openings / 4.5 s (benchmark)"].met, got["openings / 4.5 s (benchmark)"].cells) == (True, [])
     assert (got["air vs II (same cell)"].met, got["air vs II (same cell)"].cells) == (True, [])
     assert got["trips (refused inputs)"].measured == "1 periods in 1/1 cells" and not got["trips (refused inputs)"].met
+    # A cell of one engage-area step holds the worst end error: it counts.
+    t = _table(_cell("IV", 1, "truck", "random 1", engage_steps=5, engage_met=5, end_error_max_mm=0.1),
+               _cell("IV", 1, "truck", "random 2", engage_steps=1, engage_met=0, end_error_max_mm=0.3),
+               _cell("II", 1, "truck", "random 1", air_per_4s5_g=1.0), _cell("II", 1, "truck", "random 2", air_per_4s5_g=1.0))
+    worst = {x.name: x for x in evaluate.check_targets(t)}["worst end error (engage)"]
+    assert (worst.measured, worst.met, len(worst.cells)) == ("0.300 mm", False, 1)
+    # The nominal paper plant is compared on its constant sequences: a changing clutch's cell
+    # ('wear 1'), where IV uses more air than II, is not among them.
+    t = _table(_cell("IV", 1, "paper", "benchmark", air_per_4s5_g=1.0), _cell("II", 1, "paper", "benchmark", air_per_4s5_g=1.0),
+               _cell("IV", 1, "paper", "wear 1", air_per_4s5_g=1.0), _cell("II", 1, "paper", "wear 1", air_per_4s5_g=0.5))
+    nominal = {x.name: x for x in evaluate.check_targets(t)}["nominal paper plant vs II"]
+    assert nominal.met and nominal.measured.startswith("none of 8 worse")
+    # A cell where II used no air (a sequence that never moves): IV using none is as much, any
+    # air is infinitely more (no ZeroDivisionError).
+    t = _table(_cell("IV", 1, "truck", "random 1"), _cell("II", 1, "truck", "random 1"),
+               _cell("IV", 1, "truck", "random 2", air_per_4s5_g=0.5), _cell("II", 1, "truck", "random 2"))
+    air = {x.name: x for x in evaluate.check_targets(t)}["air vs II (same cell)"]
+    assert (air.measured, air.met, len(air.cells)) == ("worst infx II's; above in 1/2 cells", False, 1)
+    assert evaluate.targets._gate_values(t, "IV", "II")["air_ratio"] == math.inf
     # Without the baseline's cells neither the air nor the nominal plant is compared.
     alone = evaluate.check_targets(_table(_cell("IV", 1, "paper", "benchmark", engage_steps=1, engage_met=1)))
     assert [x.name for x in alone] == ["pass rate", "pass rate, reachable steps", "worst end error (engage)",

@@ -2,6 +2,7 @@
 nominal plant against the baseline) and the fill times."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Sequence
 
@@ -50,6 +51,14 @@ def _worst_at_most(rows: np.ndarray, where: np.ndarray, col: str, name: str, lim
     return Target(name, f"<= {lim} mm", f"{worst:.3f} mm", worst <= lim, _misses(rows, where & ~(rows[col] <= lim)))
 
 
+def _air_ratio(air: float, baseline_air: float) -> float:
+    """``air`` over the baseline's in the same cell; a cell where the baseline used no air (a
+    sequence that never moves) is 1 if this one used none either, else infinitely more."""
+    if baseline_air > 0.0:
+        return air / baseline_air
+    return 1.0 if air <= 0.0 else math.inf
+
+
 def check_targets(table: np.ndarray, controller: str = TARGET_CONTROLLER,
                   baseline: str = REFERENCE_CONTROLLER) -> List[Target]:
     """``controller``'s targets over the whole table (issue 21): every engage-area step passes
@@ -88,7 +97,7 @@ def check_targets(table: np.ndarray, controller: str = TARGET_CONTROLLER,
     base = {tuple(r[k].item() for k in CELL_KEYS): float(r["air_per_4s5_g"])
             for r in table[table["controller"] == baseline]}
     if base:
-        ratio = np.array([float(r["air_per_4s5_g"]) / base[tuple(r[k].item() for k in CELL_KEYS)]
+        ratio = np.array([_air_ratio(float(r["air_per_4s5_g"]), base[tuple(r[k].item() for k in CELL_KEYS)])
                           for r in rows])
         bad = ratio > 1.0 + 1e-9
         out.append(Target(f"air vs {baseline} (same cell)", f"<= {baseline}'s",
@@ -189,7 +198,7 @@ def _gate_values(table: np.ndarray, controller: str, baseline: str) -> Dict[str,
     eng = rows[rows["engage_steps"] > 0]
     base = {tuple(r[k].item() for k in CELL_KEYS): float(r["air_per_4s5_g"])
             for r in table[table["controller"] == baseline]}
-    air = [float(r["air_per_4s5_g"]) / base[tuple(r[k].item() for k in CELL_KEYS)] for r in rows
+    air = [_air_ratio(float(r["air_per_4s5_g"]), base[tuple(r[k].item() for k in CELL_KEYS)]) for r in rows
            if tuple(r[k].item() for k in CELL_KEYS) in base]
     bench = rows[rows["sequence"] == "benchmark"]
     n = max(int(rows["engage_steps"].sum()), 1)
