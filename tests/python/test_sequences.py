@@ -179,7 +179,16 @@ def test_bad_files_without_a_line(tmp_path, suffix, text, words):
     assert str(info.value).startswith(str(path))
 
 
+def _load_error(path, text):
+    """The one-line message sq.load gives for a file of ``text`` at ``path``."""
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(SequenceError) as info:
+        sq.load(path)
+    return str(info.value)
+
+
 # --- smooth profiles ---------------------------------------------------------------------------
+
 
 def _ramps(ref):
     """(start, target index) of each transition of a piecewise-constant reference."""
@@ -595,15 +604,9 @@ def test_a_profiles_duration_is_its_last_points_time():
 
 def test_toml_errors_about_the_tables_and_the_name_name_the_file(tmp_path):
     f = tmp_path / "flat.toml"
-    f.write_text("step = 5\n", encoding="utf-8")
-    with pytest.raises(SequenceError) as info:
-        sq.load(f)
-    assert str(info.value) == f"{f}: step must be an array of tables: write [[step]]"
+    assert _load_error(f, "step = 5\n") == f"{f}: step must be an array of tables: write [[step]]"
     g = tmp_path / "named.toml"
-    g.write_text("name = 3\n[[step]]\nuntil_s = 1.0\nref_mm = 2.0\n", encoding="utf-8")
-    with pytest.raises(SequenceError) as info:
-        sq.load(g)
-    assert str(info.value) == f"{g}: name must be a string"
+    assert _load_error(g, "name = 3\n[[step]]\nuntil_s = 1.0\nref_mm = 2.0\n") == f"{g}: name must be a string"
 
 
 def test_an_empty_profile_and_an_unknown_shape_say_what_is_needed():
@@ -752,10 +755,7 @@ def test_csv_header_and_empty_file_errors_in_full(tmp_path):
     ]
     for name, text, tail in cases:
         path = tmp_path / name
-        path.write_text(text, encoding="utf-8")
-        with pytest.raises(SequenceError) as info:
-            sq.load(path)
-        assert str(info.value) == f"{path}{tail}"
+        assert _load_error(path, text) == f"{path}{tail}"
 
 
 def test_a_file_position_outside_the_stroke_in_full_and_the_stroke_end_loads(tmp_path):
@@ -764,10 +764,7 @@ def test_a_file_position_outside_the_stroke_in_full_and_the_stroke_end_loads(tmp
     loads (_24 refused positions from 25 mm - 1e-9 mm up); a TOML nan is refused at its line
     with the file (_18 let it through to from_steps, whose message names neither)."""
     far = tmp_path / "far.csv"
-    far.write_text("t_end_s,ref_mm\n0.5,0\n1.0,30\n", encoding="utf-8")
-    with pytest.raises(SequenceError) as info:
-        sq.load(far)
-    assert str(info.value) == f"{far}:3: position 30 mm is outside [0, 25] mm"
+    assert _load_error(far, "t_end_s,ref_mm\n0.5,0\n1.0,30\n") == f"{far}:3: position 30 mm is outside [0, 25] mm"
     end = tmp_path / "end.csv"
     end.write_text("t_end_s,ref_mm\n0.5,0\n1.0,25\n", encoding="utf-8")
     seq = sq.load(end)
@@ -775,15 +772,9 @@ def test_a_file_position_outside_the_stroke_in_full_and_the_stroke_end_loads(tmp
     # a hair beyond the end is the file's error too, with its line and in mm (it used to pass the
     # file's check and fail in from_steps, in metres and without the file)
     hair = tmp_path / "hair.csv"
-    hair.write_text("t_end_s,ref_mm\n0.5,0\n1.0,25.0000000001\n", encoding="utf-8")
-    with pytest.raises(SequenceError) as info:
-        sq.load(hair)
-    assert str(info.value) == f"{hair}:3: position 25.0000000001 mm is outside [0, 25] mm"
+    assert _load_error(hair, "t_end_s,ref_mm\n0.5,0\n1.0,25.0000000001\n") == f"{hair}:3: position 25.0000000001 mm is outside [0, 25] mm"
     nan = tmp_path / "nan.toml"
-    nan.write_text("[[step]]\nuntil_s = 0.5\nref_mm = nan\n", encoding="utf-8")
-    with pytest.raises(SequenceError) as info:
-        sq.load(nan)
-    assert str(info.value) == f"{nan}:3: position nan mm is outside [0, 25] mm"
+    assert _load_error(nan, "[[step]]\nuntil_s = 0.5\nref_mm = nan\n") == f"{nan}:3: position nan mm is outside [0, 25] mm"
 
 
 @pytest.mark.parametrize("mm", ["0", "25"])
@@ -814,10 +805,7 @@ def test_toml_table_errors_in_full(tmp_path):
     ]
     for text, tail in cases:
         path = tmp_path / "seq.toml"
-        path.write_text(text, encoding="utf-8")
-        with pytest.raises(SequenceError) as info:
-            sq.load(path)
-        assert str(info.value) == f"{path}{tail}"
+        assert _load_error(path, text) == f"{path}{tail}"
 
 
 def test_keys_under_another_table_are_not_a_steps(tmp_path):
@@ -826,10 +814,7 @@ def test_keys_under_another_table_are_not_a_steps(tmp_path):
     key of the same name in a later [name] table (survivors _TomlLines.__init___15/_16 did not
     see the indented header and named line 5; _17 failed with a TypeError)."""
     path = tmp_path / "seq.toml"
-    path.write_text('[[step]]\nuntil_s = 0.5\n"ref_mm" = "x"\n  [name]\n  ref_mm = 1\n', encoding="utf-8")
-    with pytest.raises(SequenceError) as info:
-        sq.load(path)
-    assert str(info.value) == f"{path}:1: ref_mm: 'x' is not a number"
+    assert _load_error(path, '[[step]]\nuntil_s = 0.5\n"ref_mm" = "x"\n  [name]\n  ref_mm = 1\n') == f"{path}:1: ref_mm: 'x' is not a number"
 
 
 def test_a_file_loaded_at_another_period_is_sampled_at_it(tmp_path):
@@ -861,10 +846,7 @@ def test_a_file_of_exactly_the_size_limit_loads(tmp_path, monkeypatch):
     path = tmp_path / "exact.csv"
     path.write_text(text, encoding="utf-8")
     assert sq.load(path).steps == ((0.5, 2e-3),)
-    path.write_text(text + "\n", encoding="utf-8")
-    with pytest.raises(SequenceError) as info:
-        sq.load(path)
-    assert str(info.value) == f"{path}: larger than 1000 bytes: not a sequence file (at most 600 s of steps or points)"
+    assert _load_error(path, text + "\n") == f"{path}: larger than 1000 bytes: not a sequence file (at most 600 s of steps or points)"
 
 
 @pytest.mark.skipif(not hasattr(__import__("os"), "mkfifo"), reason="needs a named pipe (POSIX)")
