@@ -672,6 +672,8 @@ def test_the_printed_requirement_and_headings_read_whole():
                     "  open S/E   changes  air in/out[g]  local/global/off[s]")
 
 
+@pytest.mark.skipif(np.finfo(np.longdouble).eps >= np.finfo(np.float64).eps,
+                    reason="long double is double on this platform: no wider type to tell apart")
 def test_a_long_double_reference_is_read_as_double():
     """The reference is read in double: one handed in long double (x86's 80 bits) gives the
     metrics of its values rounded to double, not errors computed in the wider type."""
@@ -679,6 +681,4 @@ def test_a_long_double_reference_is_read_as_double():
     run.ref = np.r_[np.zeros(100), np.full(400, np.longdouble(5) / np.longdouble(1000))]
     as64 = engage_step()
     as64.ref = np.asarray(run.ref, np.float64)
-    if np.finfo(np.longdouble).eps >= np.finfo(np.float64).eps:
-        pytest.skip("long double is double on this platform")
     assert m.step_metrics(run) == m.step_metrics(as64)
